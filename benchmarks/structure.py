@@ -112,7 +112,7 @@ def main() -> None:
         "cpu_seconds": cpu / steps,
         "target_s": 2e-4,
         "flapping_frame_seconds": per_flap_step,
-        "flapping_frame_iterations": int(flap.iterations),
+        "flapping_frame_bandwidth": int(flap._banded.kl),  # of the banded LU of the moving-frame step
     }
 
     # 3. 10 modes of a 6,000-DOF skeleton (spar of 100 + 9 battens of 100 -> 1,001 nodes)

@@ -25,6 +25,11 @@ M_n . theta_n), and with rows of H summing to one the total force and the total
 moment about any point are those of the aerodynamic loads. Loads on clamped nodes are
 reacted by the hinge.
 
+Both directions are one matrix T (3m x 6n), built once: row block a, column block n is
+H_an [I, -[x_a - x_n]x], so x = T q for the nodal vector q and the nodal loads are T^T F
+(a product each way, instead of three products, two cross products and a scatter per call;
+a coupled step calls them about ten times).
+
 Points attached to the clamped root (``fixed``: the lattice's root chord on a clamped
 root batten) do not deflect, and their loads go straight to the root (they are not
 transferred): the rows of those points are zero in both directions, so the virtual work
@@ -46,8 +51,6 @@ Example::
 from __future__ import annotations
 
 import numpy as np
-
-from cfd.vectors import cross
 
 from .rbf import RBFMap
 
@@ -75,6 +78,20 @@ class Transfer:
         self.rbf = RBFMap(self.nodes, unique, kernel, radius)
         self._H = self.rbf.H.copy()
         self._H[fixed[first]] = 0.0
+        self._T = self._operator()
+
+    def _operator(self) -> np.ndarray:
+        """T (3m, 6n) of the module docstring, rows of every aerodynamic point (coincident ones repeated)."""
+        H = self._H[self._inverse]
+        d = self.points[:, None, :] - self.nodes[None, :, :]  # x_a - x_n (m, n, 3)
+        T = np.zeros((len(self.points), 3, len(self.nodes), 6))
+        for i in range(3):
+            T[:, i, :, i] = H
+        # -[d]x theta = theta x d: rows (0, 1, 2) of -skew(d) are (0, d_z, -d_y), (-d_z, 0, d_x), (d_y, -d_x, 0)
+        T[:, 0, :, 4], T[:, 0, :, 5] = H * d[..., 2], -H * d[..., 1]
+        T[:, 1, :, 3], T[:, 1, :, 5] = -H * d[..., 2], H * d[..., 0]
+        T[:, 2, :, 3], T[:, 2, :, 4] = H * d[..., 1], -H * d[..., 0]
+        return T.reshape(3 * len(self.points), 6 * len(self.nodes))
 
     @property
     def H(self) -> np.ndarray:
@@ -89,17 +106,9 @@ class Transfer:
     def displacements(self, nodal: np.ndarray) -> np.ndarray:
         """Displacements (m, 3) of the aerodynamic points from nodal (n, 6) [u (m), theta (rad)]; applied to
         nodal velocities (n, 6) it gives the points' velocities."""
-        nodal = np.asarray(nodal, dtype=float)
-        u, theta = nodal[:, :3], nodal[:, 3:]
-        H = self._H  # zero rows at the fixed points: no displacement there
-        return (H @ u + cross(H @ theta, self._points) - H @ cross(theta, self.nodes))[self._inverse]
+        return (self._T @ np.asarray(nodal, dtype=float).reshape(-1)).reshape(-1, 3)
 
     def loads(self, forces: np.ndarray) -> np.ndarray:
         """Nodal loads (n, 6) [force (N), moment (N m)] of forces (m, 3) at the aerodynamic points: the
         transpose of :meth:`displacements`."""
-        merged = np.zeros((len(self._points), 3))
-        np.add.at(merged, self._inverse, np.asarray(forces, dtype=float))
-        Ht = self._H.T
-        f_n = Ht @ merged
-        m_n = Ht @ cross(self._points, merged) - cross(self.nodes, f_n)
-        return np.hstack([f_n, m_n])
+        return (np.asarray(forces, dtype=float).reshape(-1) @ self._T).reshape(-1, 6)

@@ -20,9 +20,15 @@ damping, energy conserved for linear free vibration, period elongation
 
 The unknown is a_{n+1}; the effective matrix S = (1 - a_m) M + (1 - a_f)
 (gamma dt C + beta dt^2 K) is factorised once (SuperLU).  In a moving frame
-(:mod:`structure.frame`) the Coriolis, Euler, centrifugal and geometric terms
-vary in time; they are kept implicit by a fixed-point iteration on the same
-factorisation, which contracts by about omega_frame dt per sweep.
+(:mod:`structure.frame`) the Coriolis, Euler, centrifugal and geometric terms D
+vary in time; they are kept implicit: S + D(t) is factorised once per step
+(banded LU after a bandwidth-reducing ordering, :mod:`structure.banded`), and a
+step made again from a restored state (the sub-iterations of a strong
+fluid-structure coupling) reuses that factorisation, one substitution each.
+The step is exact for any frame rate (a fixed-point iteration on the constant
+factorisation of S, used before, contracted by about omega_frame dt per sweep and
+needed 9 sweeps, 0.14 ms, on the flexible bird wing against 0.14 ms for the
+factorisation and 0.016 ms per solve).
 """
 
 from __future__ import annotations
@@ -33,19 +39,19 @@ import numpy as np
 import scipy.sparse as sp
 
 from .frame import FrameOperators, FrameState, frame_operators
+from .banded import BandedPattern
 from .kernels import CSR, Factorized, scatter3
 from .model import BeamModel
 
 
 class NewmarkState(NamedTuple):
-    """A snapshot of :class:`Newmark` (free-DOF vectors): time, displacement, velocity, acceleration, the
-    previous acceleration (start of the frame iteration) and the total load at t."""
+    """A snapshot of :class:`Newmark` (free-DOF vectors): time, displacement, velocity, acceleration and the
+    total load at t."""
 
     t: float
     u: np.ndarray
     v: np.ndarray
     a: np.ndarray
-    a_prev: np.ndarray
     f: np.ndarray
 
 
@@ -87,8 +93,6 @@ class Newmark:
         u0=None,
         v0=None,
         f0=None,
-        tol: float = 1e-10,
-        max_iter: int = 60,
     ):
         if dt <= 0:
             raise ValueError("time step must be positive")
@@ -102,8 +106,6 @@ class Newmark:
         self.model = model
         self.frame_ops = frame_ops
         self.motion = motion
-        self.tol = tol
-        self.max_iter = max_iter
         self.alpha_m, self.alpha_f, self.beta, self.gamma = generalized_alpha_parameters(rho_inf)
         self.cu = (1.0 - self.alpha_f) * self.beta * dt * dt
         self.cv = (1.0 - self.alpha_f) * self.gamma * dt
@@ -115,9 +117,13 @@ class Newmark:
         self._M = CSR(self.M)
         self._C = None if self.C is None else CSR(self.C)
         self._P = None if frame_ops is None else CSR(frame_ops.pattern.matrix(np.zeros(frame_ops.pattern.nnz)))
+        self._banded = None
+        if self._P is not None:
+            P = self._P
+            self._banded = BandedPattern(S, sp.csr_matrix((np.ones(P.indices.size), P.indices, P.indptr),
+                                                          shape=(self.n, self.n)))
         self._buf = np.empty(self.n)
         self._free = None if model is None else model.free.astype(np.int64)
-        self.iterations = 0
         self._frame_cache = None
         self.t = float(t0)
         self.u = self._restrict(u0)
@@ -134,7 +140,6 @@ class Newmark:
             rhs += f_frame - self._P.dot(self.u, data=dK) - self._P.dot(self.v, data=dC)
             f = f + f_frame
         self.a = Factorized(self.M).solve(rhs)
-        self._a_prev = self.a.copy()
         self.f = f  # total load (external + frame) at t_n
 
     @classmethod
@@ -159,7 +164,6 @@ class Newmark:
         frame loads), needed by generalised-alpha; default: the load implied by the equation of motion."""
         self.t = float(t)
         self.u, self.v, self.a = self._restrict(u), self._restrict(v), self._restrict(a)
-        self._a_prev = self.a.copy()
         if f is None:
             f = self.M @ self.a + self.K @ self.u
             if self.C is not None:
@@ -173,18 +177,19 @@ class Newmark:
         """The integrator's state (a copy): restore() returns to it, so a step can be tried, dropped and tried
         again with other loads (strong fluid-structure coupling): a step made again from a restored state
         gives the same bits as the first time."""
-        return NewmarkState(self.t, self.u.copy(), self.v.copy(), self.a.copy(), self._a_prev.copy(), self.f.copy())
+        return NewmarkState(self.t, self.u.copy(), self.v.copy(), self.a.copy(), self.f.copy())
 
     def restore(self, state: "NewmarkState") -> None:
         """Return to a state from snapshot() (the state stays usable for further restores)."""
         self.t = state.t
         self.u, self.v, self.a = state.u.copy(), state.v.copy(), state.a.copy()
-        self._a_prev, self.f = state.a_prev.copy(), state.f.copy()
+        self.f = state.f.copy()
 
     def _frame_terms(self, t1: float):
-        """(frame load, dK data, dC data, D data) of the moving frame for the step ending at t1 (the matrices
-        at t_n+1-alpha_f); the last step's are kept, as the sub-iterations of a coupled step repeat it — so
-        ``motion`` must be a function of time alone (it is: the prescribed frame motion)."""
+        """(frame load, dK data, dC data) of the moving frame for the step ending at t1 (the matrices at
+        t_n+1-alpha_f), with S + D factorised; the last step's are kept, as the sub-iterations of a coupled
+        step repeat it — so ``motion`` must be a function of time alone (it is: the prescribed frame
+        motion)."""
         cached = self._frame_cache
         if cached is not None and cached[0] == t1:
             return cached[1]
@@ -193,7 +198,8 @@ class Newmark:
         if self.alpha_f:
             state = self.motion(t1 - self.alpha_f * self.dt)
         dK, dC = self.frame_ops.step_data(state)
-        terms = (load, dK, dC, self.cu * dK + self.cv * dC)
+        self._banded.factorize(self.cu * dK + self.cv * dC)
+        terms = (load, dK, dC)
         self._frame_cache = (t1, terms)
         return terms
 
@@ -236,23 +242,11 @@ class Newmark:
             rhs -= self._C.dot(v_p, out=buf)
         if frame is None:
             a1 = self._lu.solve(rhs)
-            self.iterations = 1
         else:
-            P = self._P
-            _, dK, dC, D = frame
-            rhs -= P.dot(u_p, out=buf, data=dK)
-            rhs -= P.dot(v_p, out=buf, data=dC)
-            a1 = 2.0 * a - self._a_prev  # extrapolated start: the frame terms change smoothly
-            for k in range(self.max_iter):
-                new = self._lu.solve(rhs - P.dot(a1, out=buf, data=D))
-                change = np.linalg.norm(new - a1)
-                a1 = new
-                if change <= self.tol * max(np.linalg.norm(new), 1e-300):
-                    break
-            else:
-                raise RuntimeError("moving-frame iteration of the time step did not converge; reduce the time step")
-            self.iterations = k + 1
-        self._a_prev = a
+            _, dK, dC = frame
+            rhs -= self._P.dot(u_p, out=buf, data=dK)
+            rhs -= self._P.dot(v_p, out=buf, data=dC)
+            a1 = self._banded.solve(rhs)
         self.u = u_pred + beta * dt * dt * a1
         self.v = v_pred + gamma * dt * a1
         self.a = a1

@@ -139,7 +139,6 @@ def test_flapping_root_excitation_matches_modal_superposition(rho_inf):
         ref += Y(1.0) * np.imag(Q * np.exp(1j * W * t))
     amplitude = np.abs(ref).max()
     assert np.max(np.abs(tip - ref)) < 1e-2 * amplitude
-    assert integ.iterations < 10
 
 
 def test_flapping_frame_state():
