@@ -6,6 +6,9 @@ steps per cycle, the bundled skeleton):
 - ``aero_s``: the rigid aero stage's run (fsi.aero_runs.run_aero) to a periodic state;
 - ``fsi_s``: the fsi stage's run (fsi.fsi_runs.run_fsi, [coupling] of the case: strong,
   IQN-ILS) to a periodic coupled state, and ``ratio`` = fsi_s / aero_s (target 3, moonshot 2);
+  both are the fastest of ``--repeat`` runs made alternately (a shared machine's load comes and
+  goes within seconds: single runs of the same code were measured 0.26 s and 0.39 s apart), all
+  of them listed;
 - ``coupling_fraction``: the time of the coupling itself (RBF transfer both ways, the
   structure's Newmark steps, snapshots, predictions) over the time of the fluid's solves,
   per step (target below 0.15);
@@ -29,6 +32,8 @@ import time
 import tomllib
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
@@ -41,6 +46,7 @@ class Timer:
     def __init__(self):
         self.seconds = 0.0
         self.depth = 0
+        self.wrapped = False
 
     def wrap(self, obj, name):
         method = getattr(obj, name)
@@ -57,6 +63,7 @@ class Timer:
                 self.depth -= 1
 
         setattr(obj, name, timed)
+        self.wrapped = True
 
 
 def main() -> None:
@@ -64,6 +71,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--skip-derivatives", action="store_true")
     ap.add_argument("--skip-periodic", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each timing, the fastest reported")
     args = ap.parse_args()
 
     from coupling.beam import BeamStructure
@@ -80,26 +88,37 @@ def main() -> None:
     skeleton = case_skeleton(case, lattice)
     out = {"machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
                        "load_before": os.getloadavg()}, "case": str(CASE.relative_to(ROOT))}
-    run_aero(case, wing_vertices=lattice)  # compiled kernels loaded: both timings below are warm
-    t0 = time.perf_counter()
-    rigid = run_aero(case, wing_vertices=lattice)
-    aero_s = time.perf_counter() - t0
+    run_aero(case, wing_vertices=lattice)  # compiled kernels loaded: every timing below is warm
+    run_fsi(case, skeleton, lattice=lattice)
 
     fluid_timer, coupling_timer = Timer(), Timer()
-    fluid_timer.wrap(FlappingWing, "solve")
-    fluid_timer.wrap(FlappingWing, "commit")
-    for name in ("advance", "velocity", "predict", "snapshot", "restore", "interface"):
-        coupling_timer.wrap(BeamStructure, name)
-    t0 = time.perf_counter()
-    flexible = run_fsi(case, skeleton, lattice=lattice)
-    fsi_s = time.perf_counter() - t0
-    out["aero"] = {"seconds": aero_s, "cycles": rigid.cycles, "thrust": rigid.thrust, "lift": rigid.lift}
-    out["fsi"] = {"seconds": fsi_s, "cycles": flexible.cycles, "thrust": flexible.thrust, "lift": flexible.lift,
+    aero_times, fsi_times, fluid_s, coupling_s = [], [], [], []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        rigid = run_aero(case, wing_vertices=lattice)
+        aero_times.append(time.perf_counter() - t0)
+        if not fluid_timer.wrapped:
+            fluid_timer.wrap(FlappingWing, "solve")
+            fluid_timer.wrap(FlappingWing, "commit")
+            for name in ("advance", "velocity", "predict", "snapshot", "restore", "interface"):
+                coupling_timer.wrap(BeamStructure, name)
+        fluid_timer.seconds = coupling_timer.seconds = 0.0
+        t0 = time.perf_counter()
+        flexible = run_fsi(case, skeleton, lattice=lattice)
+        fsi_times.append(time.perf_counter() - t0)
+        fluid_s.append(fluid_timer.seconds)
+        coupling_s.append(coupling_timer.seconds)
+    aero_s, fsi_s = min(aero_times), min(fsi_times)
+    best = int(np.argmin(fsi_times))
+    out["aero"] = {"seconds": aero_s, "all_seconds": aero_times, "cycles": rigid.cycles, "thrust": rigid.thrust,
+                   "lift": rigid.lift}
+    out["fsi"] = {"seconds": fsi_s, "all_seconds": fsi_times, "cycles": flexible.cycles, "thrust": flexible.thrust,
+                  "lift": flexible.lift,
                   "scheme": flexible.scheme, "iterations_per_step": flexible.iterations.mean_iterations(),
                   "iterations_target": 5, "tip_deflection_amplitude": flexible.tip_deflection_amplitude,
                   "ratio": fsi_s / aero_s, "ratio_target": 3.0, "ratio_moonshot": 2.0,
-                  "fluid_s": fluid_timer.seconds, "coupling_s": coupling_timer.seconds,
-                  "coupling_fraction": coupling_timer.seconds / fluid_timer.seconds, "coupling_fraction_target": 0.15}
+                  "fluid_s": fluid_s[best], "coupling_s": coupling_s[best],
+                  "coupling_fraction": coupling_s[best] / fluid_s[best], "coupling_fraction_target": 0.15}
 
     if not args.skip_periodic:
         data = tomllib.loads(CASE.read_text())

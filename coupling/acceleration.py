@@ -27,8 +27,6 @@ cycle's history).
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 import scipy.linalg as la
 
@@ -86,6 +84,14 @@ class IQNILS:
     omega: relaxation of a window's first iteration; reuse: earlier windows whose columns are
     kept; filter: QR filter threshold (a column is dropped when its part orthogonal to the kept newer
     columns is below ``filter`` times its own norm).
+
+    The QR decomposition of the kept columns (newest first) is updated, never recomputed, as in
+    preCICE (Uekermann 2016, sec. 3.3): each iteration's new column enters at the front by Givens
+    rotations (scipy.linalg.qr_insert, O(m k) instead of the O(m k^2) of a new QR: on the flexible
+    bird wing 0.03 ms against 0.35 ms per iteration), the filter then drops the older columns that it
+    made nearly dependent (a dropped column stays out: its part orthogonal to the newer columns can
+    only shrink as more arrive), and at the end of a window the columns of the window that falls out
+    of the ``reuse`` last ones, the trailing columns, are cut off.
     """
 
     def __init__(self, omega: float, reuse: int = 8, filter: float = 1e-2):
@@ -97,82 +103,87 @@ class IQNILS:
         self.initialize()
 
     def initialize(self) -> None:
-        self._old: deque = deque(maxlen=self.reuse)  # (V, W) of accepted windows, newest first
-        self._V: list[np.ndarray] = []  # this window's columns, newest first
-        self._W: list[np.ndarray] = []
+        self._columns = None  # _Columns of this window and the reused ones, newest first
         self._r = None
         self._xt = None
 
     def update(self, x: np.ndarray, x_tilde: np.ndarray) -> np.ndarray:
         r = x_tilde - x
+        if self._columns is not None and self._columns.size != r.size:
+            self._columns = None  # another interface: the earlier windows cannot enter its least squares
         if self._r is not None:
-            self._V.insert(0, r - self._r)
-            self._W.insert(0, x_tilde - self._xt)
+            if self._columns is None:
+                self._columns = _Columns(r.size)
+            self._columns.prepend(r - self._r, x_tilde - self._xt, self.filter)
         self._r, self._xt = r, x_tilde.copy()
-        step = self._quasi_newton(r)
+        step = None if self._columns is None else self._columns.step(r)
         return x + self.omega * r if step is None else x_tilde + step
 
     def converged(self) -> None:
-        if self._V and self.reuse > 0:
-            self._old.appendleft((np.column_stack(self._V), np.column_stack(self._W)))
-            self._prune()
-        self._V, self._W = [], []
+        if self._columns is not None:
+            self._columns.end_window(self.reuse)
         self._r = self._xt = None
 
-    def _prune(self) -> None:
-        """Keep of the stored windows only the columns the QR filter keeps (newest first): the columns an
-        older window shares with newer ones would be dropped at every later update anyway (measured: about
-        8 of 40 per update on the flexible bird wing, each a QR downdate). Windows of another interface size
-        than the newest cannot enter a least-squares problem again and are dropped."""
-        size = self._old[0][0].shape[0]
-        self._old = deque(((v, w) for v, w in self._old if v.shape[0] == size), maxlen=self.reuse)
-        V = np.hstack([v for v, _ in self._old])
-        _, _, kept = _filtered_qr(V, self.filter)
-        kept = set(kept)
-        start, pruned = 0, []
-        for v, w in self._old:
-            mine = [j - start for j in range(start, start + v.shape[1]) if j in kept]
-            start += v.shape[1]
-            pruned.append((v[:, mine], w[:, mine]))
-        self._old = deque(((v, w) for v, w in pruned if v.shape[1]), maxlen=self.reuse)
 
-    def _quasi_newton(self, r: np.ndarray):
-        """W c with c = argmin |V c + r| over this window's and the reused columns, newest first, after the QR
-        filter has dropped the nearly dependent ones; None without columns."""
-        vs = ([np.column_stack(self._V)] if self._V else []) + [v for v, _ in self._old if v.shape[0] == r.size]
-        ws = ([np.column_stack(self._W)] if self._W else []) + [w for v, w in self._old if v.shape[0] == r.size]
-        if not vs:
+class _Columns:
+    """The kept least-squares columns of IQN-ILS, newest first: V = Q R (economic QR), their W, the norms
+    |V_j| and the age of each column's window (0: the present one)."""
+
+    def __init__(self, size: int):
+        self.Q, self.R = np.zeros((size, 0)), np.zeros((0, 0))
+        self.W, self.norms, self.ages = np.zeros((size, 0)), np.zeros(0), np.zeros(0, int)
+
+    @property
+    def size(self) -> int:
+        return self.Q.shape[0]
+
+    def prepend(self, v: np.ndarray, w: np.ndarray, eps: float) -> None:
+        """Add the newest column (front) and drop the columns the filter rejects."""
+        norm = float(np.linalg.norm(v))
+        if norm == 0.0:  # no new information (a repeated iterate)
+            return
+        if self.R.shape[0] == self.size:  # as many columns as the interface has DOFs: the oldest goes
+            self._delete(self.R.shape[0] - 1)
+        if self.R.shape[0] == 0:
+            self.Q, self.R = (v / norm)[:, None], np.array([[norm]])
+        else:
+            try:
+                self.Q, self.R = la.qr_insert(self.Q, self.R, v, 0, which="col", check_finite=False)
+            except la.LinAlgError:  # v in the span of the others to round-off: factorise [v, V] afresh
+                self.Q, self.R = la.qr(np.column_stack([v, self.Q @ self.R]), mode="economic", check_finite=False)
+        self.W = np.column_stack([w, self.W])
+        self.norms = np.concatenate([[norm], self.norms])
+        self.ages = np.concatenate([[0], self.ages])
+        while self.R.shape[0]:
+            bad = np.flatnonzero(np.abs(np.diag(self.R)) < eps * self.norms)
+            if bad.size == 0:
+                break
+            self._delete(int(bad[0]))
+
+    def end_window(self, reuse: int) -> None:
+        """The present window's columns become reused ones; those of windows older than ``reuse`` go (the
+        trailing columns: removing them leaves the leading part of Q and R)."""
+        self.ages += 1
+        k = int(np.count_nonzero(self.ages <= reuse))
+        self.Q, self.R, self.W = self.Q[:, :k], self.R[:k, :k], self.W[:, :k]
+        self.norms, self.ages = self.norms[:k], self.ages[:k]
+
+    def _delete(self, j: int) -> None:
+        k = self.R.shape[0] - 1
+        if k == 0:
+            self.Q, self.R = self.Q[:, :0], self.R[:0, :0]
+        else:
+            Q, R = la.qr_delete(self.Q, self.R, j, 1, "col", check_finite=False)
+            self.Q, self.R = Q[:, :k], R[:k]  # from a square Q the result is full: keep the economic part
+        self.W = np.delete(self.W, j, axis=1)
+        self.norms = np.delete(self.norms, j)
+        self.ages = np.delete(self.ages, j)
+
+    def step(self, r: np.ndarray):
+        """W c with c = argmin |V c + r|; None without columns."""
+        if self.R.shape[0] == 0:
             return None
-        V, W = np.hstack(vs), np.hstack(ws)
-        Q, R, kept = _filtered_qr(V, self.filter)
-        if not kept:
-            return None
-        return W[:, kept] @ la.solve_triangular(R, -(Q.T @ r), check_finite=False)
-
-
-def _filtered_qr(V: np.ndarray, eps: float):
-    """QR decomposition of the columns of V, taken in order, leaving out every column whose part orthogonal to
-    the kept earlier ones is below eps times its norm (the QR2 filter of Haelterman et al. 2016): returns
-    Q (n, k), R (k, k) and the kept column indices. |R_jj| is exactly the norm of column j's part orthogonal
-    to the columns before it; a column that fails is removed from the factorisation by Givens rotations
-    (scipy.linalg.qr_delete), not by a new QR."""
-    kept = [j for j in range(V.shape[1]) if np.any(V[:, j])][: V.shape[0]]
-    if not kept:
-        return np.zeros((V.shape[0], 0)), np.zeros((0, 0)), kept
-    norms = np.linalg.norm(V, axis=0)
-    Q, R = la.qr(V[:, kept], mode="economic", check_finite=False)
-    while kept:
-        ratio = np.abs(np.diag(R)) / norms[kept]
-        bad = np.flatnonzero(ratio < eps)
-        if bad.size == 0:
-            return Q, R, kept
-        j = int(bad[0])
-        del kept[j]
-        if not kept:
-            break
-        Q, R = la.qr_delete(Q, R, j, 1, "col", check_finite=False)
-        Q, R = Q[:, :len(kept)], R[:len(kept)]  # from a square Q the result is full: keep the economic part
-    return np.zeros((V.shape[0], 0)), np.zeros((0, 0)), kept
+        return self.W @ la.solve_triangular(self.R, -(self.Q.T @ r), check_finite=False)
 
 
 def make_acceleration(kind: str, relaxation: float):
