@@ -149,13 +149,13 @@ class AeroSetup:
     pitch_center: np.ndarray
     body_drag: np.ndarray
     body_drag_moment: np.ndarray
-    friction: str
+    friction_model: str  # [drag] wing_friction, or "none" without parasite drag
     kinematic_viscosity: float
     gamma_limit: float
     fixed_cycles: Optional[int]
     max_cycles: int
     periodic_tolerance: float
-    _last_parasite: Optional[tuple] = field(default=None, init=False, repr=False, compare=False)
+    _last_friction: Optional[tuple] = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
     def from_case(cls, case, velocity: Optional[float] = None, angle_of_attack: Optional[float] = None, cg=None,
@@ -201,7 +201,7 @@ class AeroSetup:
             dt=kin.period / n_step, velocity=U, angle_of_attack=alpha, pitch_rate=q, cg=cg_given,
             moment_reference=cg_vec, pitch_center=r_w, body_drag=body_drag,
             body_drag_moment=np.cross(r_body - cg_vec, body_drag),
-            friction=drag.wing_friction if drag.enabled else "none", kinematic_viscosity=case.flight.kinematic_viscosity,
+            friction_model=drag.wing_friction if drag.enabled else "none", kinematic_viscosity=case.flight.kinematic_viscosity,
             gamma_limit=50.0 * speed_scale * chord, fixed_cycles=case.aero.cycles, max_cycles=case.aero.max_cycles,
             periodic_tolerance=case.aero.periodic_tolerance)
 
@@ -243,26 +243,32 @@ class AeroSetup:
                 f"wing; increase aero.vortex_core_radius (now {self.options.core_radius:g} m, try a quarter "
                 f"of a panel) or set aero.wake = \"prescribed\"")
 
+    def friction(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Skin friction per panel (nc, ns, 3) [N] of the right wing at a state (``cfd.drag``; zeros without
+        friction). The last call's result is kept for the same arrays: a coupled step's accepted solve has
+        computed the friction that loads the structure, and the recorder asks for it again."""
+        last = self._last_friction
+        if last is not None and last[0] is x and last[1] is v:
+            return last[2]
+        if self.friction_model == "none":
+            friction = np.zeros((x.shape[0] - 1, x.shape[1] - 1, 3))
+        else:
+            friction = wing_friction_forces(x, v, self.options.freestream, self.options.density,
+                                            self.kinematic_viscosity, self.friction_model)
+        self._last_friction = (x, v, friction)
+        return friction
+
     def parasite(self, x: np.ndarray, v: np.ndarray, centroids: np.ndarray):
         """Parasite drag of the whole vehicle at a right-wing state: (force (3,), moment (3,) about the CG,
-        per-panel friction of the right wing (nc, ns, 3)) [N, N m] (``cfd.drag``).
-
-        The last call's result is kept for the same arrays: a coupled step's accepted solve has computed the
-        friction that loads the structure, and the recorder asks for it again with the same state."""
-        last = self._last_parasite
-        if last is not None and last[0] is x and last[1] is v and last[2] is centroids:
-            return last[3]
+        per-panel friction of the right wing (nc, ns, 3)) [N, N m] (``cfd.drag``)."""
         force = self.body_drag.copy()
         moment = self.body_drag_moment.copy()
-        friction = np.zeros(centroids.shape)
-        if self.friction != "none":
+        friction = self.friction(x, v)
+        if self.friction_model != "none":
             ref = self.moment_reference
-            friction = wing_friction_forces(x, v, self.options.freestream, self.options.density,
-                                            self.kinematic_viscosity, self.friction)
             force += friction.sum(axis=(0, 1)) * (1.0 + MIRROR)
             moment += (cross(centroids - ref, friction).sum(axis=(0, 1))
                        + cross(centroids.reshape(-1, 3) * MIRROR - ref, friction.reshape(-1, 3) * MIRROR).sum(axis=0))
-        self._last_parasite = (x, v, centroids, (force, moment, friction))
         return force, moment, friction
 
 

@@ -154,9 +154,9 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     solver = setup.solver()
 
     def extra(x, v, result):
-        if setup.friction == "none":
+        if setup.friction_model == "none":
             return None
-        return _friction_vertex_loads(setup.parasite(x, v, result.panel_centroids[0])[2])
+        return _friction_vertex_loads(setup.friction(x, v))
 
     fluid = FlappingWing(solver, setup.lattice, setup.dt, lambda t: setup.kinematics.pose(t).rotation,
                          setup.wing_state, setup.surfaces, extra)
