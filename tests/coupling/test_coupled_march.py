@@ -47,7 +47,7 @@ def test_added_mass_loose_diverges_strong_converges_and_the_accelerations_rank()
     the loose scheme diverges; the strong scheme converges with constant relaxation (w = 0.1, below 2 / (1 +
     the largest gain)), Aitken and IQN-ILS alike to the same motion (1e-4 of its size: the tolerance 1e-5 on
     each step), and IQN-ILS needs fewer iterations per step than Aitken, Aitken fewer than constant
-    relaxation (measured 4.6, 6.5, 99)."""
+    relaxation (measured 4.5, 6.7, 90)."""
     model = spar_model(density=200.0)
     with pytest.raises(CouplingError):
         _march(FlappingSparWing(model), "loose", 40)
