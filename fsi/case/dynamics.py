@@ -11,9 +11,34 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
+import numpy as np
 from pydantic import Field, model_validator
 
 from .base import Section, Vector3
+
+TRIANGLE_TOLERANCE = 1e-9
+"""Relative slack of the triangle inequality I_a + I_b >= I_c: a thin plate or a rod meets it with equality."""
+
+
+def inertia_problem(moments, products, key: str) -> str | None:
+    """Why the inertia tensor of ``key`` (moments [Ixx, Iyy, Izz], products [Ixy, Ixz, Iyz] as integrals of x y dm)
+    cannot belong to a rigid body, or None: its principal moments must be positive and each at most the sum
+    of the other two (I_c = integral of (a^2 + b^2) dm <= I_a + I_b; Goldstein, Classical Mechanics, sec. 5.3)."""
+    (ixx, iyy, izz), (ixy, ixz, iyz) = moments, products
+    tensor = np.array([[ixx, -ixy, -ixz], [-ixy, iyy, -iyz], [-ixz, -iyz, izz]], dtype=float)
+    principal = np.linalg.eigvalsh(tensor)
+    if not principal[0] > 0.0:
+        return (f"`{key}`: the principal moments of inertia {_listed(principal)} kg m^2 must be positive (check the "
+                "moments and the products of inertia)")
+    if principal[0] + principal[1] < principal[2] * (1.0 - TRIANGLE_TOLERANCE):
+        return (f"`{key}`: the principal moments of inertia {_listed(principal)} kg m^2 violate the triangle "
+                f"inequality (I1 + I2 = {principal[0] + principal[1]:.4g} < I3 = {principal[2]:.4g}): no rigid body "
+                "has them; a thin plate has I3 = I1 + I2")
+    return None
+
+
+def _listed(values) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
 
 
 class Dynamics(Section):
@@ -79,4 +104,16 @@ class Dynamics(Section):
     def _table_needs_file(self):
         if self.loads == "table" and not self.load_table:
             raise ValueError("loads 'table' needs `load_table` (a CSV file)")
+        return self
+
+    @model_validator(mode="after")
+    def _rigid_body_inertias(self):
+        problems = [inertia_problem(self.body_inertia, self.body_inertia_products, "body_inertia")]
+        if self.wing_mass > 0.0:
+            problems.append(inertia_problem(self.wing_inertia, self.wing_inertia_products, "wing_inertia"))
+        elif any(self.wing_inertia) or any(self.wing_inertia_products):
+            problems.append("`wing_inertia`: a wing of zero `wing_mass` has no inertia (give its mass, or zero inertia)")
+        problems = [p for p in problems if p]
+        if problems:
+            raise ValueError("; ".join(problems))
         return self

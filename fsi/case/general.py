@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from .base import Section, Vector3
 
@@ -37,11 +37,33 @@ class Vehicle(Section):
     """[vehicle]: mass properties of the whole vehicle."""
 
     mass: float = Field(..., gt=0.0, description="total mass m [kg]")
-    pitch_inertia: float = Field(..., gt=0.0, description="pitch moment of inertia Iy about the CG [kg m^2]")
+    pitch_inertia: Optional[float] = Field(
+        None, gt=0.0, description="pitch moment of inertia Iy about the CG [kg m^2]; or give pitch_radius_of_gyration")
+    pitch_radius_of_gyration: Optional[float] = Field(
+        None, gt=0.0, le=100.0,
+        description="pitch radius of gyration k about the CG, Iy = m k^2 with the vehicle's mass, or with the trimmed "
+                    "mass when [trim] mass = 'from-lift' (the inertia then scales with the weight the trim finds) [m]")
     cg: Vector3 = Field(
         [0.0, 0.0, 0.0],
         description="centre of gravity [x, y, z] in body axes relative to the wing-root leading edge [m] (x, z from [wing] root_position; y from the symmetry plane)",
     )
+
+    @model_validator(mode="after")
+    def _one_pitch_inertia(self):
+        if (self.pitch_inertia is None) == (self.pitch_radius_of_gyration is None):
+            raise ValueError("give exactly one of `pitch_inertia` [kg m^2] and `pitch_radius_of_gyration` [m]")
+        return self
+
+    def pitch_inertia_at(self, mass: float) -> float:
+        """Iy [kg m^2] of the vehicle at ``mass`` [kg]: the given pitch_inertia, or m k^2."""
+        if self.pitch_inertia is not None:
+            return float(self.pitch_inertia)
+        return float(mass) * float(self.pitch_radius_of_gyration) ** 2
+
+    @property
+    def pitch_inertia_source(self) -> str:
+        """Which key gives Iy: 'pitch_inertia' (held) or 'pitch_radius_of_gyration' (m k^2)."""
+        return "pitch_inertia" if self.pitch_inertia is not None else "pitch_radius_of_gyration"
 
 
 class Run(Section):

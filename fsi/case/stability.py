@@ -114,7 +114,7 @@ class CGSweep(Section):
         "coordinate", description="values are the CG coordinate on `axis` (body axes, from the wing-root leading edge), "
                                   "or the distance l of the CG behind the leading edge (x = -l; the study's l = 0.05..0.3)")
     inertia: Literal["held", "parallel-axis"] = Field(
-        "held", description="pitch inertia at each CG: held at [vehicle] pitch_inertia, or Iy + m d^2 (parallel-axis theorem)")
+        "held", description="pitch inertia at each CG: held at the trim's (from [vehicle]), or Iy + m d^2 (parallel-axis theorem)")
 
     @model_validator(mode="after")
     def _order(self):

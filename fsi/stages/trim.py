@@ -70,9 +70,10 @@ def run(ctx: StageContext) -> dict:
     reference = {"chord": float(geo["mean_aerodynamic_chord"]), "area": float(geo["wing_area"]),
                  "density": float(case.flight.air_density)}
     common = {"reference": reference, "cg": list(case.vehicle.cg), "gravity": float(case.flight.gravity),
-              "pitch_inertia": float(case.vehicle.pitch_inertia)}
+              "pitch_inertia_from": case.vehicle.pitch_inertia_source}
     if case.trim.given:
         return {
+            "pitch_inertia": case.vehicle.pitch_inertia_at(case.vehicle.mass),
             "velocity": float(case.flight.velocity),
             "angle_of_attack_deg": float(case.flight.angle_of_attack_deg),
             "mass": float(case.vehicle.mass),
@@ -109,7 +110,8 @@ def run(ctx: StageContext) -> dict:
         ctx.warn(f"mean pitching moment not trimmed: M = {result.residual['M']:.3g} N m ([trim] tail = false)")
     ctx.log(f"U = {result.velocity:.4f} m/s, alpha = {math.degrees(result.angle_of_attack):.3f} deg, "
             f"mass = {result.mass * 1e3:.2f} g, tail moment = {result.tail_moment:.3e} N m "
-            f"({len(result.evaluations)} runs)")
+            f"({len(result.evaluations)} runs); pitch inertia {case.vehicle.pitch_inertia_at(result.mass):.4g} kg m^2 "
+            f"({_inertia_origin(case.vehicle)})")
     _plot_scan(ctx, result.evaluations, settings, result)
     lift = -float(body_to_stability(result.forces["X"], result.forces["Z"], result.angle_of_attack)[1])
     return {
@@ -127,8 +129,15 @@ def run(ctx: StageContext) -> dict:
         "lift": lift,
         "evaluations": result.evaluations,
         "runs": len(result.evaluations),
+        "pitch_inertia": case.vehicle.pitch_inertia_at(result.mass),
         **common,
     }
+
+
+def _inertia_origin(vehicle) -> str:
+    if vehicle.pitch_inertia is not None:
+        return "[vehicle] pitch_inertia, held"
+    return f"m k^2, k = [vehicle] pitch_radius_of_gyration = {vehicle.pitch_radius_of_gyration:g} m"
 
 
 def _plot_scan(ctx: StageContext, evaluations: list[dict], settings: TrimSettings, result) -> None:

@@ -53,6 +53,8 @@ def test_resolved_case_round_trips(minimal_case):
         (lambda d: d["kinematics"].update(frequency_hz=0.0), "kinematics.frequency_hz", "greater than 0"),
         (lambda d: d["wing"].update(spanwise_panels=0), "wing.spanwise_panels", "greater than or equal to 1"),
         (lambda d: d["wing"].update(planform="triangle"), "wing.planform", "rectangle"),
+        (lambda d: d["vehicle"].update(pitch_radius_of_gyration=0.05), "vehicle", "exactly one of `pitch_inertia`"),
+        (lambda d: d["vehicle"].pop("pitch_inertia"), "vehicle", "exactly one of `pitch_inertia`"),
         (
             lambda d: d.update(stability={"cg_sweep": {"start": 0.3, "stop": 0.05}}),
             "stability.cg_sweep",
@@ -109,6 +111,32 @@ def test_missing_mesh_file_is_refused(tmp_path, minimal_case):
     minimal_case["wing"].update(planform="mesh", mesh_file="wing.stl")
     with pytest.raises(CaseError, match=r"wing.mesh_file: file not found"):
         load_case(write_case(tmp_path, minimal_case))
+
+
+def _dynamics(**kw) -> dict:
+    return {"duration": 0.1, "body_mass": 0.1, "body_inertia": [4e-5, 4e-4, 4.3e-4], "wing_mass": 0.006,
+            "wing_inertia": [3.1e-5, 4.6e-6, 3.56e-5], **kw}
+
+
+@pytest.mark.parametrize("dynamics, match", [
+    (_dynamics(wing_inertia=[3.1e-5, 4.6e-6, 3.6e-5]), r"`wing_inertia`: .* violate the triangle inequality"),
+    (_dynamics(body_inertia=[4e-5, 4e-4, 0.0]), r"`body_inertia`: the principal moments .* must be positive"),
+    (_dynamics(body_inertia=[1e-4, 1e-4, 1e-4], body_inertia_products=[2e-4, 0.0, 0.0]),
+     r"`body_inertia`: the principal moments .* must be positive"),  # products that make the tensor indefinite
+    (_dynamics(wing_mass=0.0), r"`wing_inertia`: a wing of zero `wing_mass` has no inertia"),
+])
+def test_impossible_inertia_tensors_are_refused(minimal_case, dynamics, match):
+    """A rigid body's principal moments are positive and obey I_a + I_b >= I_c (issue 11; MuJoCo refuses such
+    bodies too): the old bundled multibody wing (Ixx + Iyy = 3.56e-5 < Izz = 3.6e-5) is refused by key."""
+    minimal_case["dynamics"] = dynamics
+    with pytest.raises(CaseError, match=match) as info:
+        parse_case(minimal_case, "x.toml")
+    assert info.value.problems[0].startswith("dynamics: ")
+
+
+def test_thin_plate_inertia_meets_the_triangle_inequality_with_equality(minimal_case):
+    minimal_case["dynamics"] = _dynamics()  # Izz = Ixx + Iyy
+    parse_case(minimal_case, "x.toml")
 
 
 def test_bundled_cases_validate():

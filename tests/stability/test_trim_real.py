@@ -64,3 +64,22 @@ def test_real_trim_without_equilibrium_in_bounds():
     with pytest.raises(TrimError, match="no equilibrium") as err:
         trim(_forces(case), 5.0, math.radians(4.0), settings_from_case(case))
     assert "thrust exceeds drag" in str(err.value) and len(err.value.evaluations) == 4
+
+
+def test_trimmed_mass_carries_its_pitch_inertia_through_the_radius_of_gyration(tmp_path):
+    """[vehicle] pitch_radius_of_gyration k: the trim stage's pitch inertia is the trimmed mass times k^2 (issue
+    11: with mass = 'from-lift' a held Iy would not follow a weight many times the case's), and the summary
+    says which key gave it; with pitch_inertia given it is held."""
+    from fsi.pipeline import run_pipeline
+
+    data = tiny_case_dict()
+    data["vehicle"].pop("pitch_inertia")
+    data["vehicle"].update(pitch_radius_of_gyration=0.05, mass=0.4)  # the trim's weight is near 42 g
+    (_, outcome) = run_pipeline(parse_case(data), tmp_path / "k", stages=["geometry", "trim"], quiet=True)
+    t = outcome.result.summary
+    assert t["mass"] < 0.2  # the weight is the lift, not the case's 400 g
+    assert t["pitch_inertia"] == pytest.approx(t["mass"] * 0.05**2, rel=1e-12)
+    assert t["pitch_inertia_from"] == "pitch_radius_of_gyration"
+    held = run_pipeline(parse_case(tiny_case_dict()), tmp_path / "held", stages=["geometry", "trim"], quiet=True)
+    assert held[1].result.summary["pitch_inertia"] == 2.0e-5
+    assert held[1].result.summary["pitch_inertia_from"] == "pitch_inertia"
