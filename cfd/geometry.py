@@ -116,6 +116,25 @@ def build_wing_lattice(
     return vertices
 
 
+def build_tail_lattice(semi_span: float, root_chord: float, tip_chord: float, sweep: float, chordwise_panels: int,
+                       spanwise_panels: int, spacing: str = "uniform") -> np.ndarray:
+    """Vertices (nc + 1, ns + 1, 3) of the right half of a flat trapezoidal surface (a horizontal tail) in its own
+    frame: root leading edge at the origin, x forward (the trailing edge at negative x), y along the span [m].
+
+    The leading edge runs back by tan(sweep) per unit span (sweep [rad], tips aft positive); the chord varies
+    linearly from root_chord to tip_chord; uniform chordwise stations.
+    """
+    eta = spanwise_stations(spanwise_panels, spacing)
+    xi = chordwise_stations(chordwise_panels, "uniform")
+    y = semi_span * eta
+    x_le = -np.tan(sweep) * y
+    chord = root_chord + (tip_chord - root_chord) * eta
+    vertices = np.zeros((chordwise_panels + 1, spanwise_panels + 1, 3))
+    vertices[:, :, 0] = x_le[None, :] - xi[:, None] * chord[None, :]
+    vertices[:, :, 1] = y[None, :]
+    return vertices
+
+
 def project_onto_mesh(vertices: np.ndarray, mesh_path: str) -> np.ndarray:
     """Project lattice vertices along the z axis onto a triangulated surface.
 
@@ -188,6 +207,16 @@ def panel_centroids(vertices: np.ndarray) -> np.ndarray:
     """Mean of the four corners of every panel (nc, ns, 3)."""
     a, b, c, d = panel_corners(vertices)
     return 0.25 * (a + b + c + d)
+
+
+def quarter_chord_centre(vertices: np.ndarray) -> np.ndarray:
+    """Strip-area-weighted mean of the quarter-chord points (3,) of a lattice (nc + 1, ns + 1, 3) [m]: the
+    aerodynamic centre of thin-airfoil strip theory (each strip's lift, in proportion to its area, at its quarter
+    chord), the point the tail arm of a tail-volume coefficient is measured from."""
+    quarter = vertices[0] + 0.25 * (vertices[-1] - vertices[0])  # (ns + 1, 3)
+    mid = 0.5 * (quarter[1:] + quarter[:-1])
+    strip = panel_areas(vertices).sum(axis=0)
+    return (strip[:, None] * mid).sum(axis=0) / strip.sum()
 
 
 def planform_properties(vertices: np.ndarray) -> dict[str, float]:

@@ -316,6 +316,20 @@ class UVLMSolver:
         self._pending = _Pending(dt, lattices, strengths)
         return StepResult(self.time, total_f, total_m, result_forces, result_dp, result_gamma, centroids, result_vertex)
 
+    def induced_velocity(self, points) -> np.ndarray:
+        """Velocity [m/s] (m, 3) that the last :meth:`solve` (until :meth:`commit`) induces at ``points`` (m, 3):
+        every surface's bound rings with the solved strengths and its wake (images included with symmetry), all
+        segments with the wake's core (points off the lattices: e.g. the downwash where a tail would be)."""
+        if self._pending is None:
+            raise RuntimeError("induced_velocity() needs a solve() first (and no commit() since)")
+        opt = self.options
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        v = np.zeros_like(points)
+        for lat, (_, g_s, g_c) in zip(self._pending.lattices, self._pending.strengths):
+            v += _wake_velocity(points, lat.rows(0), g_s, g_c, lat.n_cols, opt.core_radius, opt.symmetry,
+                                opt.far_field_theta)
+        return v
+
     def commit(self) -> None:
         """Accept the last :meth:`solve`: its ring strengths enter the circulation history, the
         trailing-edge strength is shed and the wake convected by the step's dt (free: with the

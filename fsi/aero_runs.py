@@ -61,12 +61,13 @@ from typing import Callable, Optional
 import numpy as np
 
 from cfd.drag import body_drag_force, wing_friction_forces
+from cfd.geometry import panel_centroids
 from cfd.kinematics import WingKinematics, body_pitch_state, freestream, mirror_state, rigid_state, wind_axes
 from cfd.uvlm import StepResult, UVLMOptions, UVLMSolver
 from cfd.vectors import cross
 from coupling.periodic import LOAD_GROUPS, PeriodicityTest, run_cycles
 
-from .builders import wing_kinematics, wing_lattice
+from .builders import tail_lattice, wing_kinematics, wing_lattice
 from .errors import StageError
 
 MIRROR = np.array([1.0, -1.0, 1.0])
@@ -99,7 +100,8 @@ class AeroRun:
     all_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # every step [s]
     all_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     all_moments: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    frames: list = field(default_factory=list)  # last cycle (t, wing vertices, wake points, wake gamma, delta_p), with frames=True
+    frames: list = field(default_factory=list)  # last cycle (t, [(vertices, delta_p, wake points, wake gamma)] of the
+    # right wing, then the tail's right half), with frames=True
 
     def summary(self) -> dict:
         """The fixed summary keys of DESIGN.md §6 for aero and fsi (cycle_change None after a single cycle:
@@ -155,6 +157,9 @@ class AeroSetup:
     fixed_cycles: Optional[int]
     max_cycles: int
     periodic_tolerance: float
+    tail: Optional[np.ndarray] = None  # right half of the horizontal tail, body axes (nc + 1, ns + 1, 3) [m]
+    tail_velocity: Optional[np.ndarray] = None  # its vertex velocities (zero, or the q-series rotation) [m/s]
+    tail_parasite: tuple = (np.zeros(3), np.zeros(3))  # skin friction force and moment of both tail halves [N, N m]
     _last_friction: Optional[tuple] = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
@@ -196,23 +201,40 @@ class AeroSetup:
                      + float(np.max(np.linalg.norm(wing - a_axis, axis=-1))))
         speed_scale = (abs(U) + kin.flap.rate_bound() * span + kin.pitch.rate_bound() * chord
                        + abs(q) * pitch_arm + 1e-9)
+        options = uvlm_options(case, vinf - v_w, cg_vec)
+        tail = tail_lattice(case)
+        tail_velocity, tail_parasite = None, (np.zeros(3), np.zeros(3))
+        if tail is not None:
+            # fixed to the body: only the q-series' rotation moves it (omega x (r - r_w), as the wing's vertices)
+            tail_velocity = (body_pitch_state(tail, np.zeros_like(tail), r_w, 0.0, q)[1] if q != 0.0
+                             else np.zeros_like(tail))
+            if drag.enabled and drag.wing_friction != "none":
+                friction = wing_friction_forces(tail, tail_velocity, options.freestream, rho,
+                                                case.flight.kinematic_viscosity, drag.wing_friction)
+                centroids = panel_centroids(tail)
+                tail_parasite = (friction.sum(axis=(0, 1)) * (1.0 + MIRROR),
+                                 cross(centroids - cg_vec, friction).sum(axis=(0, 1))
+                                 + cross(centroids * MIRROR - cg_vec, friction * MIRROR).sum(axis=(0, 1)))
         return cls(
-            lattice=wing, kinematics=kin, options=uvlm_options(case, vinf - v_w, cg_vec), steps_per_cycle=n_step,
+            lattice=wing, kinematics=kin, options=options, steps_per_cycle=n_step,
             dt=kin.period / n_step, velocity=U, angle_of_attack=alpha, pitch_rate=q, cg=cg_given,
             moment_reference=cg_vec, pitch_center=r_w, body_drag=body_drag,
             body_drag_moment=np.cross(r_body - cg_vec, body_drag),
             friction_model=drag.wing_friction if drag.enabled else "none", kinematic_viscosity=case.flight.kinematic_viscosity,
             gamma_limit=50.0 * speed_scale * chord, fixed_cycles=case.aero.cycles, max_cycles=case.aero.max_cycles,
-            periodic_tolerance=case.aero.periodic_tolerance)
+            periodic_tolerance=case.aero.periodic_tolerance, tail=tail, tail_velocity=tail_velocity,
+            tail_parasite=tail_parasite)
 
     @property
     def steps_max(self) -> int:
         return (self.fixed_cycles or self.max_cycles) * self.steps_per_cycle
 
     def solver(self) -> UVLMSolver:
-        """A fresh UVLM solver of the wing pair (the right wing and its image, or both wings)."""
-        nc, ns = self.lattice.shape[0] - 1, self.lattice.shape[1] - 1
-        return UVLMSolver([(nc, ns)] * (1 if self.options.symmetry else 2), self.options)
+        """A fresh UVLM solver of the wing pair (the right wing and its image, or both wings), then the tail's
+        halves when there is a tail."""
+        copies = 1 if self.options.symmetry else 2
+        shapes = [self.lattice.shape] * copies + ([self.tail.shape] * copies if self.tail is not None else [])
+        return UVLMSolver([(m - 1, n - 1) for m, n, _ in shapes], self.options)
 
     def wing_state(self, t: float, deflection: Optional[np.ndarray] = None, deflection_rate: Optional[np.ndarray] = None):
         """Body-axis positions and velocities of the right wing's lattice at t [m, m/s]; ``deflection`` and
@@ -224,11 +246,18 @@ class AeroSetup:
         return x, v
 
     def surfaces(self, x: np.ndarray, v: np.ndarray):
-        """The solver's surface lists of a right-wing state: the right wing alone with symmetry, else both."""
+        """The solver's surface lists of a right-wing state: the right wing alone with symmetry, else both; then
+        the tail's (fixed) halves in the same way."""
+        xs, vs = [x], [v]
+        if self.tail is not None:
+            xs.append(self.tail)
+            vs.append(self.tail_velocity)
         if self.options.symmetry:
-            return [x], [v]
-        xl, vl = mirror_state(x, v)
-        return [x, xl], [v, vl]
+            return xs, vs
+        mirrored = [mirror_state(a, b) for a, b in zip(xs, vs)]
+        xs = [xs[0], mirrored[0][0]] + ([xs[1], mirrored[1][0]] if self.tail is not None else [])
+        vs = [vs[0], mirrored[0][1]] + ([vs[1], mirrored[1][1]] if self.tail is not None else [])
+        return xs, vs
 
     def diverged(self, result: StepResult) -> bool:
         """Whether a step's solution is out of bounds: non-finite loads, or a bound circulation far above the
@@ -261,8 +290,8 @@ class AeroSetup:
     def parasite(self, x: np.ndarray, v: np.ndarray, centroids: np.ndarray):
         """Parasite drag of the whole vehicle at a right-wing state: (force (3,), moment (3,) about the CG,
         per-panel friction of the right wing (nc, ns, 3)) [N, N m] (``cfd.drag``)."""
-        force = self.body_drag.copy()
-        moment = self.body_drag_moment.copy()
+        force = self.body_drag + self.tail_parasite[0]
+        moment = self.body_drag_moment + self.tail_parasite[1]
         friction = self.friction(x, v)
         if self.friction_model != "none":
             ref = self.moment_reference
@@ -294,7 +323,11 @@ class Recorder:
         self.flap.append(float(self.setup.kinematics.flap.evaluate(t)[0]))
         if self.keep_frames:
             wp, wg = solver.wake(0)
-            self._cycle_frames.append((t, x, wp, wg, result.delta_p[0]))
+            surfaces = [(x, result.delta_p[0], wp, wg)]
+            if self.setup.tail is not None:  # the tail's right half: the surface after the wing pair's
+                k = 1 if self.setup.options.symmetry else 2
+                surfaces.append((self.setup.tail, result.delta_p[k], *solver.wake(k)))
+            self._cycle_frames.append((t, surfaces))
         return force, moment, friction
 
     def end_cycle(self, cycle: int) -> None:

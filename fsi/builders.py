@@ -20,7 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from cfd.geometry import build_wing_lattice
+from cfd.geometry import build_tail_lattice, build_wing_lattice
 from cfd.kinematics import FourierMotion, WingKinematics
 from structure.model import BeamModel, ElementProperties, build_model
 from structure.sections import Material, circular, general, rectangle
@@ -66,6 +66,22 @@ def wing_lattice(case) -> np.ndarray:
         )
     except (ValueError, OSError) as error:
         raise UserError(f"wing.mesh_file: cannot use {w.mesh_file}: {error}") from None
+
+
+def tail_lattice(case) -> np.ndarray | None:
+    """Right-half tail vertices (nc + 1, ns + 1, 3) in the solver's body axes (the frame of the wing's pose: origin
+    at the body reference point, [wing] root_position the hinge), or None without [tail]. The tail's root leading
+    edge is at (x_root + x, 0, z_root + z) for [tail] position (x, 0, z) from the wing-root leading edge, and its
+    chord is turned nose up by the incidence about the body y axis through that point."""
+    t = case.tail
+    if t is None:
+        return None
+    local = build_tail_lattice(0.5 * t.span, t.chord, t.tip, t.sweep, t.chordwise_panels, t.spanwise_panels, t.spacing)
+    root = np.asarray(case.wing.root_position, dtype=float)
+    origin = np.array([root[0], 0.0, root[2]]) + np.asarray(t.position, dtype=float)
+    c, s = np.cos(t.incidence), np.sin(t.incidence)
+    turn = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # about +y: +x -> -z, the leading edge up
+    return origin + local @ turn.T
 
 
 def rod_poisson(material, warn=None, where: str = "") -> float:

@@ -161,26 +161,27 @@ def lattice_cells(vertices: np.ndarray, offset: int) -> np.ndarray:
     return np.stack([index[:-1, :-1], index[:-1, 1:], index[1:, 1:], index[1:, :-1]], axis=-1).reshape(-1, 4)
 
 
-def write_wing_pair_vtu(path: str | Path, wing: np.ndarray, wake: np.ndarray, gamma: np.ndarray,
-                        delta_p: np.ndarray) -> None:
-    """A ParaView file of the wing pair and its wake at one step: the right wing's lattice (nc + 1, ns + 1, 3) and
-    wake points, their mirror images (the left wing), quad cells with the pressure jump on the wing and the
-    ring strength in the wake ("delta_p_or_gamma"), and "is_wing"."""
+def write_wing_pair_vtu(path: str | Path, surfaces) -> None:
+    """A ParaView file of the vehicle and its wake at one step: for every surface given by its right half
+    (vertices (nc + 1, ns + 1, 3), pressure jump (nc, ns), wake points, wake ring strengths) — the wing, then the
+    tail — that half and its mirror image, quad cells with the pressure jump on the surfaces and the ring
+    strength in the wakes ("delta_p_or_gamma"), and "is_wing" (1 on the lifting surfaces)."""
     from cfd.geometry import mirror_left
 
     points, cells, data, kind = [], [], [], []
     offset = 0
     for left in (False, True):
-        for grid, values, is_wing in ((wing, delta_p, 1.0), (wake, gamma, 0.0)):
-            if grid.shape[0] < 2:
-                continue
-            p = mirror_left(grid) if left else grid
-            v = values[:, ::-1] if left else values
-            points.append(p.reshape(-1, 3))
-            cells.append(lattice_cells(p, offset))
-            offset += p.shape[0] * p.shape[1]
-            data.append(v.reshape(-1))
-            kind.append(np.full(v.size, is_wing))
+        for vertices, delta_p, wake, gamma in surfaces:
+            for grid, values, is_wing in ((vertices, delta_p, 1.0), (wake, gamma, 0.0)):
+                if grid.shape[0] < 2:
+                    continue
+                p = mirror_left(grid) if left else grid
+                v = values[:, ::-1] if left else values
+                points.append(p.reshape(-1, 3))
+                cells.append(lattice_cells(p, offset))
+                offset += p.shape[0] * p.shape[1]
+                data.append(v.reshape(-1))
+                kind.append(np.full(v.size, is_wing))
     write_vtu(path, np.vstack(points), [("quad", np.vstack(cells))],
               cell_data={"delta_p_or_gamma": [np.concatenate(data)], "is_wing": [np.concatenate(kind)]})
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 import tomli_w
-from pydantic import Field, PrivateAttr, ValidationError
+from pydantic import Field, PrivateAttr, ValidationError, model_validator
 
 from ..errors import CaseError
 from .aero import Aero, Drag
@@ -23,6 +23,7 @@ from .dynamics import Dynamics
 from .general import CaseInfo, Flight, Run, Vehicle
 from .stability import Derivatives, Stability, Trim
 from .structure import Coupling, Structure
+from .tail import Tail
 from .wing import Kinematics, Wing
 
 __all__ = ["Case", "load_case", "parse_case", "case_to_toml", "sections_hash", "format_validation_error"]
@@ -36,6 +37,7 @@ class Case(Section):
     vehicle: Vehicle = Field(..., description="mass properties")
     wing: Wing = Field(..., description="planform and lattice")
     kinematics: Kinematics = Field(..., description="prescribed wing motion")
+    tail: Optional[Tail] = Field(None, description="horizontal tail, a second lifting surface")
     aero: Aero = Field(default_factory=Aero, description="unsteady vortex-lattice run")
     drag: Drag = Field(default_factory=Drag, description="parasite-drag model")
     structure: Structure = Field(default_factory=Structure, description="wing structure")
@@ -47,6 +49,13 @@ class Case(Section):
     run: Run = Field(default_factory=Run, description="where and how the work runs")
 
     _source: Optional[Path] = PrivateAttr(None)
+
+    @model_validator(mode="after")
+    def _one_tail(self):
+        if self.tail is not None and self.trim is not None and self.trim.tail and not self.trim.given:
+            raise ValueError("trim.tail: the case has a [tail], whose moment the runs compute: a tunable tail moment "
+                             "on top of it would hide it; set [trim] tail = false")
+        return self
 
     @property
     def source(self) -> Optional[Path]:

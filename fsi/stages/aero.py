@@ -73,18 +73,18 @@ def _plot(ctx, result) -> None:
 
 
 def _write_vtk(ctx, result) -> None:
-    """Wing pair (pressure jump) and wake (ring strength) per step of the last cycle."""
+    """Wing pair and tail (pressure jump) and their wakes (ring strength) per step of the last cycle."""
     entries = []
-    for n, (t, wing, wake, gamma, dp) in enumerate(result.frames):
+    for n, (t, surfaces) in enumerate(result.frames):
         name = f"aero_{n:04d}.vtu"
-        write_wing_pair_vtu(ctx.dir / "vtk" / name, wing, wake, gamma, dp)
+        write_wing_pair_vtu(ctx.dir / "vtk" / name, surfaces)
         entries.append((float(t), name))
     write_pvd(ctx.dir / "vtk" / "aero.pvd", entries)
 
 
 STAGE = Stage(
     name="aero",
-    reads=("flight", "vehicle.cg", "wing", "kinematics", "aero", "drag"),
+    reads=("flight", "vehicle.cg", "wing", "tail", "kinematics", "aero", "drag"),
     needs=("geometry",),
     uses={"geometry": ("lattice.npz",)},
     version="2",  # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin

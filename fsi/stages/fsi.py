@@ -212,8 +212,8 @@ def _plot_snapshots(ctx: StageContext, r: FsiRun, lattice: np.ndarray) -> None:
 
 
 def _write_vtk(ctx: StageContext, r: FsiRun) -> None:
-    """Per step of the last cycle: the deformed wing pair (pressure jump), the wake (ring strength) and the
-    deformed skeleton of both wings (body axes), with its elastic displacement as point data (body axes,
+    """Per step of the last cycle: the deformed wing pair and the tail (pressure jump), the wakes (ring strength)
+    and the deformed skeleton of both wings (body axes), with its elastic displacement as point data (body axes,
     the left wing's mirrored)."""
     from cfd.kinematics import rigid_state
 
@@ -222,9 +222,9 @@ def _write_vtk(ctx: StageContext, r: FsiRun) -> None:
     kin = wing_kinematics(ctx.case)
     S = np.array([1.0, -1.0, 1.0])
     entries = []
-    for n, (t, wing, wake, gamma, dp) in enumerate(r.frames):
+    for n, (t, surfaces) in enumerate(r.frames):
         name = f"fsi_{n:04d}.vtu"
-        write_wing_pair_vtu(ctx.dir / "vtk" / name, wing, wake, gamma, dp)
+        write_wing_pair_vtu(ctx.dir / "vtk" / name, surfaces)
         pose = kin.pose(t)
         skeleton, _ = rigid_state(pose, r.nodes + r.nodal_displacement[n, :, :3])
         both = np.vstack([skeleton, skeleton * S])
@@ -239,7 +239,7 @@ def _write_vtk(ctx: StageContext, r: FsiRun) -> None:
 
 STAGE = Stage(
     name="fsi",
-    reads=("flight", "vehicle.cg", "wing", "kinematics", "aero", "drag", "structure.model") + FLEXIBLE_SECTIONS,
+    reads=("flight", "vehicle.cg", "wing", "tail", "kinematics", "aero", "drag", "structure.model") + FLEXIBLE_SECTIONS,
     needs=("geometry", "aero"),
     uses={"geometry": ("lattice.npz", "skeleton.npz")},
     version="1",

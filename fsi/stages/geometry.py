@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfd.geometry import exact_planform_area, mirror_left, panel_areas, planform_properties
+from cfd.geometry import exact_planform_area, mirror_left, panel_areas, planform_properties, quarter_chord_centre
 from structure.skeleton import Skeleton
 
-from ..builders import case_skeleton, rod_mass_per_length, wing_lattice
+from ..builders import case_skeleton, rod_mass_per_length, tail_lattice, wing_lattice
 from ..store import lattice_cells, pyplot, save_figure, write_npz, write_vtu
 from .base import Stage, StageContext
 
@@ -53,7 +53,8 @@ def run(ctx: StageContext) -> dict:
             point_data={"skin_mass": np.concatenate([skeleton.node_skin_mass] * 2)},
             cell_data={"rod": [np.concatenate([skeleton.element_rod] * 2)]},
         )
-    _plan_view(ctx, right, left, hinge, hinge_left, skeleton)
+    tail = tail_lattice(case)
+    _plan_view(ctx, right, left, hinge, hinge_left, skeleton, tail)
 
     summary = {
         "planform": case.wing.planform,
@@ -70,14 +71,24 @@ def run(ctx: StageContext) -> dict:
         "skin_mass": 2.0 * skin_mass,
         "wing_mass": 2.0 * (structural_mass + skin_mass),
     }
+    if tail is not None:
+        # tail volume V_H = S_t l_t / (S c): l_t from the wing's quarter-chord centre (at zero flap) to the tail's
+        tail_area = float(2.0 * panel_areas(tail).sum())
+        arm = float((quarter_chord_centre(right) + hinge)[0] - quarter_chord_centre(tail)[0])
+        summary.update(tail_area=tail_area, tail_arm=arm,
+                       tail_volume=tail_area * arm / (props["wing_area"] * props["mean_aerodynamic_chord"]))
+        write_npz(ctx.dir / "tail.npz", vertices=tail)
     return summary
 
 
-def _plan_view(ctx, right, left, hinge, hinge_left, skeleton) -> None:
+def _plan_view(ctx, right, left, hinge, hinge_left, skeleton, tail=None) -> None:
     plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    for vertices, origin in ((right, hinge), (left, hinge_left)):
+    halves = [(right, hinge), (left, hinge_left)]
+    if tail is not None:  # body axes already
+        halves += [(tail, np.zeros(3)), (mirror_left(tail), np.zeros(3))]
+    for vertices, origin in halves:
         v = vertices + origin
         for i in range(v.shape[0]):
             ax.plot(v[i, :, 1], v[i, :, 0], color="0.6", lw=0.5)
@@ -95,4 +106,5 @@ def _plan_view(ctx, right, left, hinge, hinge_left, skeleton) -> None:
     save_figure(fig, ctx.dir / "plan.png")
 
 
-STAGE = Stage(name="geometry", reads=("wing", "structure.rods", "structure.skin_areal_density"), needs=(), version="1", func=run)
+STAGE = Stage(name="geometry", reads=("wing", "tail", "structure.rods", "structure.skin_areal_density"), needs=(), version="1",
+              func=run)

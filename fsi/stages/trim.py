@@ -30,7 +30,7 @@ from .base import Stage, StageContext
 # What the trim and derivatives runs read: the rigid wing's aerodynamics; a flexible wing's runs are
 # coupled and read what fsi.fsi_runs builds the structure and the coupling from (Stage.flexible_reads):
 # not structure.modes, the modes stage's count, which a coupled run never uses.
-AERO_SECTIONS = ("flight", "vehicle", "wing", "kinematics", "aero", "drag", "structure.model")
+AERO_SECTIONS = ("flight", "vehicle", "wing", "tail", "kinematics", "aero", "drag", "structure.model")
 FLEXIBLE_SECTIONS = ("structure.rods", "structure.skin_areal_density", "structure.damping", "structure.lumped_masses",
                      "coupling")
 GEOMETRY_FILES = {"geometry": ("lattice.npz",)}
