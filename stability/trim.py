@@ -17,13 +17,16 @@ and the equations are, with the unknowns they are paired with:
   reference study tunes its weight) m = -Z_w/g at the solution; with a given
   mass it is solved for alpha;
 - M + M_tail = 0: the tunable tail of the reference study supplies
-  M_tail = -M (when ``tail`` is False the moment residual is only reported).
+  M_tail = -M (when ``tail`` is False the moment residual is only reported); or, with
+  a real tail whose incidence i_t is an unknown ("tail_incidence"), M = 0 is solved
+  for i_t (the forces then depend on it: forces(U, alpha, i_t)).
 
 One unknown: a scan of ``scan_points`` values across the bounds (all evaluated
 in one batch, so they can run in parallel), then Brent's method (scipy brentq)
-in the sign-change bracket nearest the starting value. Two unknowns (velocity
-and alpha, given mass): Newton's method with a forward-difference Jacobian (its
-two columns in one batch) and a backtracking line search, kept inside the bounds. Every evaluation is cached;
+in the sign-change bracket nearest the starting value. Two or three unknowns:
+Newton's method on the residuals scaled by their tolerances, with a
+forward-difference Jacobian (its columns in one batch) and a backtracking line
+search, kept inside the bounds. Every evaluation is cached;
 the evaluation budget and the tolerances come from the caller ([trim] section).
 When no equilibrium exists within the bounds, TrimError lists what was scanned.
 """
@@ -38,10 +41,10 @@ from scipy.optimize import brentq
 
 from .derivatives import body_to_stability as _to_wind  # wind axes of (U, alpha) = its stability axes
 
-ForceFn = Callable[[float, float], Sequence[float]]  # (U, alpha) -> (X, Z, M) body axes about the CG
-BatchFn = Callable[[list[tuple[float, float]]], list[Sequence[float]]]
+ForceFn = Callable[..., Sequence[float]]  # (U, alpha[, i_t]) -> (X, Z, M) body axes about the CG
+BatchFn = Callable[[list[tuple]], list[Sequence[float]]]  # [(U, alpha[, i_t])] -> [(X, Z, M)]
 
-UNKNOWNS = ("velocity", "angle_of_attack")
+UNKNOWNS = ("velocity", "angle_of_attack", "tail_incidence")
 
 
 class TrimError(RuntimeError):
@@ -56,9 +59,10 @@ class TrimError(RuntimeError):
 class TrimSettings:
     """What to solve and how.
 
-    unknowns: subset of ("velocity", "angle_of_attack"); mass [kg] or None for
+    unknowns: subset of ("velocity", "angle_of_attack", "tail_incidence"); mass [kg] or None for
     "from-lift"; gravity [m/s^2]; tail: a tunable tail cancels M; bounds
-    velocity [m/s] and alpha [rad]; force_tolerance [N] on |X_w| (and |Z_w + m g|);
+    velocity [m/s], alpha and tail incidence [rad]; tail_incidence: its start (and its value when not an
+    unknown is the caller's); force_tolerance [N] on |X_w| (and |Z_w + m g|), moment_tolerance [N m] on |M|;
     velocity_tolerance [m/s] and alpha_tolerance [rad]: bracket width at which
     Brent stops; fd_velocity_step [m/s], fd_alpha_step [rad]: Newton's
     finite-difference steps; max_evaluations: budget of distinct evaluations;
@@ -71,6 +75,9 @@ class TrimSettings:
     tail: bool = True
     velocity_bounds: tuple[float, float] = (1.0, 20.0)
     alpha_bounds: tuple[float, float] = (np.radians(-10.0), np.radians(20.0))
+    tail_incidence_bounds: tuple[float, float] = (np.radians(-20.0), np.radians(20.0))
+    tail_incidence: float = 0.0  # start of the search [rad]
+    fd_incidence_step: float = np.radians(0.5)
     force_tolerance: float = 1e-4
     moment_tolerance: float = 1e-5
     velocity_tolerance: float = 1e-9
@@ -81,26 +88,35 @@ class TrimSettings:
     scan_points: int = 5
 
     def equations(self) -> list[str]:
-        """Equations solved, paired with self.unknowns: "X" (X_w = 0) or "Z" (Z_w = -m g)."""
+        """Equations solved, paired with self.unknowns: "X" (X_w = 0), "Z" (Z_w = -m g), "M" (M = 0, for the
+        tail incidence)."""
         unknowns = tuple(self.unknowns)
         if not unknowns or any(u not in UNKNOWNS for u in unknowns) or len(set(unknowns)) != len(unknowns):
             raise ValueError(f"trim unknowns must be a non-empty subset of {list(UNKNOWNS)}, got {list(unknowns)}")
+        flight = [u for u in unknowns if u != "tail_incidence"]
+        moment = ["M"] if "tail_incidence" in unknowns else []
+        if moment and self.tail:
+            raise ValueError("the tail incidence trims M = 0 itself: a tunable tail moment (tail = true) as well "
+                             "would leave it undetermined")
+        if not flight:
+            raise ValueError("trim unknowns need the velocity or the angle of attack (X = 0, thrust = drag)")
         if self.mass is None:
-            if len(unknowns) != 1:
+            if len(flight) != 1:
                 raise ValueError(
                     "with mass = \"from-lift\" only X = 0 is solved, so exactly one unknown "
                     "(velocity or angle_of_attack) is allowed; give a mass to solve for both")
-            return ["X"]
-        if len(unknowns) == 2:
-            return ["X", "Z"]
-        return ["X"] if unknowns[0] == "velocity" else ["Z"]
+            return ["X"] + moment
+        if len(flight) == 2:
+            return ["X", "Z"] + moment
+        return (["X"] if flight[0] == "velocity" else ["Z"]) + moment
 
 
 @dataclass
 class TrimResult:
     """Trim state and residuals.
 
-    velocity [m/s], angle_of_attack [rad], mass [kg], tail_moment [N m];
+    velocity [m/s], angle_of_attack [rad], mass [kg], tail_moment [N m] (of the tunable tail),
+    tail_incidence [rad] (the trimmed one when it is an unknown, else None);
     forces: body-axis X, Z [N], M [N m] at trim (aero only); residual: X = X_w,
     Z = Z_w + m g [N], M = M + tail_moment [N m]; evaluations: every distinct
     evaluation in order; solved: the equations that were solved.
@@ -116,26 +132,30 @@ class TrimResult:
     solved: list[str]
     evaluations: list[dict] = field(default_factory=list)
     message: str = ""
+    tail_incidence: float | None = None
 
 
 class _Cached:
-    """Caches (U, alpha) -> (X, Z, M) and enforces the evaluation budget."""
+    """Caches flight points (U, alpha) — or (U, alpha, i_t) when the tail incidence is an unknown — to their
+    (X, Z, M) and enforces the evaluation budget."""
 
     def __init__(self, fn: ForceFn, batch: BatchFn | None, budget: int):
         self.fn, self.batch, self.budget = fn, batch, budget
-        self.cache: dict[tuple[float, float], tuple[float, float, float]] = {}
+        self.cache: dict[tuple, tuple[float, float, float]] = {}
         self.log: list[dict] = []
 
     @staticmethod
-    def key(U: float, a: float) -> tuple[float, float]:
-        return (round(float(U), 12), round(float(a), 12))
+    def key(point) -> tuple:
+        return tuple(round(float(v), 12) for v in point)
 
     def _store(self, k, val):
         X, Z, M = (float(v) for v in val[:3])
         self.cache[k] = (X, Z, M)
         Xw, Zw = _to_wind(X, Z, k[1])
-        self.log.append({"velocity": k[0], "angle_of_attack_deg": float(np.degrees(k[1])),
-                         "X": X, "Z": Z, "M": M, "X_wind": Xw, "Z_wind": Zw})
+        entry = {"velocity": k[0], "angle_of_attack_deg": float(np.degrees(k[1]))}
+        if len(k) == 3:
+            entry["tail_incidence_deg"] = float(np.degrees(k[2]))
+        self.log.append({**entry, "X": X, "Z": Z, "M": M, "X_wind": Xw, "Z_wind": Zw})
 
     def _check_budget(self, n_new: int):
         if len(self.cache) + n_new > self.budget:
@@ -144,28 +164,30 @@ class _Cached:
                 f"(raise [trim] max_evaluations or loosen the tolerances)\n" + format_evaluations(self.log),
                 self.log)
 
-    def __call__(self, U: float, a: float):
-        k = self.key(U, a)
+    def __call__(self, point):
+        k = self.key(point)
         if k not in self.cache:
             self._check_budget(1)
-            self._store(k, self.fn(k[0], k[1]))
+            self._store(k, self.fn(*k))
         return self.cache[k]
 
-    def many(self, points: list[tuple[float, float]]):
-        new = list(dict.fromkeys(self.key(U, a) for U, a in points if self.key(U, a) not in self.cache))
+    def many(self, points: list):
+        new = list(dict.fromkeys(self.key(p) for p in points if self.key(p) not in self.cache))
         if new:
             self._check_budget(len(new))
             vals = self.batch(new) if self.batch is not None else [self.fn(*k) for k in new]
             for k, v in zip(new, vals):
                 self._store(k, v)
-        return [self.cache[self.key(U, a)] for U, a in points]
+        return [self.cache[self.key(p)] for p in points]
 
 
 def format_evaluations(log: list[dict]) -> str:
     """Table of evaluated conditions (for messages)."""
-    lines = ["  U [m/s]   alpha [deg]   X_wind [N]     Z_wind [N]     M [N m]"]
+    incidence = any("tail_incidence_deg" in e for e in log)
+    lines = ["  U [m/s]   alpha [deg]" + ("   i_t [deg]" if incidence else "") + "   X_wind [N]     Z_wind [N]     M [N m]"]
     for e in log:
-        lines.append(f"  {e['velocity']:8.4f}  {e['angle_of_attack_deg']:10.4f}  {e['X_wind']:+.5e}  "
+        it = f"  {e['tail_incidence_deg']:10.4f}" if incidence else ""
+        lines.append(f"  {e['velocity']:8.4f}  {e['angle_of_attack_deg']:10.4f}{it}  {e['X_wind']:+.5e}  "
                      f"{e['Z_wind']:+.5e}  {e['M']:+.5e}")
     return "\n".join(lines)
 
@@ -177,36 +199,39 @@ class _Done(Exception):
 
 def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: TrimSettings,
          batch: BatchFn | None = None) -> TrimResult:
-    """Solve the trim equations (module docstring) from the start (velocity [m/s], alpha [rad]).
+    """Solve the trim equations (module docstring) from the start (velocity [m/s], alpha [rad], and
+    settings.tail_incidence [rad] when it is an unknown).
 
-    forces(U, alpha) -> (X, Z, M) body axes about the CG; batch(list of (U, alpha))
-    -> list of (X, Z, M), optional, evaluates the scan at once (e.g. in parallel).
-    Raises TrimError when no equilibrium exists within the bounds or the budget runs out,
-    ValueError for an inconsistent choice of unknowns.
+    forces(U, alpha) -> (X, Z, M) body axes about the CG, or forces(U, alpha, i_t) when "tail_incidence" is an
+    unknown; batch(list of such points) -> list of (X, Z, M), optional, evaluates a scan or a Jacobian's columns
+    at once (e.g. in parallel). Raises TrimError when no equilibrium exists within the bounds or the budget runs
+    out, ValueError for an inconsistent choice of unknowns.
     """
     eqs = settings.equations()
     f = _Cached(forces, batch, settings.max_evaluations)
     unknowns = tuple(settings.unknowns)
-    vb, ab = settings.velocity_bounds, settings.alpha_bounds
-    if not (vb[0] < vb[1] and ab[0] < ab[1]) or vb[0] <= 0:
-        raise ValueError(f"trim bounds must be increasing with a positive velocity: {vb}, {ab}")
-    U = float(np.clip(velocity, *vb))
-    a = float(np.clip(angle_of_attack, *ab))
+    vb, ab, ib = settings.velocity_bounds, settings.alpha_bounds, settings.tail_incidence_bounds
+    if not (vb[0] < vb[1] and ab[0] < ab[1] and ib[0] < ib[1]) or vb[0] <= 0:
+        raise ValueError(f"trim bounds must be increasing with a positive velocity: {vb}, {ab}, {ib}")
+    with_incidence = "tail_incidence" in unknowns
+    start = [float(np.clip(velocity, *vb)), float(np.clip(angle_of_attack, *ab))]
+    if with_incidence:
+        start.append(float(np.clip(settings.tail_incidence, *ib)))
+    start = tuple(start)
     g = settings.gravity
+    index = {"velocity": 0, "angle_of_attack": 1, "tail_incidence": 2}
 
-    def residuals(Uv: float, av: float) -> np.ndarray:
-        X, Z, _ = f(Uv, av)
-        Xw, Zw = _to_wind(X, Z, av)
-        out = []
-        for e in eqs:
-            out.append(Xw if e == "X" else Zw + settings.mass * g)
-        return np.array(out)
+    def residuals(point) -> np.ndarray:
+        X, Z, M = f(point)
+        Xw, Zw = _to_wind(X, Z, point[1])
+        return np.array([Xw if e == "X" else (Zw + settings.mass * g if e == "Z" else M) for e in eqs])
 
     if len(unknowns) == 1:
-        U, a = _solve_1d(f, residuals, U, a, unknowns[0], eqs[0], settings)
+        point = _solve_1d(f, residuals, start, unknowns[0], eqs[0], settings)
     else:
-        U, a = _solve_newton(f, residuals, U, a, settings)
-    X, Z, M = f(U, a)
+        point = _solve_newton(f, residuals, start, [index[u] for u in unknowns], eqs, settings)
+    U, a = point[0], point[1]
+    X, Z, M = f(point)
     Xw, Zw = _to_wind(X, Z, a)
     mass = -Zw / g if settings.mass is None else settings.mass
     tail = -M if settings.tail else 0.0
@@ -214,6 +239,8 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
     converged = abs(Xw) <= settings.force_tolerance if "X" in eqs else True
     if "Z" in eqs:
         converged = converged and abs(residual["Z"]) <= settings.force_tolerance
+    if "M" in eqs:
+        converged = converged and abs(residual["M"]) <= settings.moment_tolerance
     msg = "trimmed" if converged else "bracket closed to tolerance without reaching the force tolerance"
     unsolved = [k for k in ("X", "Z") if k not in eqs and not (k == "Z" and settings.mass is None)]
     if unsolved:
@@ -223,17 +250,21 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
                         f"(U = {U:.4g} m/s, alpha = {np.degrees(a):.4g} deg): mass from lift impossible\n"
                         + format_evaluations(f.log), f.log)
     return TrimResult(U, a, float(mass), float(tail), {"X": X, "Z": Z, "M": M},
-                      {k: float(v) for k, v in residual.items()}, bool(converged), eqs, f.log, msg)
+                      {k: float(v) for k, v in residual.items()}, bool(converged), eqs, f.log, msg,
+                      float(point[2]) if with_incidence else None)
 
 
-def _solve_1d(f: _Cached, residuals, U: float, a: float, unknown: str, eq: str, s: TrimSettings):
+def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: TrimSettings) -> tuple:
     lo, hi = s.velocity_bounds if unknown == "velocity" else s.alpha_bounds
-    x0 = U if unknown == "velocity" else a
+    j = 0 if unknown == "velocity" else 1
+    x0 = start[j]
     xtol = s.velocity_tolerance if unknown == "velocity" else s.alpha_tolerance
-    point = (lambda x: (x, a)) if unknown == "velocity" else (lambda x: (U, x))
+
+    def point(x: float) -> tuple:
+        return start[:j] + (float(x),) + start[j + 1:]
 
     def r(x: float) -> float:
-        return float(residuals(*point(x))[0])
+        return float(residuals(point(x))[0])
 
     if abs(r(x0)) <= s.force_tolerance:
         return point(x0)
@@ -270,41 +301,58 @@ def _solve_1d(f: _Cached, residuals, U: float, a: float, unknown: str, eq: str, 
     return point(float(x))
 
 
-def _solve_newton(f: _Cached, residuals, U: float, a: float, s: TrimSettings):
-    """Damped Newton on (U, alpha) with forward differences; residuals scaled by the tolerance."""
-    vb, ab = s.velocity_bounds, s.alpha_bounds
-    lo, hi = np.array([vb[0], ab[0]]), np.array([vb[1], ab[1]])
-    x = np.array([U, a])
-    h = np.array([s.fd_velocity_step, s.fd_alpha_step])
-    tol = s.force_tolerance
-    r = residuals(*x)
-    while np.max(np.abs(r)) > tol:
-        J = np.empty((2, 2))
-        steps = [h[j] if x[j] + h[j] <= hi[j] else -h[j] for j in range(2)]  # stay inside the bounds
-        perturbed = [x + steps[j] * np.eye(2)[j] for j in range(2)]
-        f.many([tuple(p) for p in perturbed])  # both columns in one batch (in parallel where batch allows)
-        for j in range(2):
-            J[:, j] = (residuals(*perturbed[j]) - r) / steps[j]
+def _describe(point: tuple) -> str:
+    text = f"U = {point[0]:.4g} m/s, alpha = {np.degrees(point[1]):.4g} deg"
+    return text + (f", i_t = {np.degrees(point[2]):.4g} deg" if len(point) == 3 else "")
+
+
+def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: list[str], s: TrimSettings) -> tuple:
+    """Damped Newton on the unknowns ``free`` (indices into the point (U, alpha[, i_t])) with forward differences;
+    each residual scaled by its tolerance (forces by force_tolerance, M by moment_tolerance), so that the step
+    weighs a newton against a newton-metre as the tolerances do, and converged when every scaled residual is
+    at most 1."""
+    bounds = [s.velocity_bounds, s.alpha_bounds, s.tail_incidence_bounds]
+    fd = [s.fd_velocity_step, s.fd_alpha_step, s.fd_incidence_step]
+    lo = np.array([bounds[j][0] for j in free])
+    hi = np.array([bounds[j][1] for j in free])
+    h = np.array([fd[j] for j in free])
+    scale = np.array([s.moment_tolerance if e == "M" else s.force_tolerance for e in eqs])
+    n = len(free)
+
+    def point(x: np.ndarray) -> tuple:
+        p = list(start)
+        for k, j in enumerate(free):
+            p[j] = float(x[k])
+        return tuple(p)
+
+    def scaled(x: np.ndarray) -> np.ndarray:
+        return residuals(point(x)) / scale
+
+    x = np.array([start[j] for j in free])
+    r = scaled(x)
+    while np.max(np.abs(r)) > 1.0:
+        steps = [h[k] if x[k] + h[k] <= hi[k] else -h[k] for k in range(n)]  # stay inside the bounds
+        perturbed = [x + steps[k] * np.eye(n)[k] for k in range(n)]
+        f.many([point(p) for p in perturbed])  # the columns in one batch (in parallel where batch allows)
+        J = np.column_stack([(scaled(perturbed[k]) - r) / steps[k] for k in range(n)])
         try:
             dx = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
-            raise TrimError("trim: singular Jacobian of (X, Z) in (U, alpha): the forces do not depend on "
-                            "the unknowns near " f"U = {x[0]:.4g} m/s, alpha = {np.degrees(x[1]):.4g} deg\n"
-                            + format_evaluations(f.log), f.log) from None
+            raise TrimError(f"trim: singular Jacobian of ({', '.join(eqs)}) in the unknowns: the forces do not "
+                            f"depend on them near {_describe(point(x))}\n" + format_evaluations(f.log),
+                            f.log) from None
         step, norm0 = 1.0, np.linalg.norm(r)
         while True:
             xn = np.clip(x + step * dx, lo, hi)
-            rn = residuals(*xn)
+            rn = scaled(xn)
             if np.linalg.norm(rn) < norm0 or step < 1.0 / 16:
                 break
             step *= 0.5
         if np.linalg.norm(rn) >= norm0 and np.allclose(xn, x, rtol=0, atol=1e-12):
-            raise TrimError("trim: no equilibrium within the bounds: Newton is stuck at "
-                            f"U = {x[0]:.4g} m/s, alpha = {np.degrees(x[1]):.4g} deg with residual "
-                            f"{r.tolist()} N\n" + format_evaluations(f.log), f.log)
+            raise TrimError(f"trim: no equilibrium within the bounds: Newton is stuck at {_describe(point(x))} with "
+                            f"residual {(r * scale).tolist()}\n" + format_evaluations(f.log), f.log)
         if np.linalg.norm(rn) >= norm0 and np.any((xn == lo) | (xn == hi)):
             raise TrimError("trim: no equilibrium within the bounds: the Newton step leaves the bounds at "
-                            f"U = {xn[0]:.4g} m/s, alpha = {np.degrees(xn[1]):.4g} deg\n"
-                            + format_evaluations(f.log), f.log)
+                            f"{_describe(point(xn))}\n" + format_evaluations(f.log), f.log)
         x, r = xn, rn
-    return float(x[0]), float(x[1])
+    return point(x)

@@ -52,6 +52,8 @@ class Case(Section):
 
     @model_validator(mode="after")
     def _one_tail(self):
+        if self.trim is not None and "tail_incidence" in self.trim.unknowns and self.tail is None:
+            raise ValueError("trim.unknowns: 'tail_incidence' needs a [tail] section")
         if self.tail is not None and self.trim is not None and self.trim.tail and not self.trim.given:
             raise ValueError("trim.tail: the case has a [tail], whose moment the runs compute: a tunable tail moment "
                              "on top of it would hide it; set [trim] tail = false")

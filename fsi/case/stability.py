@@ -21,9 +21,10 @@ class Trim(Section):
     lift at the solution. The tail moment cancels the mean pitching moment.
     """
 
-    unknowns: list[Literal["velocity", "angle_of_attack"]] = Field(
-        ["velocity"], min_length=1, max_length=2,
-        description="trim unknowns: ['velocity'], ['angle_of_attack'] or both (both need mass = 'given')")
+    unknowns: list[Literal["velocity", "angle_of_attack", "tail_incidence"]] = Field(
+        ["velocity"], min_length=1, max_length=3,
+        description="trim unknowns: ['velocity'], ['angle_of_attack'] or both (both need mass = 'given'), and "
+                    "'tail_incidence' (M = 0 by the [tail]'s incidence; with tail = false)")
     mass: Literal["from-lift", "given"] = Field(
         "from-lift", description="weight equals the mean lift (the study's tunable weight), or the [vehicle] mass is used")
     given: bool = Field(
@@ -32,12 +33,15 @@ class Trim(Section):
     tail: bool = Field(True, description="a tunable tail supplies the moment that cancels the mean pitching moment")
     velocity_bounds: list[float] = Field([0.5, 30.0], min_length=2, max_length=2, description="search bounds of the velocity [m/s]")
     angle_of_attack_bounds_deg: list[float] = Field([-10.0, 30.0], min_length=2, max_length=2, description="search bounds of alpha [deg]")
+    tail_incidence_bounds_deg: list[float] = Field(
+        [-20.0, 20.0], min_length=2, max_length=2, description="search bounds of the tail incidence [deg] (from the [tail] incidence)")
     force_tolerance: float = Field(1e-3, gt=0.0, description="tolerance on the X (and Z) residual [N]")
     moment_tolerance: float = Field(1e-5, gt=0.0, description="tolerance on the M residual [N m] (met exactly with the tail)")
     max_evaluations: int = Field(20, ge=1, le=1000, description="most force evaluations (aero runs)")
     scan_points: int = Field(5, ge=2, le=200, description="values scanned across the bounds of a single unknown (run in parallel)")
     fd_velocity_step: float = Field(0.05, gt=0.0, description="finite-difference step of the velocity for Newton (two unknowns) [m/s]")
     fd_alpha_step_deg: float = Field(0.25, gt=0.0, description="finite-difference step of alpha for Newton (two unknowns) [deg]")
+    fd_incidence_step_deg: float = Field(0.5, gt=0.0, description="finite-difference step of the tail incidence for Newton [deg]")
 
     @model_validator(mode="after")
     def _bounds(self):
@@ -49,7 +53,15 @@ class Trim(Section):
             raise ValueError("angle_of_attack_bounds_deg: lower bound must be below the upper bound")
         if len(set(self.unknowns)) != len(self.unknowns):
             raise ValueError("unknowns: each unknown may appear once")
-        if self.mass == "from-lift" and len(self.unknowns) == 2:
+        if self.tail_incidence_bounds_deg[0] >= self.tail_incidence_bounds_deg[1]:
+            raise ValueError("tail_incidence_bounds_deg: lower bound must be below the upper bound")
+        flight = [u for u in self.unknowns if u != "tail_incidence"]
+        if not flight:
+            raise ValueError("unknowns: give the velocity or the angle of attack (thrust = drag) too")
+        if "tail_incidence" in self.unknowns and self.tail:
+            raise ValueError("unknowns: the tail incidence trims M = 0 itself: set tail = false (no tunable tail "
+                             "moment on top)")
+        if self.mass == "from-lift" and len(flight) == 2:
             raise ValueError("unknowns: with mass = 'from-lift' only X = 0 is solved, so give one unknown "
                              "(or mass = 'given' to solve X = 0 and Z = -m g for both)")
         return self

@@ -115,7 +115,9 @@ def run(ctx: StageContext) -> dict:
             raise UserError("derivatives: the trim summary has no trim forces")
         trim_sample = Sample(Perturbation("trim", 0.0, cond["velocity"], alpha0),
                              t["forces"]["X"], t["forces"]["Z"], t["forces"]["M"])
-        items = [flight_job(ctx, p.velocity, p.angle_of_attack, p.pitch_rate) for p in plan]
+        incidence = t.get("tail_incidence_deg")  # the trimmed tail incidence (or the [tail]'s)
+        incidence = math.radians(incidence) if incidence is not None else None
+        items = [flight_job(ctx, p.velocity, p.angle_of_attack, p.pitch_rate, tail_incidence=incidence) for p in plan]
         ctx.log(f"{len(items)} perturbed runs on {ctx.workers} worker(s)")
         with ctx.progress(total=len(items), desc="perturbed runs") as bar:
             forces = ctx.executor.map(mean_forces, items, progress=bar.update)

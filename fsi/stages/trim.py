@@ -7,7 +7,9 @@ reference chord and area). With ``[trim] given = true`` the [flight] velocity an
 angle of attack and the [vehicle] mass are taken as the trim state, no runs.
 
 Writes summary.json (DESIGN.md §6 keys velocity, angle_of_attack_deg, mass,
-tail_moment, residual {X, Z, M}; plus evaluations, converged, forces, reference)
+tail_moment, residual {X, Z, M}; plus evaluations, converged, forces, reference, the
+pitch inertia and its origin, and tail_incidence_deg: the [tail]'s, or the trimmed one
+when it is an unknown; the derivatives' runs fly at it)
 and scan.png (thrust - drag and lift against the unknown, as in the study's
 figs. 5 and 6).
 """
@@ -37,13 +39,24 @@ GEOMETRY_FILES = {"geometry": ("lattice.npz",)}
 FLEXIBLE_FILES = {"geometry": ("lattice.npz", "skeleton.npz")}
 
 
-def flight_job(ctx: StageContext, velocity: float, alpha: float, pitch_rate: float = 0.0) -> FlightJob:
+def flight_job(ctx: StageContext, velocity: float, alpha: float, pitch_rate: float = 0.0,
+               tail_incidence: float | None = None) -> FlightJob:
     """The job of one run at a flight point, with the geometry stage's lattice (and skeleton) — the files the
-    stage's hash covers."""
+    stage's hash covers; ``tail_incidence`` [rad] replaces the [tail] incidence (a trim unknown)."""
     geometry = ctx.inputs["geometry"]
     lattice = np.load(geometry.path("lattice.npz"))["vertices"]
     skeleton = load_skeleton(geometry.path("skeleton.npz")) if ctx.case.structure.model == "beam" else None
-    return FlightJob(ctx.case, velocity, alpha, pitch_rate, lattice, skeleton)
+    return FlightJob(with_tail_incidence(ctx.case, tail_incidence), velocity, alpha, pitch_rate, lattice, skeleton)
+
+
+def with_tail_incidence(case, incidence: float | None):
+    """The case with its [tail] at ``incidence`` [rad] (None: the case itself)."""
+    if incidence is None:
+        return case
+    if case.tail is None:
+        raise ValueError("a tail incidence needs a [tail]")
+    tail = case.tail.model_copy(update={"incidence_deg": math.degrees(float(incidence))})
+    return case.model_copy(update={"tail": tail})
 
 
 def settings_from_case(case) -> TrimSettings:
@@ -55,6 +68,9 @@ def settings_from_case(case) -> TrimSettings:
         tail=t.tail,
         velocity_bounds=tuple(t.velocity_bounds),
         alpha_bounds=tuple(math.radians(v) for v in t.angle_of_attack_bounds_deg),
+        tail_incidence_bounds=tuple(math.radians(v) for v in t.tail_incidence_bounds_deg),
+        tail_incidence=case.tail.incidence if case.tail is not None else 0.0,
+        fd_incidence_step=math.radians(t.fd_incidence_step_deg),
         force_tolerance=t.force_tolerance,
         moment_tolerance=t.moment_tolerance,
         max_evaluations=t.max_evaluations,
@@ -70,7 +86,8 @@ def run(ctx: StageContext) -> dict:
     reference = {"chord": float(geo["mean_aerodynamic_chord"]), "area": float(geo["wing_area"]),
                  "density": float(case.flight.air_density)}
     common = {"reference": reference, "cg": list(case.vehicle.cg), "gravity": float(case.flight.gravity),
-              "pitch_inertia_from": case.vehicle.pitch_inertia_source}
+              "pitch_inertia_from": case.vehicle.pitch_inertia_source,
+              "tail_incidence_deg": case.tail.incidence_deg if case.tail is not None else None}
     if case.trim.given:
         return {
             "pitch_inertia": case.vehicle.pitch_inertia_at(case.vehicle.mass),
@@ -87,13 +104,17 @@ def run(ctx: StageContext) -> dict:
     settings = settings_from_case(case)
     bar = ctx.progress(total=settings.max_evaluations, desc="trim runs")
 
-    def one(U, a):
-        out = mean_forces(flight_job(ctx, U, a))
+    def job(point):
+        U, a, *incidence = point
+        return flight_job(ctx, U, a, tail_incidence=incidence[0] if incidence else None)
+
+    def one(*point):
+        out = mean_forces(job(point))
         bar.update(1)
         return out
 
     def batch(points):
-        return ctx.executor.map(mean_forces, [flight_job(ctx, U, a) for U, a in points], progress=bar.update)
+        return ctx.executor.map(mean_forces, [job(p) for p in points], progress=bar.update)
 
     try:
         result = trim(one, case.flight.velocity, case.flight.angle_of_attack, settings, batch=batch)
@@ -106,8 +127,11 @@ def run(ctx: StageContext) -> dict:
         bar.close()
     if not result.converged:
         ctx.warn(f"trim not converged: residual {result.residual} ({result.message})")
-    if abs(result.residual["M"]) > settings.moment_tolerance:
-        ctx.warn(f"mean pitching moment not trimmed: M = {result.residual['M']:.3g} N m ([trim] tail = false)")
+    if abs(result.residual["M"]) > settings.moment_tolerance and "M" not in result.solved:
+        ctx.warn(f"mean pitching moment not trimmed: M = {result.residual['M']:.3g} N m ([trim] tail = false"
+                 + (", and the tail incidence is not a trim unknown)" if case.tail is not None else ")"))
+    if result.tail_incidence is not None:
+        ctx.log(f"tail incidence {math.degrees(result.tail_incidence):.4f} deg")
     ctx.log(f"U = {result.velocity:.4f} m/s, alpha = {math.degrees(result.angle_of_attack):.3f} deg, "
             f"mass = {result.mass * 1e3:.2f} g, tail moment = {result.tail_moment:.3e} N m "
             f"({len(result.evaluations)} runs); pitch inertia {case.vehicle.pitch_inertia_at(result.mass):.4g} kg m^2 "
@@ -131,6 +155,7 @@ def run(ctx: StageContext) -> dict:
         "runs": len(result.evaluations),
         "pitch_inertia": case.vehicle.pitch_inertia_at(result.mass),
         **common,
+        **({"tail_incidence_deg": math.degrees(result.tail_incidence)} if result.tail_incidence is not None else {}),
     }
 
 
@@ -145,7 +170,7 @@ def _plot_scan(ctx: StageContext, evaluations: list[dict], settings: TrimSetting
         return
     plt = pyplot()
 
-    key = "velocity" if settings.unknowns == ("velocity",) else "angle_of_attack_deg"
+    key = "velocity" if "velocity" in settings.unknowns else "angle_of_attack_deg"
     ev = sorted(evaluations, key=lambda e: (e[key], e["velocity"]))
     x = np.array([e[key] for e in ev])
     fig, ax = plt.subplots(figsize=(6, 4))

@@ -138,3 +138,43 @@ def test_geometry_and_aero_stages_with_a_tail(tmp_path):
     text = frames[-1].read_text()
     wing_cells, tail_cells = 2 * 4 * 12, 2 * 3 * 5
     assert f'NumberOfCells="{wing_cells + tail_cells + 2 * 12 * 39 + 2 * 5 * 39}"' in text  # + both wakes, 39 rows
+
+
+def test_trim_finds_the_tail_incidence_that_cancels_the_moment(tmp_path):
+    """[trim] unknowns = ["velocity", "tail_incidence"] with a real tail (issue 11): thrust = drag and M = 0 by
+    the flight speed and the tail's incidence (Newton, scaled residuals); an independent run at the trimmed
+    speed with the tail at the trimmed incidence has |M| within the moment tolerance. The derivatives' runs fly
+    at that incidence (the trim summary carries it)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "stability"))
+    from test_trim_real import tiny_case_dict
+
+    from fsi.pipeline import run_pipeline
+    from fsi.stages.trim import with_tail_incidence
+
+    data = tiny_case_dict(unknowns=["velocity", "tail_incidence"], tail=False, moment_tolerance=1e-6,
+                          force_tolerance=1e-5, max_evaluations=40)
+    data["flight"]["velocity"] = 10.0  # near the trim speed
+    data["tail"] = {"span": 0.12, "chord": 0.04, "position": [-0.2, 0.0, 0.0], "incidence_deg": 0.0,
+                    "chordwise_panels": 2, "spanwise_panels": 3}
+    case = parse_case(data)
+    _, trimmed = run_pipeline(case, tmp_path, stages=["geometry", "trim"], quiet=True)
+    t = trimmed.result.summary
+    assert t["converged"] and t["solved"] == ["X", "M"]
+    assert abs(t["residual"]["M"]) <= 1e-6 and abs(t["residual"]["X"]) <= 1e-5 and t["tail_moment"] == 0.0
+    incidence = math.radians(t["tail_incidence_deg"])
+    assert abs(incidence) > math.radians(0.1)  # the untrimmed tail (at 0 deg) does not cancel the moment
+    check = run_aero(with_tail_incidence(case, incidence), velocity=t["velocity"],
+                     angle_of_attack=math.radians(t["angle_of_attack_deg"]))
+    assert abs(check.mean["M"]) <= 1e-6
+    untrimmed = run_aero(case, velocity=t["velocity"], angle_of_attack=math.radians(t["angle_of_attack_deg"]))
+    assert abs(untrimmed.mean["M"]) > 1e-4
+
+
+def test_tail_incidence_unknown_needs_a_tail():
+    data = steady_case()
+    data["trim"] = {"unknowns": ["velocity", "tail_incidence"], "tail": False}
+    with pytest.raises(CaseError, match="'tail_incidence' needs a \\[tail\\]"):
+        parse_case(data)

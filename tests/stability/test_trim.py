@@ -131,3 +131,46 @@ def test_newton_evaluates_the_two_jacobian_columns_in_one_batch():
     r = trim(f, 4.0, np.radians(10.0), s, batch=batch)
     assert r.converged and sizes and all(n == 2 for n in sizes)
     assert f.calls == len(r.evaluations)
+
+
+class TailModel(Model):
+    """The model with a tail whose incidence i_t adds lift and a nose-down moment: M = m0 - m1 alpha - m2 U^2 i_t,
+    L += l_t U^2 i_t (the tail's lift at its arm)."""
+
+    def __call__(self, U, a, it):
+        self.calls += 1
+        Xw, Zw = self.wind(U, a)
+        Zw -= 0.004 * U * U * it
+        Xb, Zb = stability_to_body(Xw, Zw, a)
+        return Xb, Zb, 1e-3 - 1e-2 * a - 2e-3 * U * U * it
+
+
+@pytest.mark.parametrize("unknowns, mass", [(("velocity", "tail_incidence"), None),
+                                            (("velocity", "angle_of_attack", "tail_incidence"), 0.01)])
+def test_tail_incidence_trims_the_moment(unknowns, mass):
+    """With the tail incidence an unknown, M = 0 is solved with X = 0 (and Z = -m g): Newton on the residuals
+    scaled by their tolerances; the result against scipy's fsolve of the same equations."""
+    f = TailModel()
+    s = TrimSettings(unknowns=unknowns, mass=mass, tail=False, force_tolerance=1e-9, moment_tolerance=1e-10,
+                     velocity_bounds=(0.5, 30.0), alpha_bounds=(np.radians(-5), np.radians(30)))
+    r = trim(f, 4.0, np.radians(4.0), s)
+    assert r.converged and r.solved == (["X", "M"] if mass is None else ["X", "Z", "M"])
+    assert abs(r.residual["X"]) <= 1e-9 and abs(r.residual["M"]) <= 1e-10 and r.tail_moment == 0.0
+
+    def eqs(x):
+        U, a, it = (x[0], np.radians(4.0), x[1]) if mass is None else x
+        Xb, Zb, M = TailModel()(U, a, it)
+        Xw, Zw = f.wind(U, a)
+        out = [Xw, M]
+        return out if mass is None else out + [Zw - 0.004 * U * U * it + mass * G]
+    ref = fsolve(eqs, [4.0, 0.0] if mass is None else [4.0, np.radians(4.0), 0.0], xtol=1e-13)
+    assert r.velocity == pytest.approx(ref[0], rel=1e-6)
+    assert r.tail_incidence == pytest.approx(ref[-1], rel=1e-5)
+    assert all("tail_incidence_deg" in e for e in r.evaluations)
+
+
+def test_tail_incidence_needs_a_flight_unknown_and_no_tunable_tail():
+    with pytest.raises(ValueError, match="velocity or the angle of attack"):
+        trim(TailModel(), 4.0, 0.1, TrimSettings(unknowns=("tail_incidence",), tail=False))
+    with pytest.raises(ValueError, match="tunable tail moment"):
+        trim(TailModel(), 4.0, 0.1, TrimSettings(unknowns=("velocity", "tail_incidence"), tail=True))
