@@ -10,6 +10,18 @@ Moments about ``ref`` at the segment midpoints and, for the unsteady term, the p
 centroids. With ``mirror`` the image wing's loads (S F at S r, S = diag(1, -1, 1)) are
 added to the totals. Units: N, N m, Pa.
 
+Leading-edge suction efficiency (``suction_efficiency`` eta_s < 1; DeLaurier, Aeronaut. J. 97,
+1993, the suction efficiency of his modified strip theory; Polhamus, NASA TN D-3767, 1966, the
+suction analogy): the leading-edge suction of thin-airfoil theory is the in-plane, forward
+(towards the leading edge) component T = F.t of the Kutta-Joukowski forces on the spanwise
+bound segments (a flat plate's pressure acts normal to it; in a vortex lattice each bound
+vortex carries its share of the suction, rho Gamma times the normal relative velocity). Of each
+segment's forward T only eta_s T is kept, and the lost (1 - eta_s) T is turned normal to the
+panel, on the side of the segment's own normal force (the vortex lift of the analogy):
+F' = F + (1 - eta_s) T (sign(F.n) n - t). eta_s = 1 is the attached flow (no change, bit for
+bit); an aft in-plane component (no suction) is left alone. The correction acts where the
+segment force acts, so the moments and vertex loads below include it.
+
 The same loads lumped at the lattice vertices (what a structure sees, ``coupling``): a
 segment's force half to each of its two ring vertices, each ring vertex's share to the
 lattice vertices it is an affine combination of (ring row i < nc is 0.75 v_i + 0.25 v_i+1,
@@ -30,7 +42,7 @@ def _cross(ax, ay, az, bx, by, bz):
 
 @njit(cache=True)
 def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_span, v_chord, vinf, dgdt, rho, ref,
-                mirror):
+                mirror, suction_efficiency=1.0):
     """Loads of one surface.
 
     rings, ring_vel: ring-lattice vertices and their velocities (nc + 1, ns + 1, 3) [m, m/s];
@@ -38,7 +50,7 @@ def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_spa
     (nc + 1, ns), g_chord (nc, ns + 1): net segment strengths [m^2/s]; v_span (nc + 1, ns, 3),
     v_chord (nc, ns + 1, 3): induced velocity at the segment midpoints [m/s]; vinf (3,) air
     velocity [m/s]; dgdt (nc, ns) ring dGamma/dt [m^2/s^2]; rho [kg/m^3]; ref (3,) moment
-    reference [m].
+    reference [m]; suction_efficiency eta_s in [0, 1] (module docstring; 1: attached flow).
 
     Returns panel forces (nc, ns, 3), the pressure jump along the normal F.A / |A|^2 (nc, ns),
     the total force (3,) and moment (3,), and the loads lumped at the lattice vertices
@@ -63,15 +75,18 @@ def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_spa
             vz = v_span[r, j, 2] + vinf[2] - 0.5 * (ring_vel[r, j, 2] + ring_vel[r, j + 1, 2])
             cx, cy, cz = _cross(vx, vy, vz, lx, ly, lz)
             k = rho * g_span[r, j]
-            pf[p, j, 0] += k * cx
-            pf[p, j, 1] += k * cy
-            pf[p, j, 2] += k * cz
+            fx, fy, fz = k * cx, k * cy, k * cz
+            if suction_efficiency < 1.0:
+                fx, fy, fz = _suction_corrected(fx, fy, fz, rings, area_vectors, p, j, suction_efficiency)
+            pf[p, j, 0] += fx
+            pf[p, j, 1] += fy
+            pf[p, j, 2] += fz
             for q in (j, j + 1):
-                ring_f[r, q, 0] += 0.5 * k * cx
-                ring_f[r, q, 1] += 0.5 * k * cy
-                ring_f[r, q, 2] += 0.5 * k * cz
+                ring_f[r, q, 0] += 0.5 * fx
+                ring_f[r, q, 1] += 0.5 * fy
+                ring_f[r, q, 2] += 0.5 * fz
             _moment(moment, 0.5 * (rings[r, j, 0] + rings[r, j + 1, 0]), 0.5 * (rings[r, j, 1] + rings[r, j + 1, 1]),
-                    0.5 * (rings[r, j, 2] + rings[r, j + 1, 2]), k * cx, k * cy, k * cz, ref, mirror)
+                    0.5 * (rings[r, j, 2] + rings[r, j + 1, 2]), fx, fy, fz, ref, mirror)
     for r in range(nc):  # chordwise segments
         for j in range(ns + 1):
             lx = rings[r + 1, j, 0] - rings[r, j, 0]
@@ -124,6 +139,31 @@ def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_spa
         force[1] = 0.0
         force[2] *= 2.0
     return pf, dp, force, moment, vf
+
+
+@njit(cache=True, inline="always")
+def _suction_corrected(fx, fy, fz, rings, area_vectors, p, j, eta):
+    """The force of a spanwise segment on panel (p, j) with its leading-edge suction scaled by eta and the lost
+    part turned normal to the panel, on the side of the force's normal component (module docstring)."""
+    ax = area_vectors[p, j, 0]
+    ay = area_vectors[p, j, 1]
+    az = area_vectors[p, j, 2]
+    a = np.sqrt(ax * ax + ay * ay + az * az)
+    nx, ny, nz = ax / a, ay / a, az / a
+    # forward chordwise direction: trailing-edge side of the panel to its leading-edge side, in the panel's plane
+    dx = 0.5 * (rings[p, j, 0] + rings[p, j + 1, 0] - rings[p + 1, j, 0] - rings[p + 1, j + 1, 0])
+    dy = 0.5 * (rings[p, j, 1] + rings[p, j + 1, 1] - rings[p + 1, j, 1] - rings[p + 1, j + 1, 1])
+    dz = 0.5 * (rings[p, j, 2] + rings[p, j + 1, 2] - rings[p + 1, j, 2] - rings[p + 1, j + 1, 2])
+    dn = dx * nx + dy * ny + dz * nz
+    tx, ty, tz = dx - dn * nx, dy - dn * ny, dz - dn * nz
+    t = np.sqrt(tx * tx + ty * ty + tz * tz)
+    tx, ty, tz = tx / t, ty / t, tz / t
+    suction = fx * tx + fy * ty + fz * tz
+    if suction <= 0.0:  # an aft in-plane force is no leading-edge suction
+        return fx, fy, fz
+    side = 1.0 if fx * nx + fy * ny + fz * nz >= 0.0 else -1.0
+    lost = (1.0 - eta) * suction
+    return fx + lost * (side * nx - tx), fy + lost * (side * ny - ty), fz + lost * (side * nz - tz)
 
 
 @njit(cache=True, inline="always")

@@ -24,7 +24,9 @@ Katz & Plotkin, Low-Speed Aerodynamics (2nd ed.), ch. 13 (sections 13.9-13.12):
 - loads: Kutta-Joukowski on every bound segment, F = rho Gamma_s (V_inf + v - V_s) x l_s,
   plus the unsteady term rho dGamma_ring/dt A n per panel (the d(phi)/dt term of the
   unsteady Bernoulli equation, eq. 13.148), with dGamma/dt by second-order backward
-  differences (first order at the second step, zero history before the start).
+  differences (first order at the second step, zero history before the start);
+  optionally only a share of the leading-edge suction kept (``suction_efficiency``,
+  cfd.panel_loads).
 
 Frame: any inertial frame in which the far-field air moves with the uniform velocity
 ``options.freestream`` (m/s). Vertex positions (m) and velocities (m/s) are given in that
@@ -87,6 +89,9 @@ class UVLMOptions:
     # their radius / theta from a target point act through a multipole expansion; 0: direct sum.
     far_field_theta: float
     symmetry: bool = False  # surfaces are right halves mirrored through y = 0
+    # Leading-edge suction efficiency eta_s (cfd.panel_loads; DeLaurier 1993, Polhamus's analogy): the share of
+    # the attached flow's leading-edge suction kept, the rest turned normal to the surface. 1: attached flow.
+    suction_efficiency: float = 1.0
     max_wake_rows: int | None = None  # truncation: keep at most this many wake ring rows per surface
     moment_reference: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m]
 
@@ -95,6 +100,8 @@ class UVLMOptions:
             raise ValueError(f"wake must be 'free' or 'prescribed', got {self.wake!r}")
         if not self.core_radius > 0.0:
             raise ValueError("the wake core radius must be positive")
+        if not 0.0 <= self.suction_efficiency <= 1.0:
+            raise ValueError(f"the suction efficiency lies in [0, 1], got {self.suction_efficiency}")
 
 
 @dataclass
@@ -305,7 +312,7 @@ class UVLMSolver:
             pf, dp, force, mom, vf = panel_loads(
                 rings[k], ring_vel[k], areas[k], centroids[k], g_span, g_chord,
                 v_parts[2 * k].reshape(nc + 1, ns, 3), v_parts[2 * k + 1].reshape(nc, ns + 1, 3), vinf, dgdt,
-                opt.density, ref, mirror)
+                opt.density, ref, mirror, float(opt.suction_efficiency))
             total_f += force
             total_m += mom
             result_forces.append(pf)

@@ -126,7 +126,8 @@ def uvlm_options(case, freestream_velocity, moment_reference) -> UVLMOptions:
     return UVLMOptions(freestream=np.asarray(freestream_velocity, dtype=float), density=case.flight.air_density,
                        core_radius=aero.vortex_core_radius, wake=aero.wake, symmetry=aero.symmetry,
                        max_wake_rows=max_rows, moment_reference=np.asarray(moment_reference, dtype=float),
-                       shed_fraction=aero.shed_fraction, far_field_theta=aero.far_field_theta)
+                       shed_fraction=aero.shed_fraction, far_field_theta=aero.far_field_theta,
+                       suction_efficiency=aero.kept_suction)
 
 
 @dataclass

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from .base import Section
 
@@ -35,8 +35,30 @@ class Aero(Section):
                     "than 1e-4 of the force amplitude (benchmark case) and up to 2e-3 (bird-wing case), as much as a 0.1 % "
                     "change of the core radius does [-]",
     )
+    leading_edge: Literal["attached", "suction-efficiency"] = Field(
+        "attached",
+        description="leading-edge flow: 'attached' (the full leading-edge suction of potential flow) or "
+                    "'suction-efficiency' (only suction_efficiency of it kept, the rest turned normal to the surface: "
+                    "DeLaurier 1993's efficiency with Polhamus's analogy, cfd/panel_loads.py; a quick, crude model of "
+                    "leading-edge separation)")
+    suction_efficiency: Optional[float] = Field(
+        None, ge=0.0, le=1.0,
+        description="eta_s, the share of the leading-edge suction kept with leading_edge = 'suction-efficiency' "
+                    "(1: attached; 0: all of it turned into normal force); no default: an empirical factor of the "
+                    "wing's leading edge and Reynolds number [-]")
     symmetry: bool = Field(True, description="compute the mirrored pair through the symmetry plane")
     vtk: bool = Field(False, description="write a ParaView time series of wing and wake (vtk/aero.pvd)")
+
+    @model_validator(mode="after")
+    def _suction(self):
+        if (self.leading_edge == "suction-efficiency") != (self.suction_efficiency is not None):
+            raise ValueError("`suction_efficiency` goes with leading_edge = 'suction-efficiency' (and is needed there)")
+        return self
+
+    @property
+    def kept_suction(self) -> float:
+        """The solver's suction efficiency: 1 for attached flow."""
+        return 1.0 if self.suction_efficiency is None else float(self.suction_efficiency)
 
 
 class Drag(Section):

@@ -1,0 +1,72 @@
+"""Leading-edge suction efficiency (cfd.panel_loads, ``UVLMOptions.suction_efficiency``).
+
+The model (DeLaurier 1993's suction efficiency eta_s with Polhamus's 1966 analogy) keeps eta_s
+of the leading-edge suction, the in-plane forward force of the bound vortices, and turns the rest
+normal to the surface. Checks on a steady flat rectangular wing of aspect ratio 16 at 8 degrees
+(prescribed wake), where the circulation does not depend on eta_s (the correction is in the
+loads), so the identities hold to what the chordwise bound segments carry in plane (their
+Kutta-Joukowski force comes from the spanwise velocity, tip effects; tolerance 1e-3 of the force):
+
+- eta_s = 1 is the attached flow bit for bit;
+- eta_s = 0: no in-plane force is left, the resultant is normal to the plate (drag / lift =
+  tan(alpha)), and the normal force has gained the attached flow's suction (Polhamus: the lost
+  suction reappears as normal force, Polhamus 1966 eq. 5 with K_v = the suction's factor);
+- eta_s = 0.5: half the suction stays in plane, half is added to the normal force.
+Also: the attached flow's suction against lifting-line theory: the resultant of an elliptically
+loaded flat wing is tilted back from the plate's normal by the induced incidence, so its
+suction coefficient is C_L tan(alpha) - C_L^2 / (pi AR) (Katz & Plotkin sec. 8.1); the
+rectangular wing's span efficiency is slightly below 1 (more induced drag, less suction):
+measured 1.9 % below the elliptic value; tolerance 4 %.
+"""
+
+import numpy as np
+import pytest
+
+from cfd.geometry import build_wing_lattice
+from cfd.kinematics import freestream
+from cfd.uvlm import UVLMOptions, UVLMSolver
+
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
+
+U, RHO, ALPHA = 10.0, 1.225, np.radians(8.0)
+S, C = 0.8, 0.1  # semi-span, chord: AR 16
+
+
+def steady_force(eta=None, steps=120):
+    wing = build_wing_lattice("rectangle", S, C, 4, 16, spacing="cosine")
+    kw = {} if eta is None else {"suction_efficiency": eta}
+    options = UVLMOptions(freestream=freestream(U, ALPHA), density=RHO, core_radius=1e-3, wake="prescribed",
+                          shed_fraction=0.25, far_field_theta=0.0, symmetry=True, **kw)
+    solver = UVLMSolver([(4, 16)], options)
+    zero = np.zeros_like(wing)
+    for _ in range(steps):
+        result = solver.step([wing], [zero], 0.25 * C / U)
+    return result
+
+
+# plate axes: forward along the chord (body x), normal up (body -z); the plate lies in z = 0
+T, N = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0])
+LIFT, DRAG = np.array([np.sin(ALPHA), 0.0, -np.cos(ALPHA)]), np.array([-np.cos(ALPHA), 0.0, -np.sin(ALPHA)])
+
+
+def test_suction_efficiency_one_is_the_attached_flow():
+    a, b = steady_force(steps=30), steady_force(1.0, steps=30)
+    assert np.array_equal(a.force, b.force) and np.array_equal(a.moment, b.moment)
+    assert all(np.array_equal(x, y) for x, y in zip(a.vertex_forces, b.vertex_forces))
+
+
+def test_lost_suction_turns_into_normal_force():
+    attached, none, half = steady_force(), steady_force(0.0), steady_force(0.5)
+    suction = float(attached.force @ T)
+    scale = float(np.linalg.norm(attached.force))
+    assert suction > 0.05 * scale  # a lifting flat plate pulls forward at its leading edge
+    assert abs(none.force @ T) <= 1e-3 * scale
+    assert none.force @ DRAG / (none.force @ LIFT) == pytest.approx(np.tan(ALPHA), rel=1e-3)
+    assert none.force @ N == pytest.approx(attached.force @ N + suction, abs=1e-3 * scale)
+    assert half.force @ T == pytest.approx(0.5 * suction, abs=1e-3 * scale)
+    assert half.force @ N == pytest.approx(attached.force @ N + 0.5 * suction, abs=1e-3 * scale)
+    # the attached suction against lifting-line theory (module docstring)
+    q_area = 0.5 * RHO * U**2 * 2.0 * S * C
+    cl = float(attached.force @ LIFT) / q_area
+    aspect = 2.0 * S / C
+    assert suction / q_area == pytest.approx(cl * np.tan(ALPHA) - cl**2 / (np.pi * aspect), rel=0.04)
