@@ -146,6 +146,39 @@ def lattice_regularisation(x, y, z, n_cols, n_bound_rows, bound_core, wake_core)
     return eps_s, eps_c
 
 
+LAMB_OSEEN = 1.25643
+"""alpha_L of the Lamb-Oseen vortex: its core radius (peak swirl) grows as r_c^2 = 4 alpha_L nu t (Lamb 1932)."""
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def aged_regularisation(x, y, z, n_cols, core, row_age, g_span, g_chord, viscosity, eddy_coefficient):
+    """eps = rc^2 |B - A|^2 / 2 of every segment with its core grown by the age of its vertex row [s]:
+
+        rc^2 = core^2 + 4 alpha_L delta nu t,   delta nu = nu + a1 |Gamma|,
+
+    the diffusive growth of a vortex core (Lamb-Oseen) with Squire's eddy viscosity, delta = 1 + a1 Re_v,
+    Re_v = |Gamma| / nu (Squire 1965; Ramasamy & Leishman, J. Am. Helicopter Soc. 52, 2007). ``row_age``
+    (n_rows,): age of each vertex row (0 on the wing); a chordwise segment takes the mean of its two rows';
+    ``viscosity`` nu [m^2/s], ``eddy_coefficient`` a1 [-]. With nu = a1 = 0 this is
+    :func:`lattice_regularisation` with one core everywhere.
+    """
+    nv = x.shape[0]
+    eps_s = np.zeros(nv)
+    eps_c = np.zeros(nv)
+    c2 = core * core
+    growth = 4.0 * LAMB_OSEEN
+    for v in range(nv):
+        row = v // n_cols
+        if v + 1 < nv and v % n_cols < n_cols - 1:
+            rc2 = c2 + growth * (viscosity + eddy_coefficient * abs(g_span[v])) * row_age[row]
+            eps_s[v] = 0.5 * rc2 * _length2(x, y, z, v, v + 1)
+        if v + n_cols < nv:
+            age = 0.5 * (row_age[row] + row_age[row + 1])
+            rc2 = c2 + growth * (viscosity + eddy_coefficient * abs(g_chord[v])) * age
+            eps_c[v] = 0.5 * rc2 * _length2(x, y, z, v, v + n_cols)
+    return eps_s, eps_c
+
+
 @njit(cache=True, inline="always")
 def _length2(x, y, z, v, w):
     lx = x[w] - x[v]
@@ -244,7 +277,6 @@ def _lattice_points(points, out, i0, i1, x, y, z, g_s, g_c, eps_s, eps_c, n_cols
 CHUNK = 16
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True, error_model="numpy")
 def lattice_velocity(points, x, y, z, g_span, g_chord, n_cols, n_bound_rows, bound_core, wake_core, mirror):
     """Velocity [m/s] induced at ``points`` (m, 3) by a lattice (see above); parallel over points.
 
@@ -254,6 +286,18 @@ def lattice_velocity(points, x, y, z, g_span, g_chord, n_cols, n_bound_rows, bou
     :func:`lattice_velocity_exact`.
     """
     eps_s, eps_c = lattice_regularisation(x, y, z, n_cols, n_bound_rows, bound_core, wake_core)
+    return regularised_velocity(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror)
+
+
+def lattice_velocity_serial(points, x, y, z, g_span, g_chord, n_cols, n_bound_rows, bound_core, wake_core, mirror):
+    """:func:`lattice_velocity` in one thread (small calls: the thread pool's start costs more)."""
+    eps_s, eps_c = lattice_regularisation(x, y, z, n_cols, n_bound_rows, bound_core, wake_core)
+    return regularised_velocity_serial(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror)
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True, error_model="numpy")
+def regularised_velocity(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror):
+    """:func:`lattice_velocity` with the segments' regularisations given (e.g. :func:`aged_regularisation`)."""
     m = points.shape[0]
     out = np.empty((m, 3))
     for c in prange((m + CHUNK - 1) // CHUNK):
@@ -263,9 +307,8 @@ def lattice_velocity(points, x, y, z, g_span, g_chord, n_cols, n_bound_rows, bou
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def lattice_velocity_serial(points, x, y, z, g_span, g_chord, n_cols, n_bound_rows, bound_core, wake_core, mirror):
-    """:func:`lattice_velocity` in one thread (small calls: the thread pool's start costs more)."""
-    eps_s, eps_c = lattice_regularisation(x, y, z, n_cols, n_bound_rows, bound_core, wake_core)
+def regularised_velocity_serial(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror):
+    """:func:`regularised_velocity` in one thread."""
     out = np.empty((points.shape[0], 3))
     _lattice_points(points, out, 0, points.shape[0], x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror)
     return out

@@ -362,8 +362,13 @@ def tree_velocity(points, x, y, z, g_span, g_chord, n_cols, core_radius, mirror,
     Same arguments as :func:`cfd.biot_savart.lattice_velocity` (image added with ``mirror``);
     ``theta``: opening ratio (node radius / distance) below which a node's expansion is used.
     """
-    # The serial part (regularisation, tree, moments) runs before the parallel sum.
     eps_s, eps_c = lattice_regularisation(x, y, z, n_cols, 0, core_radius, core_radius)
+    return regularised_tree_velocity(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror, theta)
+
+
+def regularised_tree_velocity(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror, theta):
+    """:func:`tree_velocity` with the segments' regularisations given (cores that grow with the wake's age)."""
+    # The serial part (tree, moments) runs before the parallel sum.
     tree = build_tree(x.shape[0] // n_cols, LEAF_ROWS)
     moments = node_moments(x, y, z, g_span, g_chord, n_cols, *tree)
     return _tree_sum(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror, theta, tree, moments)

@@ -54,12 +54,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import parallel_chunksize
 
-from .biot_savart import (lattice_ring_influence, lattice_strengths, lattice_velocity, lattice_velocity_exact,
-                          lattice_velocity_serial)
+from .biot_savart import (aged_regularisation, lattice_regularisation, lattice_ring_influence, lattice_strengths,
+                          lattice_velocity_exact, regularised_velocity, regularised_velocity_serial)
 from .geometry import panel_area_vectors, panel_centroids
 from .linalg import solve as dense_solve
 from .panel_loads import panel_loads
-from .treecode import tree_velocity
+from .treecode import regularised_tree_velocity
 
 # Below this many point-segment pairs a kernel call runs in one thread (the thread pool's
 # start-up, ~50 us, and its stalls on a busy machine outweigh the work).
@@ -92,6 +92,11 @@ class UVLMOptions:
     # Leading-edge suction efficiency eta_s (cfd.panel_loads; DeLaurier 1993, Polhamus's analogy): the share of
     # the attached flow's leading-edge suction kept, the rest turned normal to the surface. 1: attached flow.
     suction_efficiency: float = 1.0
+    # Growth of the wake's vortex cores with their age (cfd.biot_savart.aged_regularisation; Lamb-Oseen with
+    # Squire's eddy viscosity, Ramasamy & Leishman 2007): rc^2 = core_radius^2 + 4 alpha_L (nu + a1 |Gamma|) t.
+    # nu = core_viscosity [m^2/s], a1 = core_eddy_coefficient [-]; both 0: the core stays core_radius.
+    core_viscosity: float = 0.0
+    core_eddy_coefficient: float = 0.0
     max_wake_rows: int | None = None  # truncation: keep at most this many wake ring rows per surface
     moment_reference: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m]
 
@@ -139,22 +144,28 @@ class _Lattice:
     """One surface's vertex lattice at a step: ring rows of the wing, then the wake vertex rows.
 
     Flattened structure-of-arrays (x, y, z) per ``cfd.biot_savart``; vertex rows 0..nc are
-    the wing's ring lattice, rows nc + 1.. the wake (row nc + 1 the newest shed row).
+    the wing's ring lattice, rows nc + 1.. the wake (row nc + 1 the newest shed row); ``age``:
+    the age of every vertex row [s] (0 on the wing), for cores that grow with it.
     """
 
-    def __init__(self, rings: np.ndarray, wake_points: np.ndarray):
+    def __init__(self, rings: np.ndarray, wake_points: np.ndarray, wake_age: np.ndarray):
         self.nc = rings.shape[0] - 1
         self.n_cols = rings.shape[1]
         self.points = np.concatenate([rings, wake_points], axis=0)
         flat = self.points.reshape(-1, 3)
         self.x, self.y, self.z = (np.ascontiguousarray(flat[:, k]) for k in range(3))
         self.tied = wake_points.shape[0] > 0  # a newest wake ring tied to the trailing edge (Kutta)
+        self.age = np.concatenate([np.zeros(rings.shape[0]), wake_age])
 
     def rows(self, start: int, stop: int | None = None):
         """(x, y, z) of vertex rows [start, stop)."""
         c = self.n_cols
         sl = slice(start * c, None if stop is None else stop * c)
         return self.x[sl], self.y[sl], self.z[sl]
+
+    def ages(self, start: int) -> np.ndarray:
+        """The ages of vertex rows [start, end)."""
+        return self.age[start:]
 
 
 class _Surface:
@@ -164,6 +175,7 @@ class _Surface:
         self.nc, self.ns = nc, ns
         self.wake_points = np.zeros((0, ns + 1, 3))
         self.wake_gamma = np.zeros((0, ns))
+        self.wake_age = np.zeros(0)  # age of every wake vertex row [s]
         self.gamma_history: list[np.ndarray] = []
 
 
@@ -240,7 +252,7 @@ class UVLMSolver:
                 # committed wake stays as it is until commit().
                 wake_points = wake_points.copy()
                 wake_points[0] = x[-1] + opt.shed_fraction * (surf.wake_points[0] - r[-1])
-            lattices.append(_Lattice(r, wake_points))
+            lattices.append(_Lattice(r, wake_points, surf.wake_age))
 
         pts = np.concatenate([c.reshape(-1, 3) for c in colloc])
         nrm = np.concatenate([a.reshape(-1, 3) for a in areas])
@@ -257,8 +269,8 @@ class UVLMSolver:
                 lat.tied, mirror)
             if surf.wake_gamma.shape[0]:
                 g_s, g_c = lattice_strengths(surf.wake_gamma, lat.n_cols)
-                rhs -= np.einsum("ij,ij->i", _wake_velocity(pts, lat.rows(lat.nc + 1), g_s, g_c, lat.n_cols,
-                                                             opt.core_radius, mirror, opt.far_field_theta), nrm)
+                rhs -= np.einsum("ij,ij->i", _wake_velocity(pts, lat.rows(lat.nc + 1), g_s, g_c, lat.n_cols, opt,
+                                                             lat.ages(lat.nc + 1)), nrm)
         gamma = dense_solve(aic, rhs)
 
         # Net segment strengths of every lattice (bound + wake) with the solved rings.
@@ -287,7 +299,7 @@ class UVLMSolver:
                 g_s_wake = g_s[lat.nc * lat.n_cols:].copy()
                 g_s_wake[:lat.n_cols] = 0.0
                 v_ind += _wake_velocity(bound_targets, lat.rows(lat.nc), g_s_wake, g_c[lat.nc * lat.n_cols:],
-                                        lat.n_cols, opt.core_radius, mirror, opt.far_field_theta)
+                                        lat.n_cols, opt, lat.ages(lat.nc))
 
         # Loads per panel (cfd.panel_loads).
         result_forces, result_dp, result_gamma, result_vertex = [], [], [], []
@@ -333,8 +345,7 @@ class UVLMSolver:
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         v = np.zeros_like(points)
         for lat, (_, g_s, g_c) in zip(self._pending.lattices, self._pending.strengths):
-            v += _wake_velocity(points, lat.rows(0), g_s, g_c, lat.n_cols, opt.core_radius, opt.symmetry,
-                                opt.far_field_theta)
+            v += _wake_velocity(points, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.ages(0))
         return v
 
     def commit(self) -> None:
@@ -353,8 +364,7 @@ class UVLMSolver:
             wake_targets = np.concatenate([lat.points[lat.nc:].reshape(-1, 3) for lat in lattices])
             v_wake = np.zeros_like(wake_targets)
             for lat, (_, g_s, g_c) in zip(lattices, strengths):
-                v_wake += _wake_velocity(wake_targets, lat.rows(0), g_s, g_c, lat.n_cols, opt.core_radius,
-                                         opt.symmetry, opt.far_field_theta)
+                v_wake += _wake_velocity(wake_targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.ages(0))
         cursor = 0
         for surf, lat, (g_bound, _, _) in zip(self.surfaces, lattices, strengths):
             surf.gamma_history.append(g_bound.copy())
@@ -369,11 +379,14 @@ class UVLMSolver:
                 vel = vinf
             new_points = wp + dt * vel
             new_gamma = np.concatenate([g_bound[-1:], surf.wake_gamma], axis=0) if lat.tied else surf.wake_gamma
+            new_age = lat.ages(lat.nc)[:new_points.shape[0]] + dt  # the trailing edge's row is the newest
             if opt.max_wake_rows is not None and new_gamma.shape[0] > opt.max_wake_rows:
                 new_gamma = new_gamma[:opt.max_wake_rows]
                 new_points = new_points[:opt.max_wake_rows + 1]
+                new_age = new_age[:opt.max_wake_rows + 1]
             surf.wake_points = new_points
             surf.wake_gamma = new_gamma
+            surf.wake_age = new_age
         self._pending = None
         self.time += dt
         self.steps += 1
@@ -387,14 +400,20 @@ class _Pending(NamedTuple):
     strengths: list
 
 
-def _wake_velocity(points, xyz, g_span, g_chord, n_cols, core_radius, mirror, theta=0.0) -> np.ndarray:
-    """Velocity of a lattice with one core radius on every segment: the treecode when ``theta`` > 0
-    and the call is large (TREE_MIN_PAIRS), else the direct sum, in one thread for small calls
-    (PARALLEL_MIN_PAIRS)."""
+def _wake_velocity(points, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray) -> np.ndarray:
+    """Velocity of a lattice with the wake's core on every segment (grown with the rows' ``age`` when the options
+    say so): the treecode when ``opt.far_field_theta`` > 0 and the call is large (TREE_MIN_PAIRS), else the direct
+    sum, in one thread for small calls (PARALLEL_MIN_PAIRS)."""
+    mirror, theta = opt.symmetry, opt.far_field_theta
+    if opt.core_viscosity > 0.0 or opt.core_eddy_coefficient > 0.0:
+        eps = aged_regularisation(*xyz, n_cols, opt.core_radius, age, g_span, g_chord, opt.core_viscosity,
+                                  opt.core_eddy_coefficient)
+    else:
+        eps = lattice_regularisation(*xyz, n_cols, 0, opt.core_radius, opt.core_radius)
     pairs = points.shape[0] * xyz[0].shape[0] * (2 if mirror else 1)
     with parallel_chunksize(1):  # dynamic scheduling of the point chunks (cfd.biot_savart.CHUNK)
         if theta > 0.0 and pairs > TREE_MIN_PAIRS:
-            return tree_velocity(points, *xyz, g_span, g_chord, n_cols, core_radius, mirror, theta)
+            return regularised_tree_velocity(points, *xyz, g_span, g_chord, *eps, n_cols, mirror, theta)
         if pairs > PARALLEL_MIN_PAIRS:
-            return lattice_velocity(points, *xyz, g_span, g_chord, n_cols, 0, core_radius, core_radius, mirror)
-    return lattice_velocity_serial(points, *xyz, g_span, g_chord, n_cols, 0, core_radius, core_radius, mirror)
+            return regularised_velocity(points, *xyz, g_span, g_chord, *eps, n_cols, mirror)
+    return regularised_velocity_serial(points, *xyz, g_span, g_chord, *eps, n_cols, mirror)

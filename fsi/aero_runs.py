@@ -127,7 +127,15 @@ def uvlm_options(case, freestream_velocity, moment_reference) -> UVLMOptions:
                        core_radius=aero.vortex_core_radius, wake=aero.wake, symmetry=aero.symmetry,
                        max_wake_rows=max_rows, moment_reference=np.asarray(moment_reference, dtype=float),
                        shed_fraction=aero.shed_fraction, far_field_theta=aero.far_field_theta,
-                       suction_efficiency=aero.kept_suction)
+                       suction_efficiency=aero.kept_suction, **core_growth(case))
+
+
+def core_growth(case) -> dict:
+    """The solver's core-growth settings of [aero] vortex_core_growth (zero: the core stays fixed)."""
+    aero = case.aero
+    if aero.vortex_core_growth == "none":
+        return {"core_viscosity": 0.0, "core_eddy_coefficient": 0.0}
+    return {"core_viscosity": case.flight.kinematic_viscosity, "core_eddy_coefficient": aero.vortex_core_eddy_coefficient}
 
 
 @dataclass

@@ -23,6 +23,16 @@ class Aero(Section):
         1e-3, gt=0.0, le=1.0,
         description="core radius of the wake vortices (Scully kernel) [m]; the wing's own segments use the exact kernel",
     )
+    vortex_core_growth: Literal["none", "lamb-oseen"] = Field(
+        "none",
+        description="growth of the wake's vortex cores with their age: 'none' (vortex_core_radius throughout) or "
+                    "'lamb-oseen' (rc^2 = rc0^2 + 4 alpha_L delta nu t with [flight] kinematic_viscosity and Squire's "
+                    "delta = 1 + a1 Gamma / nu, Ramasamy & Leishman 2007: a diffusing core keeps a wake that passes the "
+                    "wing in slow flight or at high incidence from blowing up; cfd/biot_savart.py)")
+    vortex_core_eddy_coefficient: float = Field(
+        6.5e-5, ge=0.0, le=1e-2,
+        description="Squire's a1 of the eddy viscosity delta = 1 + a1 Gamma / nu (6.5e-5: Bhagwat & Leishman 2000, "
+                    "rotor tip vortices) for vortex_core_growth = 'lamb-oseen' [-]")
     wake_length_cycles: Optional[float] = Field(None, gt=0.0, description="wake rings older than this many cycles are dropped; none kept all")
     shed_fraction: float = Field(
         0.25, ge=0.0, le=1.0,

@@ -202,3 +202,32 @@ def test_ring_influence_matrix(tied):
         v += induced_velocity(pts, *_soa(a, b), g, 1e-3, True)  # the tied wake ring: wake core
     expected = np.einsum("ij,ij->i", v, nrm)
     np.testing.assert_allclose(aic @ gamma.ravel(), expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
+def test_aged_core_is_the_lamb_oseen_growth():
+    """cfd.biot_savart.aged_regularisation: with no viscosity the cores are the fixed one; with viscosity nu and
+    Squire's a1 a row of age t has the core rc^2 = rc0^2 + 4 alpha_L (nu + a1 |Gamma|) t (Lamb-Oseen with an eddy
+    viscosity, Ramasamy & Leishman 2007), so a long straight wake segment induces the Scully profile
+    Gamma / (2 pi) h / (h^2 + rc^2) of that core, at h = rc (the peak), 0.5 rc and 2 rc, to 1e-5 (the segment's
+    finite length, 1200 core radii, leaves h^2 / (2 (L/2)^2) below 1e-5)."""
+    from cfd.biot_savart import LAMB_OSEEN, aged_regularisation, lattice_regularisation, regularised_velocity
+
+    # a lattice of two vertex rows (one spanwise segment per row, the second row 0.5 m behind and 'old')
+    length, gamma, rc0, nu, a1, age = 4.0, 0.05, 1e-3, 1.5e-5, 6.5e-5, 0.2
+    x = np.array([0.0, 0.0, -0.5, -0.5])
+    y = np.array([-0.5 * length, 0.5 * length, -0.5 * length, 0.5 * length])
+    z = np.zeros(4)
+    g_s = np.array([0.0, 0.0, gamma, 0.0])  # only the old row's segment carries circulation
+    g_c = np.zeros(4)
+    ages = np.array([0.0, age])
+    fixed = lattice_regularisation(x, y, z, 2, 0, rc0, rc0)
+    still = aged_regularisation(x, y, z, 2, rc0, ages, g_s, g_c, 0.0, 0.0)
+    np.testing.assert_array_equal(fixed[0], still[0])
+    np.testing.assert_array_equal(fixed[1], still[1])
+    eps = aged_regularisation(x, y, z, 2, rc0, ages, g_s, g_c, nu, a1)
+    rc = np.sqrt(rc0**2 + 4.0 * LAMB_OSEEN * (nu + a1 * gamma) * age)
+    assert rc > 2.5 * rc0  # 0.2 s of diffusion
+    for h in (0.5 * rc, rc, 2.0 * rc):
+        v = regularised_velocity(np.array([[-0.5, 0.0, h]]), x, y, z, g_s, g_c, *eps, 2, False)[0]
+        expected = gamma / (2.0 * np.pi) * h / (h * h + rc * rc)
+        assert abs(np.linalg.norm(v) - expected) <= 1e-5 * expected

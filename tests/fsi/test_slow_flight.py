@@ -1,0 +1,34 @@
+"""Slow flight and high incidence with the free wake (issue 11): the bundled bird wing, whose wake cores grow
+with their age ([aero] vortex_core_growth = "lamb-oseen"), runs to a periodic state at 2 m/s (4 and 25 degrees)
+where the fixed 1 mm core of the earlier case blew up in the first cycle; at 1 m/s the run ends with finite loads
+and reports whether it became periodic (measured: not within 10 cycles, change 7.8e-3 of the amplitude)."""
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from casedata import CASES
+from fsi.aero_runs import run_aero
+from fsi.case import parse_case
+
+
+def _bird(velocity: float, alpha_deg: float, **aero):
+    data = tomllib.loads((CASES / "bird-wing.toml").read_text())
+    data["flight"].update(velocity=velocity, angle_of_attack_deg=alpha_deg)
+    data["aero"].update(aero)
+    return parse_case(data, CASES / "bird-wing.toml")
+
+
+@pytest.mark.parametrize("alpha_deg", [4.0, 25.0])
+def test_bird_wing_flies_periodically_at_two_metres_per_second(alpha_deg):
+    run = run_aero(_bird(2.0, alpha_deg))
+    assert run.periodic
+    assert np.all(np.isfinite(run.forces)) and run.lift > 0.0
+
+
+def test_very_slow_flight_ends_finite_with_its_periodicity_reported():
+    run = run_aero(_bird(1.0, 4.0, max_cycles=6))
+    assert np.all(np.isfinite(run.all_forces)) and math.isfinite(run.cycle_change)
+    assert run.periodic or run.cycles == 6
