@@ -71,3 +71,16 @@ def mean_forces(job: FlightJob) -> tuple[float, float, float]:
     """Job function: the cycle-mean body-axis (X, Z, M) of a job [N, N, N m], about the case's CG."""
     run = run_job(job)
     return float(run.mean["X"]), float(run.mean["Z"]), float(run.mean["M"])
+
+
+def mean_forces_and_scatter(job: FlightJob) -> tuple[float, ...]:
+    """Job function: (X, Z, M) as :func:`mean_forces`, then (dX, dZ, dM): how far each mean moved from the
+    previous cycle's [N, N, N m] — the uncertainty a periodic run's means carry (NaN after a single cycle)."""
+    run = run_job(job)
+    n = run.steps_per_cycle
+    means = (float(run.mean["X"]), float(run.mean["Z"]), float(run.mean["M"]))
+    if len(run.all_t) < 2 * n:
+        return means + (float("nan"),) * 3
+    previous = slice(len(run.all_t) - 2 * n, len(run.all_t) - n)
+    earlier = (run.all_forces[previous, 0].mean(), run.all_forces[previous, 2].mean(), run.all_moments[previous, 1].mean())
+    return means + tuple(abs(m - e) for m, e in zip(means, earlier))

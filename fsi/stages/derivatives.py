@@ -40,7 +40,7 @@ from ..case.stability import DERIVATIVE_NAMES, PITCH_RATE_NAMES
 from ..errors import UserError
 from ..store import write_npz
 from .base import Stage, StageContext
-from ..jobs import mean_forces
+from ..jobs import mean_forces_and_scatter
 from .trim import AERO_SECTIONS, FLEXIBLE_FILES, FLEXIBLE_SECTIONS, GEOMETRY_FILES, flight_job
 
 
@@ -72,6 +72,41 @@ def condition(ctx: StageContext) -> dict:
     }
 
 
+MAX_REFINEMENTS = 2
+"""Reruns of the perturbed runs at a tighter periodicity tolerance when their means are too uncertain."""
+MIN_TOLERANCE = 1e-6
+"""The tightest periodicity tolerance the derivatives ask for."""
+RESPONSE_TO_SCATTER = 20.0
+"""A derivative's response over its series, |slope| x largest step, must be this many times the uncertainty of
+its runs' means (the last cycle's change of the mean): the slope is then within 5 % of scatter."""
+
+
+def needed_tolerance(tolerance: float, fit, samples, scatter: dict) -> tuple[float | None, dict]:
+    """(a tighter periodicity tolerance, or None when the runs' means are certain enough; the ratio of scatter to
+    response of every derivative). A run's cycle means move by about the tolerance times the amplitude from cycle
+    to cycle (coupling.periodic), so the tolerance is scaled by the worst response-to-scatter shortfall, with a
+    factor 2 of margin."""
+    ratios = {}
+    for name, fitted in fit.fits.items():
+        runs = [s for s in samples if s.run.series == name[1]]  # Xu -> the u-series
+        response = abs(fitted.slope) * max(abs(s.run.value) for s in runs)
+        noise = [scatter.get(id(s)) for s in runs]
+        noise = [n[2] if name.startswith("M") else float(np.hypot(n[0], n[1])) for n in noise if n is not None]
+        if not noise or not all(np.isfinite(noise)) or response == 0.0:
+            continue
+        ratios[name] = max(noise) / response
+    worst = max(ratios.values(), default=0.0)
+    if worst * RESPONSE_TO_SCATTER <= 1.0:
+        return None, ratios
+    # at most a factor 10 at a time: a tolerance far below the wake's own cycle-to-cycle scatter is never met
+    tighter = max(tolerance / min(10.0, 2.0 * worst * RESPONSE_TO_SCATTER), MIN_TOLERANCE)
+    return (tighter if tighter < tolerance else None), ratios
+
+
+def worst_ratio(ratios: dict) -> float:
+    return max(ratios.values(), default=0.0)
+
+
 def reference_of(cond: dict) -> Reference:
     return Reference(cond["reference_speed"], cond["reference_chord"], cond["reference_area"], cond["density"])
 
@@ -98,6 +133,9 @@ def run(ctx: StageContext) -> dict:
     given = dcfg.given_values()
     samples: list[Sample] = []
     fit = None
+    refinements: list[dict] = []
+    tolerance = None
+    scatter_ratio: dict = {}
     if dcfg.all_given():
         values = dict(given)
         ctx.log("all six derivatives given: no perturbed runs")
@@ -113,21 +151,47 @@ def run(ctx: StageContext) -> dict:
                                  [math.radians(a) for a in dcfg.alpha_steps_deg], q_steps, include_trim=False)
         if not t.get("forces"):
             raise UserError("derivatives: the trim summary has no trim forces")
-        trim_sample = Sample(Perturbation("trim", 0.0, cond["velocity"], alpha0),
-                             t["forces"]["X"], t["forces"]["Z"], t["forces"]["M"])
+        trim_point = Perturbation("trim", 0.0, cond["velocity"], alpha0)
+        trim_sample = Sample(trim_point, t["forces"]["X"], t["forces"]["Z"], t["forces"]["M"])
         incidence = t.get("tail_incidence_deg")  # the trimmed tail incidence (or the [tail]'s)
         incidence = math.radians(incidence) if incidence is not None else None
-        items = [flight_job(ctx, p.velocity, p.angle_of_attack, p.pitch_rate, tail_incidence=incidence) for p in plan]
-        ctx.log(f"{len(items)} perturbed runs on {ctx.workers} worker(s)")
-        with ctx.progress(total=len(items), desc="perturbed runs") as bar:
-            forces = ctx.executor.map(mean_forces, items, progress=bar.update)
-        samples = [trim_sample] + [Sample(p, *f) for p, f in zip(plan, forces)]
-        try:
-            fit = fit_derivatives(samples, alpha0, r2_min=dcfg.r2_min)
-        except ValueError as error:
-            raise UserError(f"{case.source or 'case'}: derivatives: {error}") from None
+        tolerance = dcfg.periodic_tolerance or case.aero.periodic_tolerance
+        for attempt in range(MAX_REFINEMENTS + 1):
+            # after a refinement the trim point is flown again too: its scatter enters every fit
+            points = plan if attempt == 0 and tolerance == case.aero.periodic_tolerance else [trim_point] + plan
+            items = [flight_job(ctx, p.velocity, p.angle_of_attack, p.pitch_rate, tail_incidence=incidence,
+                                periodic_tolerance=tolerance) for p in points]
+            ctx.log(f"{len(items)} perturbed runs on {ctx.workers} worker(s), periodicity tolerance {tolerance:.3g}")
+            with ctx.progress(total=len(items), desc="perturbed runs") as bar:
+                results = ctx.executor.map(mean_forces_and_scatter, items, progress=bar.update)
+            fresh = [Sample(p, *r[:3]) for p, r in zip(points, results)]
+            scatter = {id(sample): r[3:] for sample, r in zip(fresh, results)}
+            samples = fresh if points[0] is trim_point else [trim_sample] + fresh
+            try:
+                fit = fit_derivatives(samples, alpha0, r2_min=dcfg.r2_min)
+            except ValueError as error:
+                raise UserError(f"{case.source or 'case'}: derivatives: {error}") from None
+            # a fixed cycle count ([aero] cycles) does not depend on the tolerance: nothing to refine
+            previous = worst_ratio(scatter_ratio) if attempt else float("inf")
+            tighter, scatter_ratio = needed_tolerance(tolerance, fit, samples, scatter)
+            if worst_ratio(scatter_ratio) > 0.5 * previous:  # the means scatter as much at the tighter tolerance
+                ctx.warn("the runs' cycle means scatter as much at the tighter periodicity tolerance: "
+                         "the free wake's own cycle-to-cycle scatter; take larger [derivatives] steps")
+                break
+            if case.aero.cycles or tighter is None or attempt == MAX_REFINEMENTS:
+                break
+            noisy = ", ".join(f"{v:.2g} of the {k} response" for k, v in scatter_ratio.items()
+                              if v * RESPONSE_TO_SCATTER > 1.0)
+            ctx.warn(f"the runs' cycle means move by {noisy} at the periodicity tolerance "
+                     f"{tolerance:.3g}: the runs again at {tighter:.3g}")
+            refinements.append({"periodic_tolerance": tolerance, "scatter_to_response": scatter_ratio})
+            tolerance = tighter
         for w in fit.warnings:
             ctx.warn(w)
+        for name, ratio in scatter_ratio.items():
+            if ratio * RESPONSE_TO_SCATTER > 1.0:
+                ctx.warn(f"{name}: the runs' cycle means are uncertain by {ratio:.2g} of its response over the steps "
+                         f"(periodicity tolerance {tolerance:.3g}): the slope is that uncertain; larger steps help")
         values = fit.derivatives.as_dict(pitch_rate=fit.pitch_rate)
         for k, v in given.items():
             if k in values:
@@ -145,6 +209,9 @@ def run(ctx: StageContext) -> dict:
         "runs": len(samples) - 1 if samples else 0,
         "samples": [_sample_dict(s, alpha0) for s in samples],
         "fit_r2": fit.r2 if fit else {},
+        "periodic_tolerance": tolerance,  # of the perturbed runs (None without runs)
+        "scatter_to_response": scatter_ratio,  # uncertainty of the runs' means over each derivative's response
+        "refinements": refinements,
         "residuals": fit.residuals if fit else {},
         "nondimensional": nondim,
         "alpha_derivatives": {f"{k[0]}_alpha": float(values[k]) * cond["velocity"] for k in ("Xw", "Zw", "Mw")},

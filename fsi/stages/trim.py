@@ -40,13 +40,19 @@ FLEXIBLE_FILES = {"geometry": ("lattice.npz", "skeleton.npz")}
 
 
 def flight_job(ctx: StageContext, velocity: float, alpha: float, pitch_rate: float = 0.0,
-               tail_incidence: float | None = None) -> FlightJob:
+               tail_incidence: float | None = None, periodic_tolerance: float | None = None) -> FlightJob:
     """The job of one run at a flight point, with the geometry stage's lattice (and skeleton) — the files the
-    stage's hash covers; ``tail_incidence`` [rad] replaces the [tail] incidence (a trim unknown)."""
+    stage's hash covers; ``tail_incidence`` [rad] replaces the [tail] incidence (a trim unknown), and
+    ``periodic_tolerance`` the [aero] one (with twice the cycles allowed: the derivatives' tighter runs)."""
     geometry = ctx.inputs["geometry"]
     lattice = np.load(geometry.path("lattice.npz"))["vertices"]
     skeleton = load_skeleton(geometry.path("skeleton.npz")) if ctx.case.structure.model == "beam" else None
-    return FlightJob(with_tail_incidence(ctx.case, tail_incidence), velocity, alpha, pitch_rate, lattice, skeleton)
+    case = with_tail_incidence(ctx.case, tail_incidence)
+    if periodic_tolerance is not None and periodic_tolerance != case.aero.periodic_tolerance:
+        aero = case.aero.model_copy(update={"periodic_tolerance": float(periodic_tolerance),
+                                            "max_cycles": min(200, 2 * case.aero.max_cycles)})
+        case = case.model_copy(update={"aero": aero})
+    return FlightJob(case, velocity, alpha, pitch_rate, lattice, skeleton)
 
 
 def with_tail_incidence(case, incidence: float | None):
