@@ -71,7 +71,8 @@ def _stages_arg(value: Optional[str]) -> Optional[list[str]]:
 
 
 def _out(args, case) -> Path:
-    return Path(args.out) if getattr(args, "out", None) else Path(case.run.output_directory)
+    """The results folder of --out or [run] output_directory, ``~`` expanded (as every path a user gives)."""
+    return (Path(args.out) if getattr(args, "out", None) else Path(case.run.output_directory)).expanduser()
 
 
 def _check(args) -> int:

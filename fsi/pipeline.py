@@ -10,7 +10,6 @@ next run recomputes; every other stage keeps its complete result.
 from __future__ import annotations
 
 import hashlib
-import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,8 @@ from .case import Case, case_to_toml, sections_hash
 from .errors import StageError, UserError
 from .executor import Executor, make_executor, single_blas_thread
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
-from .store import FolderLocked, folder_lock, write_json, write_text
+from .store import (STAGE_MARKER, FolderLocked, claim_results_folder, folder_lock, fresh_stage_folder, write_json,
+                    write_text)
 
 
 @dataclass
@@ -91,7 +91,8 @@ def stage_hash(stage: Stage, case: Case, inputs: dict[str, StageResult]) -> str:
 
 
 def case_folder(case: Case, out: str | Path) -> Path:
-    return Path(out) / case.case.name
+    """The case's results folder: ``out`` (``~`` expanded, as for every path a user gives) / [case] name."""
+    return Path(out).expanduser() / case.case.name
 
 
 def run_pipeline(
@@ -118,8 +119,9 @@ def run_pipeline(
         if not stage.applies(case):
             raise UserError(f"stage {name!r} does not apply to case {case.case.name!r}: {stage.requirement or 'its section is missing'}")
     workers = workers if workers is not None else case.run.workers
-    scheduler = scheduler if scheduler is not None else case.run.scheduler
+    # the scheduler is the caller's (the command line's): fsi.case refuses one in a case file (DESIGN.md §4)
     folder = case_folder(case, out)
+    claim_results_folder(folder)
     own_executor = executor is None
     executor = executor or make_executor(workers, scheduler)
     blas = single_blas_thread()  # as in every worker: the same results on any worker count
@@ -158,11 +160,9 @@ def run_pipeline(
 
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose) -> StageResult:
     summary_path = stage_dir / "summary.json"
-    if summary_path.exists():
+    if summary_path.exists() and (stage_dir / STAGE_MARKER).is_file():
         summary_path.unlink()  # first: the folder is incomplete from here on
-    if stage_dir.exists():
-        shutil.rmtree(stage_dir)
-    stage_dir.mkdir(parents=True)
+    fresh_stage_folder(stage_dir)
     ctx = StageContext(case=case, dir=stage_dir, inputs=inputs, executor=executor, workers=workers, quiet=quiet, verbose=verbose, stage=stage.name)
     if not quiet:
         print(f"[{stage.name}] running", flush=True)

@@ -12,6 +12,7 @@ import io
 import json
 import math
 import os
+import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -20,9 +21,16 @@ from typing import Any, Iterator
 import numpy as np
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside `path`; on success rename it to `path`."""
+    """Yield a temporary path beside `path`; on success rename it to `path`, with the permissions any file the
+    user writes gets (0666 less the umask: mkstemp's own 0600 would hide results from the user's group)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -32,6 +40,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         yield tmp_path
         with open(tmp_path, "rb+") as f:
             os.fsync(f.fileno())
+        os.chmod(tmp_path, 0o666 & ~_umask())
         os.replace(tmp_path, path)
     finally:
         if tmp_path.exists():
@@ -196,6 +205,44 @@ def write_pvd(path: str | Path, entries: list[tuple[float, str]]) -> None:
 
 class FolderLocked(Exception):
     pass
+
+
+RESULTS_MARKER = ".fsi-results"
+"""The file that marks a case's results folder as made by fsi (the only folders it writes into)."""
+STAGE_MARKER = ".fsi-stage"
+"""The file that marks a stage's folder as made by fsi (the only folders it deletes)."""
+
+
+def claim_results_folder(folder: str | Path) -> None:
+    """Make ``folder`` a results folder of fsi, or check that it is one: a new or empty folder (or one holding only
+    the lock of a run starting beside this one) gets the marker;
+    an existing folder without it holds someone else's files and is refused (UserError naming it), so that no
+    case file (its [run] output_directory and [case] name) can make fsi overwrite or delete them."""
+    from .errors import UserError
+
+    folder = Path(folder)
+    if (folder / RESULTS_MARKER).is_file():
+        return
+    if folder.exists() and (not folder.is_dir() or any(p.name != ".lock" for p in folder.iterdir())):
+        raise UserError(f"{folder} exists and was not made by fsi (no {RESULTS_MARKER} in it): fsi writes only into "
+                        "results folders of its own; choose another [run] output_directory / --out or [case] name, or "
+                        "empty that folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text(folder / RESULTS_MARKER, "results folder of flapping-fsi: its stage folders are rewritten by fsi\n")
+
+
+def fresh_stage_folder(folder: str | Path) -> None:
+    """Empty a stage's folder for a new computation (or make it): only a folder fsi made (STAGE_MARKER) is deleted;
+    anything else there is refused (UserError naming it)."""
+    from .errors import UserError
+
+    folder = Path(folder)
+    if folder.exists():
+        if not (folder / STAGE_MARKER).is_file():
+            raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not deleted; move it away")
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True)
+    write_text(folder / STAGE_MARKER, "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")
 
 
 @contextmanager

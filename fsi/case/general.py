@@ -69,8 +69,18 @@ class Vehicle(Section):
 class Run(Section):
     """[run]: where and how the work runs."""
 
+    @model_validator(mode="after")
+    def _no_scheduler(self):
+        if self.scheduler is not None:
+            raise ValueError("`scheduler`: a case file may not choose where its work runs (case files are shared like "
+                             "documents, and a Dask scheduler executes the pickled tasks it is sent): remove it and "
+                             "pass --scheduler ADDR on the command line")
+        return self
+
     workers: int = Field(1, ge=1, le=1024, description="parallel worker processes for independent runs")
-    scheduler: Optional[str] = Field(None, description="Dask scheduler address (e.g. 'tcp://host:8786'); local processes when absent")
+    scheduler: Optional[str] = Field(
+        None, description="refused: a Dask scheduler address comes from the command line (--scheduler), never from a "
+                          "case file (case files are shared like documents, and a scheduler exchanges pickled code)")
     output_directory: str = Field("results", min_length=1, description="results folder (relative to the working directory)")
     stages: Optional[list[Literal["geometry", "modes", "aero", "fsi", "trim", "derivatives", "stability", "sweep", "dynamics"]]] = Field(
         None, min_length=1, description="stages `fsi run` runs (and what they need); default: every stage that applies to the case"

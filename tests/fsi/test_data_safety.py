@@ -1,0 +1,93 @@
+"""No data loss outside the results, and a case file that cannot choose where work runs (issue 12, first group).
+
+- fsi writes only into results folders it made (marker .fsi-results) and deletes only stage folders it made
+  (marker .fsi-stage): a case whose output_directory and name point at someone's folder is refused with exit 2
+  and the path, and the folder's files are left alone;
+- a case file may not name a Dask scheduler ([run] scheduler is refused by `fsi check`; the command line's
+  --scheduler decides, DESIGN.md section 4);
+- result files follow the umask (not mkstemp's 0600);
+- output_directory = "~/..." is the home folder, as mesh_file's "~" is.
+"""
+
+import os
+import stat
+
+import tomli_w
+
+from fsi.cli import main
+
+
+def _case(tmp_path, **run):
+    data = {
+        "case": {"name": "myproject"},
+        "flight": {"velocity": 5.0},
+        "vehicle": {"mass": 0.05, "pitch_inertia": 1e-4},
+        "wing": {"planform": "rectangle", "semi_span": 0.15, "root_chord": 0.08, "chordwise_panels": 2,
+                 "spanwise_panels": 4},
+        "kinematics": {"frequency_hz": 10.0, "flap_amplitude_deg": 30.0},
+        "run": run,
+    }
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(data))
+    return path
+
+
+def test_a_folder_fsi_did_not_make_is_neither_written_nor_deleted(tmp_path, capsys):
+    some = tmp_path / "some"
+    (some / "myproject" / "geometry").mkdir(parents=True)
+    thesis = some / "myproject" / "geometry" / "thesis.tex"
+    thesis.write_text("years of work")
+    case = _case(tmp_path, output_directory=str(some))
+    assert main(["geometry", str(case)]) == 2
+    err = capsys.readouterr().err
+    assert str(some / "myproject") in err and "not made by fsi" in err
+    assert thesis.read_text() == "years of work"
+    assert not (some / "myproject" / "case.toml").exists()
+
+
+def test_a_stage_folder_fsi_did_not_make_is_not_deleted(tmp_path, capsys):
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"))
+    assert main(["geometry", str(case), "-q"]) == 0
+    folder = tmp_path / "out" / "myproject"
+    assert (folder / ".fsi-results").is_file() and (folder / "geometry" / ".fsi-stage").is_file()
+    assert main(["geometry", str(case), "-q", "--force"]) == 0  # its own stage folder: rewritten
+    notes = folder / "aero"
+    notes.mkdir()
+    (notes / "notes.txt").write_text("mine")
+    assert main(["aero", str(case), "-q"]) == 2
+    assert "not made by fsi" in capsys.readouterr().err and (notes / "notes.txt").read_text() == "mine"
+
+
+def test_a_case_file_cannot_name_a_scheduler(tmp_path, capsys):
+    case = _case(tmp_path, scheduler="tcp://somewhere:8786")
+    assert main(["check", str(case)]) == 2
+    err = capsys.readouterr().err
+    assert "run: `scheduler`: a case file may not choose where its work runs" in err
+    assert "--scheduler" in err
+
+
+def test_result_files_follow_the_umask(tmp_path):
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"))
+    old = os.umask(0o022)
+    try:
+        assert main(["geometry", str(case), "-q"]) == 0
+    finally:
+        os.umask(old)
+    mode = stat.S_IMODE((tmp_path / "out" / "myproject" / "geometry" / "summary.json").stat().st_mode)
+    assert mode == 0o644
+
+
+def test_output_directory_expands_the_home_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.chdir(tmp_path)
+    case = _case(tmp_path, output_directory="~/results")
+    assert main(["geometry", str(case), "-q"]) == 0
+    assert (tmp_path / "home" / "results" / "myproject" / "geometry" / "summary.json").is_file()
+    assert not (tmp_path / "~").exists()
+
+
+def test_an_empty_folder_is_adopted(tmp_path):
+    (tmp_path / "out" / "myproject").mkdir(parents=True)
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"))
+    assert main(["geometry", str(case), "-q"]) == 0
+    assert (tmp_path / "out" / "myproject" / "case.toml").is_file()
