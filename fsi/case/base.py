@@ -18,9 +18,10 @@ Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
 
 class Section(BaseModel):
-    """A case-file section: strict keys, validated on assignment."""
+    """A case-file section: strict keys and types, finite numbers, validated on assignment."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    # strict: `true` is no velocity and "5" no number; allow_inf_nan=False: 1e400 (inf) and nan are no values
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False, strict=True, allow_inf_nan=False)
 
     def __getattr__(self, name: str):
         # Radian view of every `<name>_deg` field (scalars and lists of scalars).

@@ -54,6 +54,13 @@ def test_resolved_case_round_trips(minimal_case):
         (lambda d: d["wing"].update(spanwise_panels=0), "wing.spanwise_panels", "greater than or equal to 1"),
         (lambda d: d["wing"].update(planform="triangle"), "wing.planform", "rectangle"),
         (lambda d: d["vehicle"].update(pitch_radius_of_gyration=0.05), "vehicle", "exactly one of `pitch_inertia`"),
+        # strict types and finite numbers (issue 12): true is no speed, "5" no number, 1e400 (inf) and nan no value
+        (lambda d: d["flight"].update(velocity=True), "flight.velocity", "valid number"),
+        (lambda d: d["flight"].update(velocity="5"), "flight.velocity", "valid number"),
+        (lambda d: d["vehicle"].update(mass=float("inf")), "vehicle.mass", "finite number"),
+        (lambda d: d["wing"].update(root_position=[0.0, float("nan"), 0.0]), "wing.root_position[1]", "finite number"),
+        (lambda d: d.update(stability={"cg_sweep": {"start": float("nan"), "stop": 0.05}}), "stability.cg_sweep.start",
+         "finite number"),
         (lambda d: d["vehicle"].pop("pitch_inertia"), "vehicle", "exactly one of `pitch_inertia`"),
         (
             lambda d: d.update(stability={"cg_sweep": {"start": 0.3, "stop": 0.05}}),
