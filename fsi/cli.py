@@ -173,9 +173,11 @@ def main(argv: Optional[list[str]] = None) -> int:
         print("fsi: interrupted", file=sys.stderr)
         return 130
     except Exception as error:  # a bug: one line, the traceback with -v
-        if getattr(args, "verbose", False):
+        verbose = getattr(args, "verbose", False)
+        if verbose:
             traceback.print_exc()
-        print(f"fsi: internal error: {type(error).__name__}: {error} (run with -v for the traceback)", file=sys.stderr)
+        hint = "" if verbose else " (run with -v for the traceback)"
+        print(f"fsi: internal error: {type(error).__name__}: {error}{hint}", file=sys.stderr)
         return 1
 
 

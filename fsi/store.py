@@ -221,14 +221,17 @@ def claim_results_folder(folder: str | Path) -> None:
     from .errors import UserError
 
     folder = Path(folder)
-    if (folder / RESULTS_MARKER).is_file():
-        return
-    if folder.exists() and (not folder.is_dir() or any(p.name != ".lock" for p in folder.iterdir())):
-        raise UserError(f"{folder} exists and was not made by fsi (no {RESULTS_MARKER} in it): fsi writes only into "
-                        "results folders of its own; choose another [run] output_directory / --out or [case] name, or "
-                        "empty that folder")
-    folder.mkdir(parents=True, exist_ok=True)
-    write_text(folder / RESULTS_MARKER, "results folder of flapping-fsi: its stage folders are rewritten by fsi\n")
+    try:
+        if (folder / RESULTS_MARKER).is_file():
+            return
+        if folder.exists() and (not folder.is_dir() or any(p.name != ".lock" for p in folder.iterdir())):
+            raise UserError(f"{folder} exists and was not made by fsi (no {RESULTS_MARKER} in it): fsi writes only "
+                            "into results folders of its own; choose another [run] output_directory / --out or [case] "
+                            "name, or empty that folder")
+        folder.mkdir(parents=True, exist_ok=True)
+        write_text(folder / RESULTS_MARKER, "results folder of flapping-fsi: its stage folders are rewritten by fsi\n")
+    except OSError as error:  # a file where a folder should be, no permission, a full disk
+        raise UserError(f"cannot use the results folder {folder}: {error.strerror or error}") from None
 
 
 def fresh_stage_folder(folder: str | Path) -> None:

@@ -409,7 +409,8 @@ def simulate(model: MultibodyModel, y0: np.ndarray, duration: float, loads=None,
     sol = solve_ivp(fun, (0.0, duration), y0, method=method, rtol=rtol, atol=atol,
                     t_eval=t_eval, max_step=max_step)
     if not sol.success:
-        raise RuntimeError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+        reached = f"t = {sol.t[-1]:.6g} s" if len(sol.t) else "the start"
+        raise RuntimeError(f"integration failed at {reached}: {sol.message}")
     Y = sol.y.T
     q = Y[:, 3:7] / np.linalg.norm(Y[:, 3:7], axis=1, keepdims=True)
     return Trajectory(sol.t, Y[:, 0:3], q, Y[:, 7:10], Y[:, 10:13],

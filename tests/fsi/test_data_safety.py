@@ -91,3 +91,35 @@ def test_an_empty_folder_is_adopted(tmp_path):
     case = _case(tmp_path, output_directory=str(tmp_path / "out"))
     assert main(["geometry", str(case), "-q"]) == 0
     assert (tmp_path / "out" / "myproject" / "case.toml").is_file()
+
+
+def test_an_out_that_is_a_file_or_unwritable_is_a_user_error(tmp_path, capsys):
+    case = _case(tmp_path)
+    readme = tmp_path / "README.md"
+    readme.write_text("# mine")
+    assert main(["geometry", str(case), "--out", str(readme)]) == 2
+    assert "cannot use the results folder" in capsys.readouterr().err and readme.read_text() == "# mine"
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if os.access(locked, os.W_OK):  # running as root: permissions do not bind
+            return
+        assert main(["geometry", str(case), "--out", str(locked)]) == 2
+        assert "cannot use the results folder" in capsys.readouterr().err
+    finally:
+        locked.chmod(0o700)
+
+
+def test_verbose_internal_errors_do_not_ask_for_verbose(tmp_path, capsys, monkeypatch):
+    import fsi.cli
+
+    def broken(args, stages):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(fsi.cli, "_run", broken)
+    assert main(["geometry", str(_case(tmp_path)), "-v"]) == 1
+    err = capsys.readouterr().err
+    assert "internal error: ZeroDivisionError: a bug" in err and "run with -v" not in err
+    assert main(["geometry", str(_case(tmp_path))]) == 1
+    assert "run with -v" in capsys.readouterr().err
