@@ -78,11 +78,15 @@ def _out(args, case) -> Path:
 def _check(args) -> int:
     from .case import case_to_toml, load_case
 
+    from .pipeline import default_stages, plan_stages
+
     cases = [load_case(path) for path in args.cases]
-    for path, case in zip(args.cases, cases):
+    plans = [plan_stages(case, default_stages(case)) for case in cases]  # what `fsi run` would refuse, refused here
+    for path, case, plan in zip(args.cases, cases, plans):
         if len(cases) > 1:
             print(f"# {path}")
         print(case_to_toml(case))
+        print(f"# fsi run {path} runs the stages: {', '.join(plan)}")
     return 0
 
 

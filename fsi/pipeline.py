@@ -63,6 +63,22 @@ def default_stages(case: Case) -> list[str]:
     return [name for name in available_stages() if REGISTRY[name].applies(case)]
 
 
+def plan_stages(case: Case, requested: list[str]) -> list[str]:
+    """The stages to run for ``requested`` (with what they need, in order), or a UserError naming the stage
+    asked for, the one it needs that does not apply, and what that one needs."""
+    order = resolve_order(requested)
+    for name in order:
+        stage = REGISTRY[name]
+        if stage.applies(case):
+            continue
+        need = stage.requirement or "its section is missing"
+        if name in requested:
+            raise UserError(f"stage {name!r} does not apply to case {case.case.name!r}: {need}")
+        asker = next(r for r in requested if name in resolve_order([r]))
+        raise UserError(f"stage {asker!r} needs stage {name!r}, which does not apply to case {case.case.name!r}: {need}")
+    return order
+
+
 def content_digest(path: Path) -> str:
     """SHA-256 of a result file's content (for .npz the arrays, not the zip's timestamps)."""
     digest = hashlib.sha256()
@@ -113,11 +129,7 @@ def run_pipeline(
     reused when its inputs are unchanged).
     """
     requested = stages if stages is not None else default_stages(case)
-    order = resolve_order(requested)
-    for name in order:
-        stage = REGISTRY[name]
-        if not stage.applies(case):
-            raise UserError(f"stage {name!r} does not apply to case {case.case.name!r}: {stage.requirement or 'its section is missing'}")
+    order = plan_stages(case, requested)
     workers = workers if workers is not None else case.run.workers
     # the scheduler is the caller's (the command line's): fsi.case refuses one in a case file (DESIGN.md §4)
     folder = case_folder(case, out)

@@ -29,6 +29,8 @@ def run(ctx: StageContext) -> dict:
         bar.update(done - bar.n)
 
     lattice = np.load(ctx.inputs["geometry"].path("lattice.npz"))["vertices"]
+    if case.structure.model == "beam":
+        ctx.log("the wing flies rigid here (the reference of the fsi stage, which couples it with its skeleton)")
     try:
         result = run_aero(case, progress=progress, frames=case.aero.vtk, wing_vertices=lattice)
     finally:

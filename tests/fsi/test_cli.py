@@ -60,3 +60,26 @@ def test_report_lists_computed_and_missing_stages(tmp_path, capsys):
     assert main(["report", str(path), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "geometry: up to date" in text and "wing_area" in text
+
+
+def test_check_names_the_stages_run_will_run_and_refuses_what_run_refuses(tmp_path, capsys):
+    """`fsi check` prints the stages `fsi run` runs, and refuses a [run] stages that does not apply (as `fsi run`
+    does), with the stage and what it needs; a stage asked for whose prerequisite does not apply names both."""
+    from fsi.cli import main
+
+    assert main(["check", str(CASES / "given-derivatives.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "runs the stages: geometry, trim, derivatives, stability, sweep" in out  # no aero: no runs at all
+    import tomllib
+
+    import tomli_w
+
+    data = tomllib.loads((CASES / "bird-wing.toml").read_text())
+    data["run"]["stages"] = ["fsi"]
+    path = tmp_path / "beamless.toml"
+    path.write_text(tomli_w.dumps(data))
+    status = main(["check", str(path)])
+    err = capsys.readouterr().err
+    assert status == 2 and "stage 'fsi' does not apply" in err
+    assert main(["stability", str(CASES / "bird-wing.toml"), "--out", str(tmp_path / "out")]) == 2
+    assert "stage 'stability' needs stage 'trim', which does not apply" in capsys.readouterr().err
