@@ -8,27 +8,48 @@ from .pipeline import case_folder, stage_hash
 from .stages import ORDER, REGISTRY, StageResult
 
 _KEYS = {
-    "geometry": ("panels", "wing_area", "span", "aspect_ratio", "mean_aerodynamic_chord", "nodes", "elements", "wing_mass"),
+    "geometry": ("panels", "wing_area", "span", "aspect_ratio", "mean_aerodynamic_chord", "nodes", "elements", "wing_mass",
+                 "tail_area", "tail_volume"),
     "modes": ("frequencies_hz",),
     "aero": ("mean", "lift", "thrust", "periodic", "cycles"),
     "fsi": ("mean", "lift", "thrust", "coupling_iterations", "tip_deflection_amplitude"),
-    "trim": ("velocity", "angle_of_attack_deg", "mass", "tail_moment", "residual"),
-    "derivatives": ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw", "fit_r2"),
+    "trim": ("velocity", "angle_of_attack_deg", "mass", "tail_moment", "tail_incidence_deg", "pitch_inertia", "residual"),
+    "derivatives": ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw", "fit_r2", "periodic_tolerance"),
     "stability": ("eigenvalues", "stable"),
     "sweep": ("parameter", "critical"),
     "dynamics": ("final_state",),
 }
 
+UNITS = {
+    "wing_area": "m^2", "span": "m", "mean_aerodynamic_chord": "m", "wing_mass": "kg", "tail_area": "m^2",
+    "frequencies_hz": "Hz", "lift": "N", "thrust": "N", "tip_deflection_amplitude": "m", "velocity": "m/s",
+    "angle_of_attack_deg": "deg", "mass": "kg", "tail_moment": "N m", "tail_incidence_deg": "deg",
+    "pitch_inertia": "kg m^2", "Xu": "N s/m", "Xw": "N s/m", "Zu": "N s/m", "Zw": "N s/m", "Mu": "N s", "Mw": "N s",
+    "eigenvalues": "1/s",
+}
+"""Units of the reported figures (SI, DESIGN.md section 3); keys not listed are dimensionless or counts."""
+_MEMBER_UNITS = {"X": "N", "Y": "N", "Z": "N", "L": "N m", "M": "N m", "N": "N m"}  # means and residuals
+
 
 def _fmt(value) -> str:
+    """A figure as a reader writes it: numbers to 6 digits, yes/no, 'none', lists and mappings spelled out."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if value is None:
+        return "none"
     if isinstance(value, float):
         return f"{value:.6g}"
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{k}: {_fmt(v)}" for k, v in value.items()) + "}"
+        return ", ".join(f"{k} = {_fmt(v)}{' ' + _MEMBER_UNITS[k] if k in _MEMBER_UNITS and _is_number(v) else ''}"
+                         for k, v in value.items())
     if isinstance(value, list):
         shown = ", ".join(_fmt(v) for v in value[:6])
         return f"[{shown}{', ...' if len(value) > 6 else ''}]"
     return str(value)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def report(case, out: str | Path) -> str:
@@ -52,7 +73,8 @@ def report(case, out: str | Path) -> str:
         lines.append(f"\n{name}: {'up to date' if fresh else 'STALE (inputs changed; rerun)'} ({result.summary.get('wall_time_s', 0):.2f} s)")
         for key in _KEYS.get(name, ()):
             if key in result.summary:
-                lines.append(f"  {key}: {_fmt(result.summary[key])}")
+                unit = f" {UNITS[key]}" if key in UNITS and result.summary[key] is not None else ""
+                lines.append(f"  {key}: {_fmt(result.summary[key])}{unit}")
         for plot in sorted(result.dir.glob("*.png")):
             lines.append(f"  plot: {plot}")
     return "\n".join(lines)

@@ -23,9 +23,15 @@ from .base import Stage, StageContext
 
 def run(ctx: StageContext) -> dict:
     case = ctx.case
-    bar = ctx.progress(total=case.aero.steps_per_cycle * (case.aero.cycles or case.aero.max_cycles), desc="aero steps")
+    # The total is an upper bound (max_cycles) until the run turns periodic; the first step also compiles the
+    # numba kernels when they are not cached yet, which the bar says rather than showing a meaningless ETA.
+    bar = ctx.progress(total=case.aero.steps_per_cycle * (case.aero.cycles or case.aero.max_cycles),
+                       desc="aero steps (the first compiles the kernels if not cached)")
 
     def progress(done, total):
+        if bar.n == 0:
+            bar.set_description("aero steps (at most; ends when periodic)" if not case.aero.cycles else "aero steps")
+            bar.reset(total=total)
         bar.update(done - bar.n)
 
     lattice = np.load(ctx.inputs["geometry"].path("lattice.npz"))["vertices"]
@@ -34,6 +40,8 @@ def run(ctx: StageContext) -> dict:
     try:
         result = run_aero(case, progress=progress, frames=case.aero.vtk, wing_vertices=lattice)
     finally:
+        bar.total = bar.n  # periodic before max_cycles: the bar ends full
+        bar.refresh()
         bar.close()
     if not result.periodic:
         ctx.warn(f"not periodic after {result.cycles} cycles (cycle change {result.cycle_change:.3g}, "

@@ -60,6 +60,16 @@ def test_report_lists_computed_and_missing_stages(tmp_path, capsys):
     assert main(["report", str(path), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "geometry: up to date" in text and "wing_area" in text
+    assert " m^2" in text  # figures with their units
+
+
+def test_report_speaks_no_python():
+    """fsi report writes yes/no and none, not Python's True/False/None, and names the units of a mapping's
+    members (issue 12)."""
+    from fsi.report import _fmt
+
+    assert _fmt(True) == "yes" and _fmt(False) == "no" and _fmt(None) == "none"
+    assert _fmt({"X": 0.5, "M": None}) == "X = 0.5 N, M = none"
 
 
 def test_check_names_the_stages_run_will_run_and_refuses_what_run_refuses(tmp_path, capsys):
