@@ -21,6 +21,7 @@ from . import __version__
 from .case import Case, case_to_toml, sections_hash
 from .errors import StageError, UserError
 from .executor import Executor, make_executor, single_blas_thread
+from .resources import memory_problem
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
 from .store import (STAGE_MARKER, FolderLocked, claim_results_folder, folder_lock, fresh_stage_folder, write_json,
                     write_text)
@@ -67,6 +68,10 @@ def plan_stages(case: Case, requested: list[str]) -> list[str]:
     """The stages to run for ``requested`` (with what they need, in order), or a UserError naming the stage
     asked for, the one it needs that does not apply, and what that one needs."""
     order = resolve_order(requested)
+    if any(name in ("aero", "fsi", "trim", "derivatives") for name in order):
+        problem = memory_problem(case)
+        if problem:
+            raise UserError(f"{case.source or 'case'}: {problem}")
     for name in order:
         stage = REGISTRY[name]
         if stage.applies(case):

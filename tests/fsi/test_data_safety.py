@@ -123,3 +123,29 @@ def test_verbose_internal_errors_do_not_ask_for_verbose(tmp_path, capsys, monkey
     assert "internal error: ZeroDivisionError: a bug" in err and "run with -v" not in err
     assert main(["geometry", str(_case(tmp_path))]) == 1
     assert "run with -v" in capsys.readouterr().err
+
+
+def test_a_case_too_large_for_the_machine_is_refused_before_it_runs(tmp_path, capsys):
+    """The size guard (issue 12): 200 x 500 panels per wing need a 2e5-square influence matrix (hundreds of GiB):
+    `fsi check` refuses it with the estimate and the keys that drive it, and nothing is written; the bundled
+    cases fit."""
+    import tomllib
+
+    from casedata import CASES
+    from fsi.case import load_case
+    from fsi.resources import GIB, memory_estimate, memory_problem
+
+    path = _case(tmp_path)
+    data = tomllib.loads(path.read_text())
+    data["wing"].update(chordwise_panels=200, spanwise_panels=500)
+    data["aero"] = {"max_cycles": 200}
+    path.write_text(tomli_w.dumps(data))
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "GiB of memory" in err and "wing.chordwise_panels x wing.spanwise_panels" in err
+    assert main(["geometry", str(path), "--out", str(tmp_path / "out")]) == 0  # geometry alone needs no solver
+    assert main(["aero", str(path), "--out", str(tmp_path / "out2")]) == 2 and not (tmp_path / "out2").exists()
+    for case_path in CASES.glob("*.toml"):
+        case = load_case(case_path)
+        assert memory_problem(case, available=8 * GIB) is None, case_path
+        assert memory_estimate(case).total < GIB
