@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from cfd.biot_savart import lattice_strengths, lattice_velocity
-from cfd.geometry import build_wing_lattice
+from cfd.geometry import build_tail_lattice, build_wing_lattice
 from cfd.kinematics import WingKinematics, freestream, wind_axes
 from cfd.uvlm import UVLMOptions, UVLMSolver
 
@@ -34,19 +34,28 @@ from cfd.uvlm import UVLMOptions, UVLMSolver
 KP = dict(density=1.225, core_radius=1e-3, wake="free", shed_fraction=0.25, far_field_theta=0.0)
 
 
-def standard_run(nc: int, ns: int, cycles: int = 3, steps_per_cycle: int = 40, theta: float = 0.0):
-    """Run the standard case; returns (solver, mean lift, mean thrust over the last cycle)."""
+def standard_run(nc: int, ns: int, cycles: int = 3, steps_per_cycle: int = 40, theta: float = 0.0,
+                 tail: bool = False, suction_efficiency: float = 1.0):
+    """Run the standard case; returns (solver, mean lift, mean thrust over the last cycle). ``tail``: with a
+    horizontal tail (4 x 4 panels per half, span 0.16 m, chord 0.05 m, root leading edge 0.25 m behind the wing's:
+    issue 11's 'the tail adds at most 30 %'); ``suction_efficiency``: of the leading-edge suction kept."""
     wing = build_wing_lattice("rectangle", 0.15, 0.08, nc, ns, "uniform", "uniform")
     motion = WingKinematics.sinusoid(10.0, np.radians(30.0))
     alpha = np.radians(4.0)
     opt = UVLMOptions(freestream=freestream(5.0, alpha), density=1.225, core_radius=1e-3, wake="free", symmetry=True,
-                      far_field_theta=theta, shed_fraction=0.25)
-    solver = UVLMSolver([(nc, ns)], opt)
+                      far_field_theta=theta, shed_fraction=0.25, suction_efficiency=suction_efficiency)
+    surfaces = [(nc, ns)]
+    tail_x = None
+    if tail:
+        tail_x = build_tail_lattice(0.08, 0.05, 0.05, 0.0, 4, 4) + np.array([-0.25, 0.0, 0.0])
+        surfaces.append((4, 4))
+    solver = UVLMSolver(surfaces, opt)
     dt = motion.period / steps_per_cycle
     forces = []
     for k in range(cycles * steps_per_cycle):
         x, v = motion.right_wing_state(wing, k * dt)
-        forces.append(solver.step([x], [v], dt).force)
+        xs, vs = ([x, tail_x], [v, np.zeros_like(tail_x)]) if tail else ([x], [v])
+        forces.append(solver.step(xs, vs, dt).force)
     f = np.array(forces[-steps_per_cycle:]).mean(axis=0)
     thrust_dir, lift_dir = wind_axes(alpha)
     return solver, float(f @ lift_dir), float(f @ thrust_dir)
@@ -84,9 +93,9 @@ def _steal_ticks() -> tuple[int, int]:
         return 0, 0
 
 
-def _time_case(nc, ns, theta):
+def _time_case(nc, ns, theta, **kw):
     t0 = time.perf_counter()
-    solver, lift, thrust = standard_run(nc, ns, theta=theta)
+    solver, lift, thrust = standard_run(nc, ns, theta=theta, **kw)
     warm = time.perf_counter() - t0
     return {"panels": solver.n_panels, "wake_panels": solver.n_wake_panels, "warm_solve_s": warm,
             "time_per_step_s": warm / solver.steps, "mean_lift_N": lift, "mean_thrust_N": thrust}
@@ -143,6 +152,16 @@ def main(argv=None):
             tree["mean_lift_change"] = tree["mean_lift_N"] / direct["mean_lift_N"] - 1.0
             tree["mean_thrust_change"] = tree["mean_thrust_N"] / direct["mean_thrust_N"] - 1.0
     steal1 = _steal_ticks()
+    # issue 11: the tail's and the suction efficiency's cost on the 6 x 12 case at --theta, best of 3 each
+    nc, ns = (int(v) for v in args.panels[0].lower().split("x"))
+    base = min((_time_case(nc, ns, args.theta) for _ in range(3)), key=lambda c: c["warm_solve_s"])
+    tail = min((_time_case(nc, ns, args.theta, tail=True) for _ in range(3)), key=lambda c: c["warm_solve_s"])
+    suction = min((_time_case(nc, ns, args.theta, suction_efficiency=0.5) for _ in range(3)),
+                  key=lambda c: c["warm_solve_s"])
+    out["tail"] = {"seconds": tail["warm_solve_s"], "ratio": tail["warm_solve_s"] / base["warm_solve_s"],
+                   "ratio_target": 1.3, "panels": tail["panels"]}
+    out["suction_efficiency"] = {"seconds": suction["warm_solve_s"],
+                                 "ratio": suction["warm_solve_s"] / base["warm_solve_s"]}
     out["cpu_steal_fraction"] = (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1])
     out["cases"] = cases
     out["kernel_evaluations_per_s"] = kernel_throughput()
