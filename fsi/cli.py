@@ -176,13 +176,24 @@ def main(argv: Optional[list[str]] = None) -> int:
     except KeyboardInterrupt:
         print("fsi: interrupted", file=sys.stderr)
         return 130
+    except SystemError as error:
+        # Ctrl-C inside a numba kernel surfaces as a SystemError raised from the KeyboardInterrupt
+        if isinstance(error.__cause__ or error.__context__, KeyboardInterrupt):
+            print("fsi: interrupted", file=sys.stderr)
+            return 130
+        return _internal_error(args, error)
     except Exception as error:  # a bug: one line, the traceback with -v
-        verbose = getattr(args, "verbose", False)
-        if verbose:
-            traceback.print_exc()
-        hint = "" if verbose else " (run with -v for the traceback)"
-        print(f"fsi: internal error: {type(error).__name__}: {error}{hint}", file=sys.stderr)
-        return 1
+        return _internal_error(args, error)
+
+
+def _internal_error(args, error: Exception) -> int:
+    """A bug: one line, the traceback with -v; exit 1."""
+    verbose = getattr(args, "verbose", False)
+    if verbose:
+        traceback.print_exc()
+    hint = "" if verbose else " (run with -v for the traceback)"
+    print(f"fsi: internal error: {type(error).__name__}: {error}{hint}", file=sys.stderr)
+    return 1
 
 
 if __name__ == "__main__":

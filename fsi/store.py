@@ -27,13 +27,43 @@ def _umask() -> int:
     return mask
 
 
+def _payload_bytes(value: Any) -> int:
+    """The bytes of the arrays in a (nested) result, uncompressed: an upper bound of what a write needs."""
+    if isinstance(value, dict):
+        return sum(_payload_bytes(v) for v in value.values())
+    if isinstance(value, (list, tuple)) and value and not isinstance(value[0], (int, float, str)):
+        return sum(_payload_bytes(v) for v in value)
+    if isinstance(value, str):
+        return len(value)
+    return int(np.asarray(value).nbytes)
+
+
+def require_space(folder: str | Path, needed: float) -> None:
+    """Refuse a write of ``needed`` bytes (plus 1 MB) into ``folder`` that the file system cannot hold, before it
+    starts (UserError with the path and the figures): HDF5 does not survive a full disk (it crashes the process)."""
+    from .errors import UserError
+
+    folder = Path(folder)
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    free = shutil.disk_usage(folder).free
+    if free < needed + 2**20:
+        raise UserError(f"not enough free space in {folder}: the results need about {needed / 2**20:.3g} MB, "
+                        f"{free / 2**20:.3g} MB are free")
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside `path`; on success rename it to `path`, with the permissions any file the
     user writes gets (0666 less the umask: mkstemp's own 0600 would hide results from the user's group)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    from .errors import UserError
+
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as error:  # an unwritable folder
+        raise UserError(f"cannot write {path}: {error.strerror or error}") from None
     os.close(fd)
     tmp_path = Path(tmp)
     try:
@@ -42,6 +72,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             os.fsync(f.fileno())
         os.chmod(tmp_path, 0o666 & ~_umask())
         os.replace(tmp_path, path)
+    except OSError as error:  # a full disk (ENOSPC), a quota: the path and the reason, never a torn file
+        raise UserError(f"cannot write {path}: {error.strerror or error}") from None
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
@@ -110,6 +142,7 @@ def write_h5(path: str | Path, data: dict, attrs: dict | None = None) -> None:
     """Write an HDF5 file atomically: arrays as datasets, dicts as groups, strings as attributes."""
     import h5py
 
+    require_space(Path(path).parent, _payload_bytes(data))
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             _write_h5_group(f, data)

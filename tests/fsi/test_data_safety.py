@@ -149,3 +149,45 @@ def test_a_case_too_large_for_the_machine_is_refused_before_it_runs(tmp_path, ca
         case = load_case(case_path)
         assert memory_problem(case, available=8 * GIB) is None, case_path
         assert memory_estimate(case).total < GIB
+
+
+def test_a_full_disk_is_a_user_error_and_leaves_no_temporary_file(tmp_path, capsys, monkeypatch):
+    """Issue 12: HDF5 crashed the process on a full disk; the space a result needs is now checked before the
+    write, and a write that fails anyway (ENOSPC) ends as a user error with the path, without a .tmp left."""
+    import errno
+    import shutil
+    from collections import namedtuple
+
+    import fsi.store
+
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"))
+    assert main(["geometry", str(case), "-q"]) == 0
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(fsi.store.shutil, "disk_usage", lambda path: usage(10**9, 10**9 - 1000, 1000))
+    assert main(["aero", str(case), "-q"]) == 2  # its history.h5 needs more than 1 kB
+    assert "not enough free space" in capsys.readouterr().err
+    monkeypatch.setattr(fsi.store.shutil, "disk_usage", shutil.disk_usage)
+
+    def full(src, dst):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(fsi.store.os, "replace", full)
+    assert main(["geometry", str(case), "-q", "--force"]) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert not list((tmp_path / "out").rglob("*.tmp"))
+
+
+def test_ctrl_c_inside_a_kernel_exits_130(tmp_path, capsys, monkeypatch):
+    """numba turns a KeyboardInterrupt inside a kernel into a SystemError raised from it (issue 12: 2 of 24 Ctrl-Cs
+    ended as 'internal error: SystemError'): the command exits 130 like any interrupt."""
+    import fsi.cli
+
+    def interrupted(args, stages):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as interrupt:
+            raise SystemError("<numba kernel> returned a result with an exception set") from interrupt
+
+    monkeypatch.setattr(fsi.cli, "_run", interrupted)
+    assert main(["geometry", str(_case(tmp_path))]) == 130
+    assert "interrupted" in capsys.readouterr().err
