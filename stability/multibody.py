@@ -392,11 +392,28 @@ class Trajectory:
         return np.concatenate([self.position[k], self.quaternion[k], self.velocity[k], self.omega[k]])
 
 
+class _Budget:
+    """The right-hand side with a count of its evaluations: past ``limit`` the integration stops (an integrator
+    grinding through ever smaller steps, e.g. of absurd masses or a state that blows up, never ends otherwise)."""
+
+    def __init__(self, fun, limit: int):
+        self.fun, self.limit, self.calls = fun, int(limit), 0
+
+    def __call__(self, t, y):
+        self.calls += 1
+        if self.calls > self.limit:
+            raise RuntimeError(f"integration stopped at t = {t:.6g} s after {self.limit} evaluations of the equations "
+                               "(the step size collapsed: check the masses, inertias and loads, or loosen rtol)")
+        return self.fun(t, y)
+
+
 def simulate(model: MultibodyModel, y0: np.ndarray, duration: float, loads=None, *,
              single_body: bool = False, t_eval=None, method: str = "DOP853", rtol: float = 1e-9,
-             atol: float = 1e-10, max_step: float = np.inf, hinge_work: bool = False) -> Trajectory:
+             atol: float = 1e-10, max_step: float = np.inf, hinge_work: bool = False,
+             max_evaluations: int = 20_000_000) -> Trajectory:
     """Integrate the multi-body (or, with single_body, the lumped rigid-body) equations with
-    scipy.integrate.solve_ivp from t = 0 to duration [s]."""
+    scipy.integrate.solve_ivp from t = 0 to duration [s]; at most ``max_evaluations`` of the equations (a
+    RuntimeError beyond: the bundled cases need about 1e5)."""
     y0 = np.asarray(y0, float)
     if hinge_work and not single_body:
         y0 = np.concatenate([y0, [0.0]])
@@ -406,7 +423,7 @@ def simulate(model: MultibodyModel, y0: np.ndarray, duration: float, loads=None,
         fun = lambda t, y: single_body_rhs(t, y, model, loads, body)  # noqa: E731
     else:
         fun = lambda t, y: multibody_rhs(t, y, model, loads)  # noqa: E731
-    sol = solve_ivp(fun, (0.0, duration), y0, method=method, rtol=rtol, atol=atol,
+    sol = solve_ivp(_Budget(fun, max_evaluations), (0.0, duration), y0, method=method, rtol=rtol, atol=atol,
                     t_eval=t_eval, max_step=max_step)
     if not sol.success:
         reached = f"t = {sol.t[-1]:.6g} s" if len(sol.t) else "the start"

@@ -55,12 +55,12 @@ class Dynamics(Section):
     atol: float = Field(1e-10, gt=0.0, description="absolute tolerance of the integrator, in the units of each state component [m, -, m/s, rad/s]")
     samples_per_cycle: int = Field(50, ge=4, le=10000, description="output samples per flap cycle [-]")
 
-    body_mass: float = Field(..., gt=0.0, description="body mass, wings excluded [kg]")
+    body_mass: float = Field(..., gt=0.0, le=1000.0, description="body mass, wings excluded [kg]")
     body_inertia: Vector3 = Field(..., description="body moments of inertia [Ixx, Iyy, Izz] about the body CG, body axes [kg m^2]")
     body_inertia_products: Vector3 = Field(
         [0.0, 0.0, 0.0], description="body products of inertia [Ixy, Ixz, Iyz] = [∫xy dm, ∫xz dm, ∫yz dm] about the body CG [kg m^2]"
     )
-    wing_mass: float = Field(0.0, ge=0.0, description="mass of one wing [kg]")
+    wing_mass: float = Field(0.0, ge=0.0, le=1000.0, description="mass of one wing [kg]")
     wing_inertia: Vector3 = Field(
         [0.0, 0.0, 0.0], description="moments of inertia [Ixx, Iyy, Izz] of the right wing about its CG, wing axes [kg m^2]"
     )

@@ -48,6 +48,9 @@ from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
 
 LOAD_COLUMNS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+EVALUATIONS_PER_CYCLE = 200_000
+"""Bound on the integrator's evaluations of the equations per flapping cycle of the flight (the bundled cases
+need about 2,000): a run whose step size collapses stops with a message instead of running for hours."""
 
 
 def build_model(case) -> tuple[MultibodyModel, np.ndarray]:
@@ -223,12 +226,14 @@ def run(ctx: StageContext) -> dict:
                  "the dynamics stage uses the latter")
 
     runs, stats = {}, {}
+    cycles = d.duration * case.kinematics.frequency_hz
     for name in d.models:
         ctx.log(f"integrating the {name} model over {d.duration:g} s ({d.method}, rtol {d.rtol:g})")
         start = time.perf_counter()
         try:
             runs[name] = simulate(model, y0_multi if name == "multibody" else y0, d.duration, loads, single_body=(name == "single"), t_eval=t_eval,
-                                  method=d.method, rtol=d.rtol, atol=d.atol)
+                                  method=d.method, rtol=d.rtol, atol=d.atol,
+                                  max_evaluations=int(EVALUATIONS_PER_CYCLE * max(1.0, cycles)))
         except RuntimeError as error:
             raise StageError(f"dynamics: the {name} model: {error}") from None
         stats[name] = {"nfev": int(runs[name].nfev), "wall_time_s": time.perf_counter() - start}

@@ -80,3 +80,15 @@ def test_bad_load_table_is_a_user_error(tmp_path):
     (tmp_path / "data" / "multibody_example_loads.csv").write_text("phase,Fx,Lift\n0,1,2\n0.5,1,2\n0.7,1,2\n")
     with pytest.raises(UserError, match="unknown columns"):
         run_pipeline(case, tmp_path / "out", stages=["dynamics"], quiet=True)
+
+
+def test_an_integration_that_grinds_stops_with_a_message(tmp_path, monkeypatch):
+    """Every integration has a bound (issue 12: a case ran for 18 minutes without end): past its budget of
+    evaluations the stage fails (exit 1) naming the model and why, instead of running on."""
+    import fsi.stages.dynamics as stage
+    from fsi.errors import StageError
+
+    monkeypatch.setattr(stage, "EVALUATIONS_PER_CYCLE", 50)
+    case = _short_case(tmp_path, "multibody-forward-flight-quasi-steady.toml")
+    with pytest.raises(StageError, match="integration stopped at .* after .* evaluations"):
+        run_pipeline(case, tmp_path / "out", stages=["dynamics"], quiet=True)
