@@ -10,6 +10,7 @@ next run recomputes; every other stage keeps its complete result.
 from __future__ import annotations
 
 import hashlib
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -196,7 +197,8 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
     summary["wall_time_s"] = time.perf_counter() - start
     try:
         write_json(summary_path, summary)
-    except ValueError as error:  # a NaN/inf in the figures: never written as a result
+    except ValueError as error:  # a NaN/inf in the figures: never written as a result, nor its files
+        shutil.rmtree(stage_dir)  # the stage's own folder (fresh_stage_folder made it): its files are of that result
         raise StageError(f"stage {stage.name!r} produced a non-finite result ({error}); nothing was written") from None
     if not quiet:
         print(f"[{stage.name}] done in {summary['wall_time_s']:.2f} s", flush=True)

@@ -89,3 +89,24 @@ def test_run_stages_key_chooses_what_fsi_run_runs(tmp_path):
     data["run"] = {"stages": ["geometry"]}
     outcomes = run_pipeline(parse_case(data), tmp_path, quiet=True)
     assert [o.name for o in outcomes] == ["geometry"]
+
+
+def test_a_non_finite_result_leaves_nothing_of_the_stage(tmp_path, monkeypatch):
+    """Issue 12: "non-finite result; nothing was written" was false when the stage had written its files before
+    the summary: the stage's folder is removed with the refused result."""
+    import dataclasses
+
+    import numpy as np
+
+    from fsi.errors import StageError
+    from fsi.stages import REGISTRY
+
+    def nan_result(ctx):
+        np.save(ctx.dir / "partial.npy", np.zeros(3))
+        return {"value": float("nan")}
+
+    REGISTRY["geometry"]  # loaded, then replaced for this test
+    monkeypatch.setitem(REGISTRY._stages, "geometry", dataclasses.replace(REGISTRY["geometry"], func=nan_result))
+    with pytest.raises(StageError, match="non-finite result .*nothing was written"):
+        run_pipeline(parse_case(GEOMETRY_CASE), tmp_path, stages=["geometry"], quiet=True)
+    assert not (tmp_path / "cache" / "geometry").exists()
