@@ -13,6 +13,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, Optional
 
+import numpy as np
 import tomli_w
 from pydantic import Field, PrivateAttr, ValidationError, model_validator
 
@@ -122,9 +123,39 @@ def _file_problems(case: Case) -> list[str]:
     if case.dynamics is not None:
         named.append(("dynamics.load_table", case.dynamics.load_table))
     for key, value in named:
-        if value and not case.resolve_path(value).is_file():
-            problems.append(f"{key}: file not found: {case.resolve_path(value)}")
+        if not value:
+            continue
+        path = case.resolve_path(value)
+        if not path.exists():
+            problems.append(f"{key}: file not found: {path}")
+        elif not path.is_file():
+            problems.append(f"{key}: not a regular file: {path}")
+        else:
+            problems += _content_problems(case, key, path)
     return problems
+
+
+def _content_problems(case: Case, key: str, path: Path) -> list[str]:
+    """The named files' contents, checked as the stages will read them (before any computation)."""
+    from ..errors import UserError
+
+    if key == "dynamics.load_table":
+        from ..tables import read_load_table
+
+        try:
+            read_load_table(case)
+        except UserError as error:
+            return [str(error)]
+        return []
+    try:  # wing.mesh_file: a triangulated surface with finite vertices
+        import trimesh
+
+        mesh = trimesh.load(str(path), force="mesh")
+        if len(mesh.faces) == 0 or not np.all(np.isfinite(mesh.vertices)) or float(mesh.area) <= 0.0:
+            return [f"{key}: {path} holds no surface (no faces of positive area)"]
+    except Exception as error:  # trimesh raises many kinds on files that are no meshes
+        return [f"{key}: cannot read a triangulated surface (STL, OBJ, PLY) from {path} ({type(error).__name__})"]
+    return []
 
 
 def load_case(path: str | Path) -> Case:

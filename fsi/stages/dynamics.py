@@ -43,11 +43,11 @@ from stability.quasi_steady import QuasiSteadyLoads, Strips
 from stability.wing_motion import Constant
 
 from ..builders import wing_kinematics
-from ..errors import StageError, UserError
+from ..tables import read_load_table
+from ..errors import StageError
 from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
 
-LOAD_COLUMNS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 EVALUATIONS_PER_CYCLE = 200_000
 """Bound on the integrator's evaluations of the equations per flapping cycle of the flight (the bundled cases
 need about 2,000): a run whose step size collapses stops with a message instead of running for hours."""
@@ -68,48 +68,6 @@ def build_model(case) -> tuple[MultibodyModel, np.ndarray]:
                           np.asarray(d.hinge) + shift, np.asarray(d.wing_cg) - shift,
                           law.flap, sweep=Constant(d.sweep), pitch=law.pitch)
     return MultibodyModel(body, wings, case.flight.gravity), shift
-
-
-def read_load_table(case) -> tuple[np.ndarray, np.ndarray]:
-    """(phase in [0, 1), loads (n, 6)) from the CSV named by dynamics.load_table."""
-    path = case.resolve_path(case.dynamics.load_table)
-    key = "dynamics.load_table"
-    try:
-        lines = [ln.strip() for ln in path.read_text(encoding="utf-8").splitlines()]
-    except (OSError, UnicodeDecodeError) as error:
-        raise UserError(f"{key}: cannot read {path}: {error}") from None
-    lines = [ln for ln in lines if ln and not ln.startswith("#")]
-    if len(lines) < 2:
-        raise UserError(f"{key}: {path} needs a header line and data rows")
-    names = tuple(n.strip() for n in lines[0].split(","))
-    try:
-        rows = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
-    except ValueError as error:
-        raise UserError(f"{key}: {path}: non-numeric value ({error})") from None
-    if rows.ndim != 2 or rows.shape[1] != len(names):
-        raise UserError(f"{key}: {path}: every row needs {len(names)} values (one per column of the header)")
-    data = {n: rows[:, j] for j, n in enumerate(names)}
-    if "phase" in names:
-        phase = np.asarray(data["phase"], float)
-    elif "phase_deg" in names:
-        phase = np.asarray(data["phase_deg"], float) / 360.0
-    else:
-        raise UserError(f"{key}: {path} needs a 'phase' (fraction of a cycle) or 'phase_deg' column; has {list(names)}")
-    unknown = [n for n in names if n not in LOAD_COLUMNS + ("phase", "phase_deg")]
-    if unknown:
-        raise UserError(f"{key}: {path}: unknown columns {unknown}; expected any of {list(LOAD_COLUMNS)}")
-    loads = np.zeros((phase.size, 6))
-    for j, col in enumerate(LOAD_COLUMNS):
-        if col in names:
-            loads[:, j] = data[col]
-    if not np.all(np.isfinite(loads)) or not np.all(np.isfinite(phase)):
-        raise UserError(f"{key}: {path} has empty or non-numeric values")
-    phase = np.mod(phase, 1.0)
-    order = np.argsort(phase)
-    phase, loads = phase[order], loads[order]
-    if np.any(np.diff(phase) <= 0.0) or phase.size < 3:
-        raise UserError(f"{key}: {path} needs at least 3 distinct phases within one cycle")
-    return phase, loads
 
 
 def quasi_steady_strips(case, shift: np.ndarray) -> Strips:

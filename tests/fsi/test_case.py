@@ -153,3 +153,27 @@ def test_bundled_cases_validate():
     assert paths
     for path in paths:
         load_case(path)
+
+
+def test_named_files_are_checked_by_content_before_any_run(tmp_path, minimal_case):
+    """Issue 12: a mesh_file of random bytes, /dev/null, and load tables with words or absurd loads are refused by
+    `fsi check` (CaseError with the key), and an error never echoes a line of the file (it may not be the user's)."""
+    mesh = tmp_path / "wing.stl"
+    mesh.write_bytes(bytes(range(256)) * 4)
+    minimal_case["wing"].update(planform="mesh", mesh_file=str(mesh))
+    with pytest.raises(CaseError, match=r"wing.mesh_file: cannot read a triangulated surface"):
+        parse_case(minimal_case, tmp_path / "case.toml")
+    minimal_case["wing"].update(mesh_file="/dev/null")
+    with pytest.raises(CaseError, match=r"wing.mesh_file: not a regular file"):
+        parse_case(minimal_case, tmp_path / "case.toml")
+    minimal_case["wing"] = {k: v for k, v in minimal_case["wing"].items() if k != "mesh_file"} | {"planform": "rectangle"}
+    table = tmp_path / "loads.csv"
+    minimal_case["dynamics"] = {"duration": 0.1, "body_mass": 0.1, "body_inertia": [4e-5, 4e-4, 4.3e-4],
+                                "loads": "table", "load_table": str(table)}
+    table.write_text("phase,Fz\nsecret-password,1\n0.5,2\n0.7,3\n")
+    with pytest.raises(CaseError, match=r"dynamics.load_table: .*data row 1 holds a value that is not a number") as info:
+        parse_case(minimal_case, tmp_path / "case.toml")
+    assert "secret-password" not in str(info.value)
+    table.write_text("phase,Fz\n0.0,1e300\n0.5,2\n0.7,3\n")
+    with pytest.raises(CaseError, match=r"dynamics.load_table: .*beyond the"):
+        parse_case(minimal_case, tmp_path / "case.toml")
