@@ -171,7 +171,12 @@ def load_case(path: str | Path) -> Case:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise CaseError(path, [f"not valid TOML: {error}"]) from None
-    return parse_case(data, path)
+    except RecursionError:
+        raise CaseError(path, ["nested too deeply (arrays or tables within each other beyond Python's limit)"]) from None
+    try:
+        return parse_case(data, path)
+    except RecursionError:
+        raise CaseError(path, ["nested too deeply to validate"]) from None
 
 
 def case_dict(case: Case) -> dict:

@@ -15,8 +15,8 @@ class Wing(Section):
     planform: Literal["rectangle", "ellipse", "quarter-ellipse", "mesh"] = Field(
         ..., description="planform shape; 'mesh' projects the lattice of `mesh_outline` onto the surface in `mesh_file`"
     )
-    semi_span: float = Field(..., gt=0.0, le=10.0, description="semi-span s, root to tip of one wing [m]")
-    root_chord: float = Field(..., gt=0.0, le=10.0, description="root chord c [m]")
+    semi_span: float = Field(..., ge=1e-3, le=10.0, description="semi-span s, root to tip of one wing [m]")
+    root_chord: float = Field(..., ge=1e-3, le=10.0, description="root chord c [m]")
     chordwise_panels: int = Field(6, ge=1, le=200, description="lattice panels along the chord")
     spanwise_panels: int = Field(20, ge=1, le=500, description="lattice panels along the semi-span")
     spacing: Literal["uniform", "cosine"] = Field(
@@ -58,6 +58,17 @@ class Kinematics(Section):
     pitch_amplitude_deg: float = Field(0.0, ge=0.0, le=90.0, description="feathering (pitch about the spar) amplitude [deg]")
     pitch_phase_deg: float = Field(90.0, ge=-360.0, le=360.0, description="phase lead of feathering over flapping [deg]")
     pitch_axis_chord_fraction: float = Field(0.0, ge=0.0, le=1.0, description="feathering axis position behind the leading edge, fraction of root chord")
+
+    @model_validator(mode="after")
+    def _wings_apart(self):
+        if self.flap_fourier_cos_deg or self.flap_fourier_sin_deg:
+            reach = abs(self.flap_mean_deg) + sum(abs(a) for a in self.flap_fourier_cos_deg + self.flap_fourier_sin_deg)
+        else:
+            reach = abs(self.flap_mean_deg) + self.flap_amplitude_deg
+        if reach >= 90.0:
+            raise ValueError(f"the flapping reaches {reach:g} deg from the horizontal (|flap_mean_deg| + the amplitude): "
+                             "at 90 deg the two wings meet over the body's symmetry plane; keep it below 90")
+        return self
 
     @model_validator(mode="after")
     def _fourier_pairs(self):

@@ -177,3 +177,17 @@ def test_named_files_are_checked_by_content_before_any_run(tmp_path, minimal_cas
     table.write_text("phase,Fz\n0.0,1e300\n0.5,2\n0.7,3\n")
     with pytest.raises(CaseError, match=r"dynamics.load_table: .*beyond the"):
         parse_case(minimal_case, tmp_path / "case.toml")
+
+
+def test_geometry_that_cannot_work_and_deep_nesting_are_refused(tmp_path, minimal_case):
+    """Issue 12: semi_span = 1e-300 (a division by zero), flapping that reaches 90 degrees (the wings meet over the
+    body: a singular influence matrix) and a case nested 5000 deep (a RecursionError) are refused as case errors."""
+    bad = dict(minimal_case, wing={**minimal_case["wing"], "semi_span": 1e-300})
+    with pytest.raises(CaseError, match="wing.semi_span"):
+        parse_case(bad, "x.toml")
+    bad = dict(minimal_case, kinematics={"frequency_hz": 10.0, "flap_amplitude_deg": 30.0, "flap_mean_deg": 60.0})
+    with pytest.raises(CaseError, match="the two wings meet over the body"):
+        parse_case(bad, "x.toml")
+    path = write_case(tmp_path, "a = " + "[" * 5000 + "]" * 5000)
+    with pytest.raises(CaseError, match="nested too deeply"):
+        load_case(path)
