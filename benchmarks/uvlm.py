@@ -152,9 +152,10 @@ def main(argv=None):
             tree["mean_lift_change"] = tree["mean_lift_N"] / direct["mean_lift_N"] - 1.0
             tree["mean_thrust_change"] = tree["mean_thrust_N"] / direct["mean_thrust_N"] - 1.0
     steal1 = _steal_ticks()
-    # issue 11: the tail's and the suction efficiency's cost on the 6 x 12 case at --theta, best of 3 each
+    # issue 11: the tail's and the suction efficiency's cost on the first size at --theta, best of 3 each, against
+    # that size's own timing above (also the best of 3)
     nc, ns = (int(v) for v in args.panels[0].lower().split("x"))
-    base = min((_time_case(nc, ns, args.theta) for _ in range(3)), key=lambda c: c["warm_solve_s"])
+    base = cases[f"{args.panels[0]} theta={args.theta:g}"]
     tail = min((_time_case(nc, ns, args.theta, tail=True) for _ in range(3)), key=lambda c: c["warm_solve_s"])
     suction = min((_time_case(nc, ns, args.theta, suction_efficiency=0.5) for _ in range(3)),
                   key=lambda c: c["warm_solve_s"])

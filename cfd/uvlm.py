@@ -163,10 +163,6 @@ class _Lattice:
         sl = slice(start * c, None if stop is None else stop * c)
         return self.x[sl], self.y[sl], self.z[sl]
 
-    def ages(self, start: int) -> np.ndarray:
-        """The ages of vertex rows [start, end)."""
-        return self.age[start:]
-
 
 class _Surface:
     """Per-surface state: wake vertex rows, wake ring strengths, circulation history."""
@@ -270,7 +266,7 @@ class UVLMSolver:
             if surf.wake_gamma.shape[0]:
                 g_s, g_c = lattice_strengths(surf.wake_gamma, lat.n_cols)
                 rhs -= np.einsum("ij,ij->i", _wake_velocity(pts, lat.rows(lat.nc + 1), g_s, g_c, lat.n_cols, opt,
-                                                             lat.ages(lat.nc + 1)), nrm)
+                                                             lat.age[lat.nc + 1:]), nrm)
         gamma = dense_solve(aic, rhs)
 
         # Net segment strengths of every lattice (bound + wake) with the solved rings.
@@ -299,7 +295,7 @@ class UVLMSolver:
                 g_s_wake = g_s[lat.nc * lat.n_cols:].copy()
                 g_s_wake[:lat.n_cols] = 0.0
                 v_ind += _wake_velocity(bound_targets, lat.rows(lat.nc), g_s_wake, g_c[lat.nc * lat.n_cols:],
-                                        lat.n_cols, opt, lat.ages(lat.nc))
+                                        lat.n_cols, opt, lat.age[lat.nc:])
 
         # Loads per panel (cfd.panel_loads).
         result_forces, result_dp, result_gamma, result_vertex = [], [], [], []
@@ -345,7 +341,7 @@ class UVLMSolver:
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         v = np.zeros_like(points)
         for lat, (_, g_s, g_c) in zip(self._pending.lattices, self._pending.strengths):
-            v += _wake_velocity(points, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.ages(0))
+            v += _wake_velocity(points, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age)
         return v
 
     def commit(self) -> None:
@@ -364,7 +360,7 @@ class UVLMSolver:
             wake_targets = np.concatenate([lat.points[lat.nc:].reshape(-1, 3) for lat in lattices])
             v_wake = np.zeros_like(wake_targets)
             for lat, (_, g_s, g_c) in zip(lattices, strengths):
-                v_wake += _wake_velocity(wake_targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.ages(0))
+                v_wake += _wake_velocity(wake_targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age)
         cursor = 0
         for surf, lat, (g_bound, _, _) in zip(self.surfaces, lattices, strengths):
             surf.gamma_history.append(g_bound.copy())
@@ -379,7 +375,7 @@ class UVLMSolver:
                 vel = vinf
             new_points = wp + dt * vel
             new_gamma = np.concatenate([g_bound[-1:], surf.wake_gamma], axis=0) if lat.tied else surf.wake_gamma
-            new_age = lat.ages(lat.nc)[:new_points.shape[0]] + dt  # the trailing edge's row is the newest
+            new_age = lat.age[lat.nc:] + dt  # of the trailing edge's row (now the newest wake row) and the wake
             if opt.max_wake_rows is not None and new_gamma.shape[0] > opt.max_wake_rows:
                 new_gamma = new_gamma[:opt.max_wake_rows]
                 new_points = new_points[:opt.max_wake_rows + 1]

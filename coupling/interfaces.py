@@ -4,7 +4,7 @@ The interface data are flat arrays over the aerodynamic points (the lattice vert
 the wing frame: displacements x and velocities x' [m, m/s] from the structure, loads [N]
 from the fluid. A scheme (``coupling.schemes``, ``coupling.periodic``) only calls:
 
-- :class:`Fluid`: ``solve(step, x, x')`` the loads of time step ``step`` for that
+- :class:`Fluid`: ``points`` the interface points; ``solve(step, x, x')`` the loads of time step ``step`` for that
   interface state, repeatable until ``commit()`` accepts the last solve (the wake is shed
   and convected once per step);
 - :class:`Structure`: ``snapshot()`` / ``restore(state)`` around a trial step,
@@ -26,6 +26,8 @@ import numpy as np
 
 
 class Fluid(Protocol):
+    points: np.ndarray  # the aerodynamic interface points (m, 3), where x, x' and the loads live
+
     def solve(self, step: int, x: np.ndarray, x_dot: np.ndarray) -> np.ndarray: ...
 
     def commit(self) -> None: ...

@@ -186,6 +186,9 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
             fluid.commit()
             signals.append(on_step(step, loads[k]))
         signals = np.asarray(signals, dtype=float)
+        if not np.all(np.isfinite(loads)):  # not 200 structure cycles of NaN before saying so
+            raise CouplingError(f"the periodic coupling diverged at cycle iteration {iteration}: non-finite loads; "
+                                "try a smaller coupling.relaxation or acceleration = \"iqn-ils\"", iteration, np.inf)
         if previous_signals is not None:
             change = load_test.change(previous_signals, signals)
         previous_signals = signals
@@ -193,7 +196,7 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
         D_tilde = np.stack([x, v * time_scale])
         r = float(np.linalg.norm(D_tilde - D))
         scale = float(np.linalg.norm(D_tilde))
-        deformation = r / scale if scale > 0.0 else 0.0
+        deformation = r / scale if scale > 0.0 else (0.0 if r == 0.0 else np.inf)  # as the strong scheme's
         if log is not None:
             log.add(iteration, 1, deformation, change, structure_cycles_run)
         if not np.isfinite(r):
@@ -201,7 +204,7 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
                                 "deformation; try a smaller coupling.relaxation or acceleration = \"iqn-ils\"",
                                 iteration, deformation)
         first = r if first is None else first
-        if (deformation <= tolerance or r == 0.0) and load_test.periodic(change):
+        if deformation <= tolerance and load_test.periodic(change):
             acceleration.converged()
             return PeriodicOutcome(iteration, deformation, change, loads)
         if iteration > 2 and r > 1e3 * first:

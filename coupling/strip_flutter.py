@@ -81,16 +81,16 @@ def strip_flutter(semi_span: float, chord: float, elastic_axis: float, EI: float
         return (f * weight) @ g.T
 
     nb, nt = len(phis), len(psis)
+    hh, ht, tt = gram(Phi, Phi), gram(Phi, Psi), gram(Psi, Psi)
     M = np.zeros((nb + nt, nb + nt))
     K = np.zeros_like(M)
-    M[:nb, :nb] = mass * gram(Phi, Phi)
-    M[:nb, nb:] = mass * cg_offset * gram(Phi, Psi)  # h_cg = h + e theta
+    M[:nb, :nb] = mass * hh
+    M[:nb, nb:] = mass * cg_offset * ht  # h_cg = h + e theta
     M[nb:, :nb] = M[:nb, nb:].T
-    M[nb:, nb:] = I_alpha * gram(Psi, Psi)
+    M[nb:, nb:] = I_alpha * tt
     K[:nb, :nb] = EI * gram(np.array(curv), np.array(curv))
     K[nb:, nb:] = GJ * gram(np.array(dpsis), np.array(dpsis))
     Kinv = np.linalg.inv(K)
-    hh, ht, tt = gram(Phi, Phi), gram(Phi, Psi), gram(Psi, Psi)
 
     def eigen(k):
         """(omega, g, unit eigenvectors) of every mode at reduced frequency k; omega is NaN where Re Z <= 0

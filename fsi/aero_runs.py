@@ -168,6 +168,7 @@ class AeroSetup:
     periodic_tolerance: float
     tail: Optional[np.ndarray] = None  # right half of the horizontal tail, body axes (nc + 1, ns + 1, 3) [m]
     tail_velocity: Optional[np.ndarray] = None  # its vertex velocities (zero, or the q-series rotation) [m/s]
+    tail_left: Optional[tuple] = None  # the left half's (vertices, velocities), for runs without symmetry
     tail_parasite: tuple = (np.zeros(3), np.zeros(3))  # skin friction force and moment of both tail halves [N, N m]
     _last_friction: Optional[tuple] = field(default=None, init=False, repr=False, compare=False)
 
@@ -211,28 +212,27 @@ class AeroSetup:
         speed_scale = (abs(U) + kin.flap.rate_bound() * span + kin.pitch.rate_bound() * chord
                        + abs(q) * pitch_arm + 1e-9)
         options = uvlm_options(case, vinf - v_w, cg_vec)
+        friction_model = drag.wing_friction if drag.enabled else "none"
         tail = tail_lattice(case)
-        tail_velocity, tail_parasite = None, (np.zeros(3), np.zeros(3))
+        tail_velocity, tail_left, tail_parasite = None, None, (np.zeros(3), np.zeros(3))
         if tail is not None:
             # fixed to the body: only the q-series' rotation moves it (omega x (r - r_w), as the wing's vertices)
             tail_velocity = (body_pitch_state(tail, np.zeros_like(tail), r_w, 0.0, q)[1] if q != 0.0
                              else np.zeros_like(tail))
-            if drag.enabled and drag.wing_friction != "none":
+            tail_left = mirror_state(tail, tail_velocity)
+            if friction_model != "none":
                 friction = wing_friction_forces(tail, tail_velocity, options.freestream, rho,
-                                                case.flight.kinematic_viscosity, drag.wing_friction)
-                centroids = panel_centroids(tail)
-                tail_parasite = (friction.sum(axis=(0, 1)) * (1.0 + MIRROR),
-                                 cross(centroids - cg_vec, friction).sum(axis=(0, 1))
-                                 + cross(centroids * MIRROR - cg_vec, friction * MIRROR).sum(axis=(0, 1)))
+                                                case.flight.kinematic_viscosity, friction_model)
+                tail_parasite = _mirrored_friction_loads(panel_centroids(tail), friction, cg_vec)
         return cls(
             lattice=wing, kinematics=kin, options=options, steps_per_cycle=n_step,
             dt=kin.period / n_step, velocity=U, angle_of_attack=alpha, pitch_rate=q, cg=cg_given,
             moment_reference=cg_vec, pitch_center=r_w, body_drag=body_drag,
             body_drag_moment=np.cross(r_body - cg_vec, body_drag),
-            friction_model=drag.wing_friction if drag.enabled else "none", kinematic_viscosity=case.flight.kinematic_viscosity,
+            friction_model=friction_model, kinematic_viscosity=case.flight.kinematic_viscosity,
             gamma_limit=50.0 * speed_scale * chord, fixed_cycles=case.aero.cycles, max_cycles=case.aero.max_cycles,
             periodic_tolerance=case.aero.periodic_tolerance, tail=tail, tail_velocity=tail_velocity,
-            tail_parasite=tail_parasite)
+            tail_left=tail_left, tail_parasite=tail_parasite)
 
     @property
     def steps_max(self) -> int:
@@ -257,20 +257,16 @@ class AeroSetup:
     def surfaces(self, x: np.ndarray, v: np.ndarray):
         """The solver's surface lists of a right-wing state: the right wing alone with symmetry, else both; then
         the tail's (fixed) halves in the same way."""
-        xs, vs = [x], [v]
-        if self.tail is not None:
-            xs.append(self.tail)
-            vs.append(self.tail_velocity)
+        tail = [] if self.tail is None else [(self.tail, self.tail_velocity)]
         if self.options.symmetry:
-            return xs, vs
-        mirrored = [mirror_state(a, b) for a, b in zip(xs, vs)]
-        xs = [xs[0], mirrored[0][0]] + ([xs[1], mirrored[1][0]] if self.tail is not None else [])
-        vs = [vs[0], mirrored[0][1]] + ([vs[1], mirrored[1][1]] if self.tail is not None else [])
-        return xs, vs
+            halves = [(x, v)] + tail
+        else:
+            halves = [(x, v), mirror_state(x, v)] + ([tail[0], self.tail_left] if tail else [])
+        return [a for a, _ in halves], [b for _, b in halves]
 
     def diverged(self, result: StepResult) -> bool:
-        """Whether a step's solution is out of bounds: non-finite loads, or a bound circulation far above the
-        speed scale x chord."""
+        """Whether a step's solution is out of bounds: non-finite loads (of every surface), or a bound circulation
+        of the wing far above the speed scale x chord (the tail's is not tested: its blow-up shows in the loads)."""
         return not np.all(np.isfinite(result.force)) or np.abs(result.gamma[0]).max() > self.gamma_limit
 
     def check(self, result: StepResult, t: float, step: int) -> None:
@@ -303,11 +299,19 @@ class AeroSetup:
         moment = self.body_drag_moment + self.tail_parasite[1]
         friction = self.friction(x, v)
         if self.friction_model != "none":
-            ref = self.moment_reference
-            force += friction.sum(axis=(0, 1)) * (1.0 + MIRROR)
-            moment += (cross(centroids - ref, friction).sum(axis=(0, 1))
-                       + cross(centroids.reshape(-1, 3) * MIRROR - ref, friction.reshape(-1, 3) * MIRROR).sum(axis=0))
+            wing_force, wing_moment = _mirrored_friction_loads(centroids, friction, self.moment_reference)
+            force += wing_force
+            moment += wing_moment
         return force, moment, friction
+
+
+def _mirrored_friction_loads(centroids: np.ndarray, friction: np.ndarray, ref: np.ndarray):
+    """(force (3,), moment (3,) about ref) of a right half's per-panel friction (nc, ns, 3) at its centroids and of
+    its mirror image [N, N m]."""
+    force = friction.sum(axis=(0, 1)) * (1.0 + MIRROR)
+    moment = (cross(centroids - ref, friction).sum(axis=(0, 1))
+              + cross(centroids.reshape(-1, 3) * MIRROR - ref, friction.reshape(-1, 3) * MIRROR).sum(axis=0))
+    return force, moment
 
 
 class Recorder:

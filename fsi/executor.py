@@ -27,7 +27,7 @@ def single_blas_thread():
     2.9 s instead of 1.8 s). It is also a matter of reproducibility: a blocked QR (IQN-ILS) rounds
     differently with one and two threads, and the free wake carries that difference up to 0.1 % of the
     cycle-mean forces, so the same job must see the same thread count in the pipeline's process and in
-    every worker. threadpoolctl limits only the libraries loaded when it is called, so scipy.linalg (whose
+    every local worker (Dask workers are the cluster's: their BLAS threads are not set here). threadpoolctl limits only the libraries loaded when it is called, so scipy.linalg (whose
     OpenBLAS is not numpy's) is loaded first; otherwise it would load later, unlimited.
     """
     import scipy.linalg  # noqa: F401  (loads scipy's own OpenBLAS, so that the limit reaches it)

@@ -26,6 +26,7 @@ aerodynamics as in the rigid runs; its inertial effect on the skeleton, of relat
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -153,15 +154,13 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     structure = BeamStructure(integrator, transfer)
     solver = setup.solver()
 
-    def extra(x, v, result):
-        if setup.friction_model == "none":
-            return None
+    def extra(x, v, result):  # the skin friction loads the structure too
         return _friction_vertex_loads(setup.friction(x, v))
 
     fluid = FlappingWing(solver, setup.lattice, setup.dt, lambda t: setup.kinematics.pose(t).rotation,
-                         setup.wing_state, setup.surfaces, extra)
+                         setup.wing_state, setup.surfaces, None if setup.friction_model == "none" else extra)
     tip = tip_node(model)
-    history = StructureHistory(structure, setup.lattice.shape)
+    history = StructureHistory(structure, setup.lattice.shape, setup.steps_per_cycle)
 
     acceleration = make_acceleration(cfg.acceleration, cfg.relaxation)
     log = _MonitoredLog("cycle" if cfg.scheme == "periodic" else "step", monitor)
@@ -170,7 +169,7 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
         result = run(setup, solver, fluid, structure, acceleration, cfg, log, progress, frames, history)
     except (CouplingError, StageError) as error:
         raise CouplingFailed(str(error), log) from None
-    u, v, f, lattice_x = history.last_cycle(setup.steps_per_cycle)
+    u, v, f, lattice_x = history.last_cycle()
     return FsiRun(
         **vars(result), scheme=cfg.scheme, coupling_iterations=log.total, iterations=log, nodes=model.nodes,
         elements=model.elements, tip_node=tip, nodal_displacement=u, nodal_velocity=v, nodal_loads=f,
@@ -192,22 +191,26 @@ class _MonitoredLog(IterationLog):
 
 
 class StructureHistory:
-    """The structure's state after every step: nodal displacements, velocities, the nodal loads it received,
-    and the lattice deflection."""
+    """The structure's state after each step of the last ``steps`` (a cycle): nodal displacements, velocities, the
+    nodal loads it received, and the lattice deflection."""
 
-    def __init__(self, structure: BeamStructure, lattice_shape):
+    def __init__(self, structure: BeamStructure, lattice_shape, steps: int):
         self.structure = structure
         self.shape = lattice_shape
-        self.entries: list = []
+        self.entries: deque = deque(maxlen=steps)
 
     def keep(self) -> None:
         u, v, _ = self.structure.nodal
         x = self.structure.transfer.displacements(u).reshape(self.shape)
         self.entries.append((u, v, self.structure.last_loads.copy(), x))
 
-    def last_cycle(self, n: int):
-        """(u, v, loads, lattice deflection) of the last n entries, each (n, ...)."""
-        return tuple(np.array(column) for column in zip(*self.entries[-n:]))
+    def roll(self, shift: int) -> None:
+        """Reorder the kept steps by ``shift`` (deque.rotate): entry k moves to k + shift."""
+        self.entries.rotate(shift)
+
+    def last_cycle(self):
+        """(u, v, loads, lattice deflection) of the kept steps, each (steps, ...)."""
+        return tuple(np.array(column) for column in zip(*self.entries))
 
 
 def _refuse_divergence(setup, cfg, structure, result, step: int, t: float) -> None:
@@ -262,5 +265,5 @@ def _run_periodic(setup, solver, fluid, structure, acceleration, cfg, log, progr
     for j in range(1, n + 1):
         structure.advance(outcome.loads[j % n])
         history.keep()
-    history.entries[-n:] = [history.entries[-n:][(k - 1) % n] for k in range(n)]
+    history.roll(1)  # entry k goes to k + 1: the phase-0 state, kept last, comes first
     return rec.result(CycleOutcome(outcome.cycles, outcome.load_change, True), solver)

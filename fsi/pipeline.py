@@ -24,7 +24,7 @@ from .errors import StageError, UserError
 from .executor import Executor, make_executor, single_blas_thread
 from .resources import memory_problem
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
-from .store import (STAGE_MARKER, FolderLocked, claim_results_folder, folder_lock, fresh_stage_folder, write_json,
+from .store import (FolderLocked, claim_results_folder, folder_lock, fresh_stage_folder, write_json,
                     write_text)
 
 
@@ -142,9 +142,10 @@ def run_pipeline(
     claim_results_folder(folder)
     own_executor = executor is None
     executor = executor or make_executor(workers, scheduler)
-    blas = single_blas_thread()  # as in every worker: the same results on any worker count
+    blas = None
     outcomes: list[StageOutcome] = []
     try:
+        blas = single_blas_thread()  # as in every local worker: the same results on any worker count
         try:
             lock = folder_lock(folder, wait=wait_for_lock)
             lock.__enter__()
@@ -172,14 +173,13 @@ def run_pipeline(
     finally:
         if own_executor:
             executor.close()
-        blas.restore_original_limits()
+        if blas is not None:
+            blas.restore_original_limits()
     return outcomes
 
 
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose) -> StageResult:
     summary_path = stage_dir / "summary.json"
-    if summary_path.exists() and (stage_dir / STAGE_MARKER).is_file():
-        summary_path.unlink()  # first: the folder is incomplete from here on
     fresh_stage_folder(stage_dir)
     ctx = StageContext(case=case, dir=stage_dir, inputs=inputs, executor=executor, workers=workers, quiet=quiet, verbose=verbose, stage=stage.name)
     if not quiet:

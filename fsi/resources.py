@@ -5,7 +5,9 @@ panels it solves (the right halves with symmetry: wing and tail), and by the wak
 (ns + 1) x 3 coordinates plus the regularisations, tree and scratch arrays of the velocity sums (taken as 10
 doubles per vertex), kept for every step of the last cycle when ParaView frames are written. The run's
 histories add 8 bytes per panel and step over max_cycles. The figures are upper bounds to about a factor 2;
-what matters is the order of magnitude against the machine's memory.
+what matters is the order of magnitude against the machine's memory. They are per run: local worker processes
+running several at once need that many times as much, and a run on a Dask scheduler is checked against this
+machine's memory, not the workers' (neither is estimated).
 """
 
 from __future__ import annotations

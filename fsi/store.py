@@ -20,8 +20,19 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from .errors import UserError
+
 
 def _umask() -> int:
+    """The process umask, read from /proc where Linux gives it (setting it, the only portable way to read it,
+    would leave it 0 for a moment to every other thread)."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
     mask = os.umask(0)
     os.umask(mask)
     return mask
@@ -41,8 +52,6 @@ def _payload_bytes(value: Any) -> int:
 def require_space(folder: str | Path, needed: float) -> None:
     """Refuse a write of ``needed`` bytes (plus 1 MB) into ``folder`` that the file system cannot hold, before it
     starts (UserError with the path and the figures): HDF5 does not survive a full disk (it crashes the process)."""
-    from .errors import UserError
-
     folder = Path(folder)
     while not folder.exists() and folder != folder.parent:
         folder = folder.parent
@@ -58,8 +67,6 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     user writes gets (0666 less the umask: mkstemp's own 0600 would hide results from the user's group)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    from .errors import UserError
-
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as error:  # an unwritable folder
@@ -251,13 +258,13 @@ def claim_results_folder(folder: str | Path) -> None:
     the lock of a run starting beside this one) gets the marker;
     an existing folder without it holds someone else's files and is refused (UserError naming it), so that no
     case file (its [run] output_directory and [case] name) can make fsi overwrite or delete them."""
-    from .errors import UserError
-
     folder = Path(folder)
     try:
         if (folder / RESULTS_MARKER).is_file():
             return
-        if folder.exists() and (not folder.is_dir() or any(p.name != ".lock" for p in folder.iterdir())):
+        ours = (".lock",)  # a run starting beside this one: its lock, and the marker it is writing
+        if folder.exists() and (not folder.is_dir() or any(p.name not in ours and not p.name.startswith(
+                f".{RESULTS_MARKER}.") for p in folder.iterdir())):
             raise UserError(f"{folder} exists and was not made by fsi (no {RESULTS_MARKER} in it): fsi writes only "
                             "into results folders of its own; choose another [run] output_directory / --out or [case] "
                             "name, or empty that folder")
@@ -270,12 +277,13 @@ def claim_results_folder(folder: str | Path) -> None:
 def fresh_stage_folder(folder: str | Path) -> None:
     """Empty a stage's folder for a new computation (or make it): only a folder fsi made (STAGE_MARKER) is deleted;
     anything else there is refused (UserError naming it)."""
-    from .errors import UserError
-
     folder = Path(folder)
     if folder.exists():
         if not (folder / STAGE_MARKER).is_file():
             raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not deleted; move it away")
+        summary = folder / "summary.json"
+        if summary.exists():
+            summary.unlink()  # first: the folder is incomplete (not up to date) from here on, even if killed
         shutil.rmtree(folder)
     folder.mkdir(parents=True)
     write_text(folder / STAGE_MARKER, "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")

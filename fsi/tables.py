@@ -37,14 +37,12 @@ def read_load_table(case) -> tuple[np.ndarray, np.ndarray]:
     try:
         rows = [[float(v) for v in ln.split(",")] for ln in lines[1:]]
     except ValueError:
-        bad = next(k for k, ln in enumerate(lines[1:], start=2) if not _numeric(ln))
+        bad = next(k for k, ln in enumerate(lines[1:], start=1) if not _numeric(ln))
         # the file may not be the user's (a wrong path): its contents are not echoed
-        raise UserError(f"{key}: {path}: data row {bad - 1} holds a value that is not a number") from None
-    if len({len(r) for r in rows}) != 1:
+        raise UserError(f"{key}: {path}: data row {bad} holds a value that is not a number") from None
+    if any(len(r) != len(names) for r in rows):
         raise UserError(f"{key}: {path}: every row needs {len(names)} values (one per column of the header)")
     rows = np.array(rows)
-    if rows.ndim != 2 or rows.shape[1] != len(names):
-        raise UserError(f"{key}: {path}: every row needs {len(names)} values (one per column of the header)")
     data = {n: rows[:, j] for j, n in enumerate(names)}
     if "phase" in names:
         phase = np.asarray(data["phase"], float)

@@ -32,9 +32,12 @@ class BandedPattern:
         n = S.shape[0]
         if S.shape != (n, n) or pattern.shape != (n, n):
             raise ValueError("S and the pattern must be square and of one size")
-        graph = (abs(S) + abs(pattern)).tocsr()
+        # the structure alone, stored zeros included (a sum would drop them, and S's are scattered into the band)
+        S_graph, p_graph = S.copy(), pattern.copy()
+        S_graph.data[:] = 1.0
+        p_graph.data[:] = 1.0
+        graph = (S_graph + p_graph).tocsr()
         graph = (graph + graph.T).tocsr()
-        graph.data[:] = 1.0  # the structure alone: a numerically zero entry keeps its place in the band
         self.perm = reverse_cuthill_mckee(graph, symmetric_mode=True).astype(np.int64)
         self.inverse = np.argsort(self.perm)
         rows = np.repeat(np.arange(n), np.diff(graph.indptr))

@@ -112,16 +112,14 @@ class Newmark:
         S = (1.0 - self.alpha_m) * self.M + self.cu * self.K
         if self.C is not None:
             S = S + self.cv * self.C
-        self._lu = Factorized(S)
+        # S alone is factorised once; in a moving frame S + D(t) is, per step (module docstring)
+        self._lu = Factorized(S) if frame_ops is None else None
         self._K = CSR(self.K)
         self._M = CSR(self.M)
         self._C = None if self.C is None else CSR(self.C)
         self._P = None if frame_ops is None else CSR(frame_ops.pattern.matrix(np.zeros(frame_ops.pattern.nnz)))
-        self._banded = None
-        if self._P is not None:
-            P = self._P
-            self._banded = BandedPattern(S, sp.csr_matrix((np.ones(P.indices.size), P.indices, P.indptr),
-                                                          shape=(self.n, self.n)))
+        self._banded = None if frame_ops is None else BandedPattern(S, frame_ops.pattern.matrix(
+            np.ones(frame_ops.pattern.nnz)))
         self._buf = np.empty(self.n)
         self._free = None if model is None else model.free.astype(np.int64)
         self._frame_cache = None

@@ -5,7 +5,7 @@ The standard verification of a UVLM + beam code (coupling/fixed_wing.py): the Go
 35.71 kg/m, I_alpha 8.64 kg m, EI 9.77e6 N m^2, GJ 0.987e6 N m^2) in a steady stream; at
 each speed a small disturbance is marched with the strong (IQN-ILS) coupling and the growth
 rate of its least-damped mode fitted (matrix pencil on the tip twist); the flutter speed
-is where the growth rate crosses zero (secant search). References: strip theory with
+is where the growth rate crosses zero (Brent's method in the bracket). References: strip theory with
 Theodorsen's function on assumed modes (coupling/strip_flutter.py: 137 m/s at 70 rad/s at
 rho = 1.225, 147 m/s at 1.02, as in Hodges & Pierce 2011) and SHARPy's UVLM + geometrically
 exact beam (166-169 m/s at rho = 1.02, its regression test).
@@ -17,7 +17,7 @@ Runs (JSON on stdout, a Markdown table with --markdown FILE):
 3. longer wings of Goland sections, aspect ratios 10, 20, 40, at sea level: our flutter speed
    against strip theory for the same wing (the gap, the finite wing's tip relief, shrinks).
 
-About 40 minutes on two cores (``--quick``: a coarse subset, about 3 minutes).
+About 40 minutes on two cores (``--quick``: a coarse subset, a few minutes).
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ def markdown(results: dict) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="coarse subset (about 2 minutes)")
+    ap.add_argument("--quick", action="store_true", help="coarse subset (a few minutes)")
     ap.add_argument("--markdown", help="write the results table to this file")
     args = ap.parse_args()
     if args.quick:

@@ -28,7 +28,8 @@ class Aero(Section):
         description="growth of the wake's vortex cores with their age: 'none' (vortex_core_radius throughout) or "
                     "'lamb-oseen' (rc^2 = rc0^2 + 4 alpha_L delta nu t with [flight] kinematic_viscosity and Squire's "
                     "delta = 1 + a1 Gamma / nu, Ramasamy & Leishman 2007: a diffusing core keeps a wake that passes the "
-                    "wing in slow flight or at high incidence from blowing up; cfd/biot_savart.py)")
+                    "wing in slow flight or at high incidence from blowing up; every surface's wake, the [tail]'s too; "
+                    "cfd/biot_savart.py)")
     vortex_core_eddy_coefficient: float = Field(
         6.5e-5, ge=0.0, le=1e-2,
         description="Squire's a1 of the eddy viscosity delta = 1 + a1 Gamma / nu (6.5e-5: Bhagwat & Leishman 2000, "
@@ -50,7 +51,7 @@ class Aero(Section):
         description="leading-edge flow: 'attached' (the full leading-edge suction of potential flow) or "
                     "'suction-efficiency' (only suction_efficiency of it kept, the rest turned normal to the surface: "
                     "DeLaurier 1993's efficiency with Polhamus's analogy, cfd/panel_loads.py; a quick, crude model of "
-                    "leading-edge separation)")
+                    "leading-edge separation; on every lifting surface, the [tail] too)")
     suction_efficiency: Optional[float] = Field(
         None, ge=0.0, le=1.0,
         description="eta_s, the share of the leading-edge suction kept with leading_edge = 'suction-efficiency' "

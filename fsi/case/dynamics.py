@@ -25,6 +25,7 @@ def inertia_problem(moments, products, key: str) -> str | None:
     cannot belong to a rigid body, or None: its principal moments must be positive and each at most the sum
     of the other two (I_c = integral of (a^2 + b^2) dm <= I_a + I_b; Goldstein, Classical Mechanics, sec. 5.3)."""
     (ixx, iyy, izz), (ixy, ixz, iyz) = moments, products
+    # stability.multibody.inertia_tensor's convention, written out: importing the solvers to check a case costs 0.4 s
     tensor = np.array([[ixx, -ixy, -ixz], [-ixy, iyy, -iyz], [-ixz, -iyz, izz]], dtype=float)
     principal = np.linalg.eigvalsh(tensor)
     if not principal[0] > 0.0:

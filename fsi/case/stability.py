@@ -78,9 +78,9 @@ class Derivatives(Section):
     r2_min: float = Field(0.99, gt=0.0, le=1.0, description="a fit with R^2 below this is reported as not linear [-]")
     periodic_tolerance: Optional[float] = Field(
         None, gt=0.0, lt=1.0,
-        description="periodicity tolerance of the perturbed runs (default [aero] periodic_tolerance); a fit that "
-                    "stays scattered (R^2 < r2_min, not a curve) tightens it and reruns, at most twice "
-                    "(fsi/stages/derivatives.py) [-]")
+        description="periodicity tolerance of the perturbed runs (default [aero] periodic_tolerance); where a "
+                    "derivative's runs' means move from cycle to cycle by more than 1/20 of its response over the "
+                    "steps, the stage tightens it and flies them again, at most twice (fsi/stages/derivatives.py) [-]")
     given_form: Literal["dimensional", "nondimensional"] = Field(
         "dimensional", description="given values are SI, or Sun-group non-dimensional (Xu+ = Xu/(rho U S/2), Mu+ = Mu/(rho U S c/2), ...)")
     Xu: Optional[float] = Field(None, description="given dX/du [N s/m]; with all six given, no runs are made")

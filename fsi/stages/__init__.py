@@ -18,7 +18,9 @@ class _Registry(Mapping):
     """Stage name -> Stage, in ORDER, for the stage modules this version has.
 
     A stage module is imported when its Stage is first looked up, not when the registry is:
-    the stages import the solvers (numba, scipy), and `fsi --help` or `fsi check` need none.
+    the stages import the solvers (numba, scipy), and `fsi --help` needs none. `fsi check` looks the stages up
+    to say which ones `fsi run` would run and to refuse what it would refuse, and so loads them (0.8 s against
+    0.2 s for the case alone, measured on cases/bird-wing.toml).
     """
 
     def __init__(self) -> None:

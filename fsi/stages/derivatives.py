@@ -90,12 +90,12 @@ def needed_tolerance(tolerance: float, fit, samples, scatter: dict) -> tuple[flo
     for name, fitted in fit.fits.items():
         runs = [s for s in samples if s.run.series == name[1]]  # Xu -> the u-series
         response = abs(fitted.slope) * max(abs(s.run.value) for s in runs)
-        noise = [scatter.get(id(s)) for s in runs]
+        noise = [scatter.get(s.run) for s in runs]
         noise = [n[2] if name.startswith("M") else float(np.hypot(n[0], n[1])) for n in noise if n is not None]
         if not noise or not all(np.isfinite(noise)) or response == 0.0:
             continue
         ratios[name] = max(noise) / response
-    worst = max(ratios.values(), default=0.0)
+    worst = worst_ratio(ratios)
     if worst * RESPONSE_TO_SCATTER <= 1.0:
         return None, ratios
     # at most a factor 10 at a time: a tolerance far below the wake's own cycle-to-cycle scatter is never met
@@ -153,31 +153,32 @@ def run(ctx: StageContext) -> dict:
             raise UserError("derivatives: the trim summary has no trim forces")
         trim_point = Perturbation("trim", 0.0, cond["velocity"], alpha0)
         trim_sample = Sample(trim_point, t["forces"]["X"], t["forces"]["Z"], t["forces"]["M"])
-        incidence = t.get("tail_incidence_deg")  # the trimmed tail incidence (or the [tail]'s)
-        incidence = math.radians(incidence) if incidence is not None else None
+        # the trimmed tail incidence when the trim solved for it (else the case's own [tail])
+        incidence = t.get("tail_incidence_deg") if "tail_incidence" in t.get("unknowns", ()) else None
         tolerance = dcfg.periodic_tolerance or case.aero.periodic_tolerance
         for attempt in range(MAX_REFINEMENTS + 1):
-            # after a refinement the trim point is flown again too: its scatter enters every fit
+            # after a refinement the trim point is flown again too, at the same tolerance: its mean enters every fit
             points = plan if attempt == 0 and tolerance == case.aero.periodic_tolerance else [trim_point] + plan
-            items = [flight_job(ctx, p.velocity, p.angle_of_attack, p.pitch_rate, tail_incidence=incidence,
+            items = [flight_job(ctx, p.velocity, p.angle_of_attack, p.pitch_rate, tail_incidence_deg=incidence,
                                 periodic_tolerance=tolerance) for p in points]
             ctx.log(f"{len(items)} perturbed runs on {ctx.workers} worker(s), periodicity tolerance {tolerance:.3g}")
             with ctx.progress(total=len(items), desc="perturbed runs") as bar:
                 results = ctx.executor.map(mean_forces_and_scatter, items, progress=bar.update)
             fresh = [Sample(p, *r[:3]) for p, r in zip(points, results)]
-            scatter = {id(sample): r[3:] for sample, r in zip(fresh, results)}
+            scatter = {p: r[3:] for p, r in zip(points, results)}  # per run: how far its means moved
             samples = fresh if points[0] is trim_point else [trim_sample] + fresh
             try:
                 fit = fit_derivatives(samples, alpha0, r2_min=dcfg.r2_min)
             except ValueError as error:
                 raise UserError(f"{case.source or 'case'}: derivatives: {error}") from None
-            # a fixed cycle count ([aero] cycles) does not depend on the tolerance: nothing to refine
             previous = worst_ratio(scatter_ratio) if attempt else float("inf")
             tighter, scatter_ratio = needed_tolerance(tolerance, fit, samples, scatter)
-            if worst_ratio(scatter_ratio) > 0.5 * previous:  # the means scatter as much at the tighter tolerance
+            if tighter is not None and worst_ratio(scatter_ratio) > 0.5 * previous:
+                # still too uncertain, and about as much as at the looser tolerance: the wake's own scatter
                 ctx.warn("the runs' cycle means scatter as much at the tighter periodicity tolerance: "
                          "the free wake's own cycle-to-cycle scatter; take larger [derivatives] steps")
                 break
+            # a fixed cycle count ([aero] cycles) does not depend on the tolerance: nothing to refine
             if case.aero.cycles or tighter is None or attempt == MAX_REFINEMENTS:
                 break
             noisy = ", ".join(f"{v:.2g} of the {k} response" for k, v in scatter_ratio.items()

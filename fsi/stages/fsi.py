@@ -39,11 +39,10 @@ def run(ctx: StageContext) -> dict:
     lattice = np.load(geometry.path("lattice.npz"))["vertices"]
     skeleton = load_skeleton(geometry.path("skeleton.npz"))
     cfg = case.coupling
-    total = case.aero.steps_per_cycle * (cfg.max_iterations if cfg.scheme == "periodic" else
-                                         (case.aero.cycles or case.aero.max_cycles))
-    bar = ctx.progress(total=total, desc=f"fsi steps ({cfg.scheme})")
+    bar = ctx.progress(desc=f"fsi steps ({cfg.scheme})")
 
-    def progress(done, _total):
+    def progress(done, total):  # total: the run's own bound on its steps
+        bar.total = total
         bar.update(done - bar.n)
 
     def monitor(log):

@@ -40,14 +40,14 @@ FLEXIBLE_FILES = {"geometry": ("lattice.npz", "skeleton.npz")}
 
 
 def flight_job(ctx: StageContext, velocity: float, alpha: float, pitch_rate: float = 0.0,
-               tail_incidence: float | None = None, periodic_tolerance: float | None = None) -> FlightJob:
+               tail_incidence_deg: float | None = None, periodic_tolerance: float | None = None) -> FlightJob:
     """The job of one run at a flight point, with the geometry stage's lattice (and skeleton) — the files the
-    stage's hash covers; ``tail_incidence`` [rad] replaces the [tail] incidence (a trim unknown), and
+    stage's hash covers; ``tail_incidence_deg`` replaces the [tail] incidence (a trim unknown), and
     ``periodic_tolerance`` the [aero] one (with twice the cycles allowed: the derivatives' tighter runs)."""
     geometry = ctx.inputs["geometry"]
     lattice = np.load(geometry.path("lattice.npz"))["vertices"]
     skeleton = load_skeleton(geometry.path("skeleton.npz")) if ctx.case.structure.model == "beam" else None
-    case = with_tail_incidence(ctx.case, tail_incidence)
+    case = with_tail_incidence(ctx.case, tail_incidence_deg)
     if periodic_tolerance is not None and periodic_tolerance != case.aero.periodic_tolerance:
         aero = case.aero.model_copy(update={"periodic_tolerance": float(periodic_tolerance),
                                             "max_cycles": min(200, 2 * case.aero.max_cycles)})
@@ -55,13 +55,14 @@ def flight_job(ctx: StageContext, velocity: float, alpha: float, pitch_rate: flo
     return FlightJob(case, velocity, alpha, pitch_rate, lattice, skeleton)
 
 
-def with_tail_incidence(case, incidence: float | None):
-    """The case with its [tail] at ``incidence`` [rad] (None: the case itself)."""
-    if incidence is None:
+def with_tail_incidence(case, incidence_deg: float | None):
+    """The case with its [tail] at ``incidence_deg`` (None: the case itself). In degrees, as the case and the trim
+    summary hold it, so that the derivatives' runs fly the trimmed tail bit for bit."""
+    if incidence_deg is None:
         return case
     if case.tail is None:
         raise ValueError("a tail incidence needs a [tail]")
-    tail = case.tail.model_copy(update={"incidence_deg": math.degrees(float(incidence))})
+    tail = case.tail.model_copy(update={"incidence_deg": float(incidence_deg)})
     return case.model_copy(update={"tail": tail})
 
 
@@ -112,7 +113,7 @@ def run(ctx: StageContext) -> dict:
 
     def job(point):
         U, a, *incidence = point
-        return flight_job(ctx, U, a, tail_incidence=incidence[0] if incidence else None)
+        return flight_job(ctx, U, a, tail_incidence_deg=math.degrees(incidence[0]) if incidence else None)
 
     def one(*point):
         out = mean_forces(job(point))
@@ -138,9 +139,10 @@ def run(ctx: StageContext) -> dict:
                  + (", and the tail incidence is not a trim unknown)" if case.tail is not None else ")"))
     if result.tail_incidence is not None:
         ctx.log(f"tail incidence {math.degrees(result.tail_incidence):.4f} deg")
+    pitch_inertia = case.vehicle.pitch_inertia_at(result.mass)
     ctx.log(f"U = {result.velocity:.4f} m/s, alpha = {math.degrees(result.angle_of_attack):.3f} deg, "
             f"mass = {result.mass * 1e3:.2f} g, tail moment = {result.tail_moment:.3e} N m "
-            f"({len(result.evaluations)} runs); pitch inertia {case.vehicle.pitch_inertia_at(result.mass):.4g} kg m^2 "
+            f"({len(result.evaluations)} runs); pitch inertia {pitch_inertia:.4g} kg m^2 "
             f"({_inertia_origin(case.vehicle)})")
     _plot_scan(ctx, result.evaluations, settings, result)
     lift = -float(body_to_stability(result.forces["X"], result.forces["Z"], result.angle_of_attack)[1])
@@ -159,14 +161,15 @@ def run(ctx: StageContext) -> dict:
         "lift": lift,
         "evaluations": result.evaluations,
         "runs": len(result.evaluations),
-        "pitch_inertia": case.vehicle.pitch_inertia_at(result.mass),
+        "pitch_inertia": pitch_inertia,
         **common,
         **({"tail_incidence_deg": math.degrees(result.tail_incidence)} if result.tail_incidence is not None else {}),
     }
 
 
 def _inertia_origin(vehicle) -> str:
-    if vehicle.pitch_inertia is not None:
+    """Where the pitch inertia comes from (Vehicle.pitch_inertia_source), in words for the log."""
+    if vehicle.pitch_inertia_source == "pitch_inertia":
         return "[vehicle] pitch_inertia, held"
     return f"m k^2, k = [vehicle] pitch_radius_of_gyration = {vehicle.pitch_radius_of_gyration:g} m"
 
@@ -176,7 +179,7 @@ def _plot_scan(ctx: StageContext, evaluations: list[dict], settings: TrimSetting
         return
     plt = pyplot()
 
-    key = "velocity" if "velocity" in settings.unknowns else "angle_of_attack_deg"
+    key = "angle_of_attack_deg" if "angle_of_attack" in settings.unknowns else "velocity"
     ev = sorted(evaluations, key=lambda e: (e[key], e["velocity"]))
     x = np.array([e[key] for e in ev])
     fig, ax = plt.subplots(figsize=(6, 4))

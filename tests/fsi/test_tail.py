@@ -114,7 +114,8 @@ def test_neutral_point_moves_aft_by_the_tail_volume_estimate():
     a = a_wb * (1.0 + a_t / a_wb * tail_area / area * (1.0 - eps_alpha))
     classical = a_t / a * v_h * (1.0 - eps_alpha) * mac
 
-    assert 0.25 < eps_alpha < 0.45  # a wing of AR 10: 2 C_L_alpha / (pi AR) = 0.35 far behind
+    # far behind 2 a_wb / (pi AR) = 0.32; at the tail the bound vortex adds to the sheet's downwash (0.365)
+    assert 0.25 < eps_alpha < 0.45
     assert shift > 0.0
     assert shift == pytest.approx(classical, rel=0.10), (shift, classical, eps_alpha, a_wb, a_t)
     assert dM_wt < dM_w < 0.0  # the tail makes the moment slope more negative: stabilising
@@ -166,7 +167,7 @@ def test_trim_finds_the_tail_incidence_that_cancels_the_moment(tmp_path):
     assert abs(t["residual"]["M"]) <= 1e-6 and abs(t["residual"]["X"]) <= 1e-5 and t["tail_moment"] == 0.0
     incidence = math.radians(t["tail_incidence_deg"])
     assert abs(incidence) > math.radians(0.1)  # the untrimmed tail (at 0 deg) does not cancel the moment
-    check = run_aero(with_tail_incidence(case, incidence), velocity=t["velocity"],
+    check = run_aero(with_tail_incidence(case, t["tail_incidence_deg"]), velocity=t["velocity"],
                      angle_of_attack=math.radians(t["angle_of_attack_deg"]))
     assert abs(check.mean["M"]) <= 1e-6
     untrimmed = run_aero(case, velocity=t["velocity"], angle_of_attack=math.radians(t["angle_of_attack_deg"]))
