@@ -64,8 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stages", metavar="a,b", help="comma-separated stages to run")
     _common(p)
 
-    p = sub.add_parser("report", help="summarise what has been computed for a case")
-    p.add_argument("case", metavar="CASE.toml")
+    p = sub.add_parser("report", help="summarise what has been computed for one case or several side by side: "
+                                      "report.html (self-contained) and report.md")
+    p.add_argument("cases", nargs="+", metavar="CASE.toml")
     p.add_argument("--out", metavar="DIR", help="results folder")
     p.add_argument("-v", "--verbose", action="store_true")
     return parser
@@ -138,6 +139,17 @@ def _run(args, stages: Optional[list[str]]) -> int:
         for outcome in outcomes:
             state = "computed" if outcome.computed else "up to date"
             print(f"{outcome.name:12s} {state:10s} {outcome.result.dir}")
+    if stages is None:  # the whole pipeline: its report, written again only when a result changed
+        from .report import load_results
+
+        try:
+            html, written = _write_report([load_results(case, _out(args, case))], _out(args, case),
+                                          only_if_changed=True)
+        except UserError as error:  # the stages' results stand (e.g. a read-only results folder read up to date)
+            print(f"fsi: warning: {error}", file=sys.stderr)
+        else:
+            if not args.quiet:
+                print(f"report       {'written' if written else 'up to date':10s} {html}")
     return 0
 
 
@@ -151,11 +163,29 @@ def _batch(args, interrupted) -> int:
 
 def _report(args) -> int:
     from .case import load_case
-    from .report import report
+    from .report import load_results, report
 
-    case = load_case(args.case)
-    print(report(case, _out(args, case)))
+    cases = [load_case(path) for path in args.cases]
+    names = [case.case.name for case in cases]
+    if len(set(names)) < len(names):
+        raise UserError(f"fsi report: two of the cases have the same [case] name ({', '.join(names)}): "
+                        "they share a results folder")
+    for case in cases:
+        print(report(case, _out(args, case)))
+    found = [load_results(case, _out(args, case)) for case in cases]
+    html, _ = _write_report(found, _out(args, cases[0]))
+    print(f"report: {html} (and report.md beside it)")
     return 0
+
+
+def _write_report(found, out: Path, only_if_changed: bool = False):
+    """write_study_report, a folder that cannot be written to reported as a user's error naming it."""
+    from .report_study import write_study_report
+
+    try:
+        return write_study_report(found, out, only_if_changed)
+    except OSError as error:
+        raise UserError(f"cannot write the report: {error.strerror or error} ({error.filename or out})") from None
 
 
 class _Interrupts:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .pipeline import case_folder, stage_hash
@@ -52,25 +53,50 @@ def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def report(case, out: str | Path) -> str:
-    """A plain-text report: one block per stage (computed, stale or missing)."""
-    folder = case_folder(case, out)
-    lines = [f"case {case.case.name}: results in {folder}"]
-    results: dict[str, StageResult] = {}
+@dataclass
+class CaseResults:
+    """What is stored for a case: its folder, each computed stage's result (in ORDER) and whether it is up to
+    date with the case file (its inputs' hash matches); ``missing``: the stages that apply but have no result."""
+
+    case: object
+    folder: Path
+    results: dict[str, StageResult] = field(default_factory=dict)
+    fresh: dict[str, bool] = field(default_factory=dict)
+    missing: list[str] = field(default_factory=list)
+
+
+def load_results(case, out: str | Path) -> CaseResults:
+    """The stored results of the stages that apply to ``case`` under the results folder ``out``."""
+    found = CaseResults(case, case_folder(case, out))
     for name in ORDER:
         if name not in REGISTRY:
             continue
         stage = REGISTRY[name]
         if not stage.applies(case):
             continue
-        result = StageResult.load(name, folder / name)
+        result = StageResult.load(name, found.folder / name)
         if result is None:
-            lines.append(f"\n{name}: not computed")
+            found.missing.append(name)
             continue
-        inputs = {n: results[n] for n in stage.needs if n in results}
-        fresh = len(inputs) == len(stage.needs) and result.summary.get("inputs_hash") == stage_hash(stage, case, inputs)
-        results[name] = result
-        lines.append(f"\n{name}: {'up to date' if fresh else 'STALE (inputs changed; rerun)'} ({result.summary.get('wall_time_s', 0):.2f} s)")
+        inputs = {n: found.results[n] for n in stage.needs if n in found.results}
+        found.fresh[name] = (len(inputs) == len(stage.needs)
+                             and result.summary.get("inputs_hash") == stage_hash(stage, case, inputs))
+        found.results[name] = result
+    return found
+
+
+def report(case, out: str | Path) -> str:
+    """A plain-text report: one block per stage (computed, stale or missing)."""
+    found = load_results(case, out)
+    lines = [f"case {case.case.name}: results in {found.folder}"]
+    for name in ORDER:
+        if name in found.missing:
+            lines.append(f"\n{name}: not computed")
+        if name not in found.results:
+            continue
+        result = found.results[name]
+        state = "up to date" if found.fresh[name] else "STALE (inputs changed; rerun)"
+        lines.append(f"\n{name}: {state} ({result.summary.get('wall_time_s', 0):.2f} s)")
         for key in _KEYS.get(name, ()):
             if key in result.summary:
                 unit = f" {UNITS[key]}" if key in UNITS and result.summary[key] is not None else ""

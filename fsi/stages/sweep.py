@@ -108,6 +108,13 @@ def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray
         a.set_xlabel("Re(lambda) [1/s]")
         a.grid(alpha=0.3)
     ax.set_ylabel("Im(lambda) [1/s]")
+    for k, c in enumerate(critical):  # the roots at the CG sample nearest each critical value
+        at = eig[int(np.argmin(np.abs(values - c)))]
+        for a in (ax, zoom):
+            a.plot(at.real, at.imag, "x", color="red", ms=8, mew=1.8,
+                   label=f"roots at the critical CG {c:.4g} {'m' if unit == 'm' else 'MAC'}" if k == 0 else None)
+    if critical:
+        ax.legend(fontsize=7, loc="upper left")
     # the two slowest roots (smallest |lambda|) at every CG, where the crossings near the origin happen: the box of
     # 95 % of them, symmetric about the origin, 30 % margin
     slowest = np.take_along_axis(eig, np.argsort(np.abs(eig), axis=1)[:, :2], axis=1)
@@ -128,7 +135,7 @@ STAGE = Stage(
     name="sweep",
     reads=("stability",),
     needs=("trim", "derivatives"),
-    version="2",  # 2: unit and reference_chord in the summary, chord-fraction measure
+    version="3",  # 2: unit and reference_chord in the summary, chord-fraction measure; 3: critical roots marked
     func=run,
     applies=lambda case: case.stability is not None and case.stability.cg_sweep is not None
     and case.trim is not None and case.derivatives is not None,

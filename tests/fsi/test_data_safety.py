@@ -237,6 +237,35 @@ def test_a_finished_read_only_results_folder_is_read_by_an_up_to_date_run(tmp_pa
     assert {p: p.stat().st_mtime_ns for p in folder.rglob("*")} == before
 
 
+def test_an_up_to_date_fsi_run_keeps_its_report_in_a_read_only_folder(tmp_path, monkeypatch, capsys):
+    """`fsi run` (the whole pipeline) writes its report; run again on the read-only folder it writes nothing and
+    exits 0, and with the report gone it still exits 0, with a warning that the report could not be written."""
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"), stages=["geometry"])
+    assert main(["run", str(case), "-q"]) == 0
+    folder = tmp_path / "out" / "myproject"
+    assert (folder / "report" / "report.html").is_file()
+    before = {p: p.stat().st_mtime_ns for p in folder.rglob("*")}
+    _read_only(folder, monkeypatch)
+    try:
+        assert main(["run", str(case)]) == 0, capsys.readouterr().err
+        assert "report       up to date" in capsys.readouterr().out
+    finally:
+        monkeypatch.undo()
+        for path in [folder, *folder.rglob("*")]:
+            path.chmod(path.stat().st_mode | 0o200)
+    assert {p: p.stat().st_mtime_ns for p in folder.rglob("*")} == before
+    (folder / "report" / "report.html").unlink()
+    _read_only(folder, monkeypatch)
+    try:
+        assert main(["run", str(case)]) == 0
+        err = capsys.readouterr().err
+        assert "warning: cannot write" in err and "report" in err
+    finally:
+        monkeypatch.undo()
+        for path in [folder, *folder.rglob("*")]:
+            path.chmod(path.stat().st_mode | 0o200)
+
+
 def test_a_case_problem_found_by_a_stage_leaves_nothing_of_that_run(tmp_path, monkeypatch, capsys):
     """Exit 2 means nothing was written: a stage that finds a problem of the case (fsi.errors.UserError) removes its
     own folder, and a results folder this run made is removed when nothing else was computed; stages computed

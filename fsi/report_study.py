@@ -1,0 +1,395 @@
+"""The study report of one case or of several side by side (`fsi report`): what every stage found, in
+tables with units and the stages' figures, in the order of the reference study (case, cycle loads, wing
+deformation, modes, trim, derivatives, eigen-analysis, CG sweep).
+
+Everything is read from the results folder (fsi/report.py ``load_results``); nothing is recomputed. A stage
+that is stale (its case keys changed since it ran) or not computed is said so where its section would be.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from . import __version__
+from .report import CaseResults
+from .report_document import Document, Figure, Heading, Paragraph, Table
+
+DERIVATIVES = (("Xu", "N s/m"), ("Xw", "N s/m"), ("Zu", "N s/m"), ("Zw", "N s/m"), ("Mu", "N s"), ("Mw", "N s"),
+               ("Xq", "N s"), ("Zq", "N s"), ("Mq", "N m s"))
+R2_MIN = 0.99
+"""A fit of R^2 below this is flagged (stability/derivatives.py ``fit_derivatives``'s r2_min)."""
+SCATTER_MAX = 0.1
+"""A derivative whose runs' cycle-mean scatter exceeds this share of its response is flagged as uncertain."""
+DASH = "–"
+
+
+def num(value, digits: int = 4) -> str:
+    """A figure to ``digits`` significant digits; a dash for a missing or non-finite one."""
+    if value is None or isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return DASH
+    return f"{value + 0.0:.{digits}g}"  # + 0.0: no "-0"
+
+
+def _get(summary, *keys):
+    """summary[k1][k2]... through mappings (str keys) and lists (int keys); None where a level is missing."""
+    for key in keys:
+        if isinstance(key, int) and isinstance(summary, list) and -len(summary) <= key < len(summary):
+            summary = summary[key]
+        elif isinstance(key, str) and isinstance(summary, dict) and key in summary:
+            summary = summary[key]
+        else:
+            return None
+    return summary
+
+
+def _names(found: list[CaseResults]) -> list[str]:
+    return [f.case.case.name for f in found]
+
+
+def _state_note(found: list[CaseResults], stage: str) -> Paragraph | None:
+    """A line naming the cases whose ``stage`` is stale or missing (None when all are up to date)."""
+    notes = []
+    for f in found:
+        if stage in f.missing:
+            notes.append(f"{f.case.case.name}: not computed (fsi run computes it)")
+        elif stage in f.results and not f.fresh.get(stage, False):
+            notes.append(f"{f.case.case.name}: STALE, its case keys changed since it ran (rerun fsi run)")
+    return Paragraph(f"{stage} stage: " + "; ".join(notes) + ".") if notes else None
+
+
+def _with(found: list[CaseResults], stage: str) -> list[CaseResults]:
+    return [f for f in found if stage in f.results]
+
+
+def _figures(found: list[CaseResults], stage: str, filename: str, caption: str) -> list[Figure]:
+    return [Figure(f.results[stage].path(filename), f"{f.case.case.name}: {caption}")
+            for f in _with(found, stage) if f.results[stage].path(filename).is_file()]
+
+
+def case_table(found: list[CaseResults]) -> Table:
+    """The vehicle, its motion and the models, one column per case."""
+    def row(label, get):
+        return (label, *(get(f) for f in found))
+
+    def geo(key, scale=1.0, digits=4):
+        return lambda f: num(_get(f.results["geometry"].summary, key) * scale if "geometry" in f.results
+                             and _get(f.results["geometry"].summary, key) is not None else None, digits)
+
+    rows = [
+        row("description", lambda f: f.case.case.description or DASH),
+        row("planform", lambda f: f.case.wing.planform),
+        row("span [m]", geo("span")),
+        row("root chord [m]", lambda f: num(f.case.wing.root_chord)),
+        row("wing pair area [m^2]", geo("wing_area")),
+        row("aspect ratio", geo("aspect_ratio")),
+        row("mean aerodynamic chord [m]", geo("mean_aerodynamic_chord")),
+        row("wing pair mass [g]", geo("wing_mass", 1e3)),
+        row("flapping frequency [Hz]", lambda f: num(f.case.kinematics.frequency_hz)),
+        row("stroke, peak to peak [deg]", lambda f: num(2.0 * f.case.kinematics.flap_amplitude_deg)),
+        row("incidence of the aero/fsi runs [deg]", lambda f: num(f.case.flight.angle_of_attack_deg)),
+        row("speed of the aero/fsi runs [m/s]", lambda f: num(f.case.flight.velocity)),
+        row("wing structure", lambda f: "rigid" if f.case.structure.model == "rigid"
+            else f"{len(f.case.structure.rods)} Timoshenko rods ({f.case.coupling.scheme} coupling)"),
+        row("leading edge", lambda f: "attached (full suction)" if f.case.aero.leading_edge == "attached"
+            else f"suction efficiency eta_s = {num(f.case.aero.kept_suction)}"),
+        row("lattice panels per wing", lambda f: f"{f.case.wing.chordwise_panels} x {f.case.wing.spanwise_panels}"),
+        row("steps per cycle", lambda f: str(f.case.aero.steps_per_cycle)),
+        row("wake", lambda f: f.case.aero.wake),
+        row("tail", lambda f: "tunable moment (trim)" if f.case.trim is not None and f.case.trim.tail
+            else ("UVLM surface" if f.case.tail is not None else "none")),
+        row("results folder", lambda f: str(f.folder)),
+    ]
+    return Table(("", *_names(found)), tuple(rows), "the vehicle, its motion and the models (SI units)")
+
+
+def cycle_table(found: list[CaseResults]) -> Table:
+    """Cycle means of the aero (rigid) and fsi (flexible) runs."""
+    columns, cols = ["quantity"], []
+    for f in found:
+        for stage, kind in (("aero", "rigid"), ("fsi", "flexible")):
+            if stage in f.results:
+                columns.append(f"{f.case.case.name} ({kind})")
+                cols.append(f.results[stage].summary)
+    rows = [
+        ("lift [N]", *(num(_get(s, "lift")) for s in cols)),
+        ("thrust [N]", *(num(_get(s, "thrust")) for s in cols)),
+        ("X (body) [N]", *(num(_get(s, "mean", "X")) for s in cols)),
+        ("Z (body) [N]", *(num(_get(s, "mean", "Z")) for s in cols)),
+        ("M (about the CG) [N m]", *(num(_get(s, "mean", "M")) for s in cols)),
+        ("periodic", *("yes" if _get(s, "periodic") else "no" for s in cols)),
+        ("cycles", *(num(_get(s, "cycles")) for s in cols)),
+        ("change of the last cycle's means", *(num(_get(s, "cycle_change"), 3) for s in cols)),
+        ("tip deflection amplitude [mm]", *(num(_get(s, "tip_deflection_amplitude") * 1e3
+                                                if _get(s, "tip_deflection_amplitude") is not None else None)
+                                            for s in cols)),
+        ("tip twist amplitude [deg]", *(num(_get(s, "tip_twist_amplitude_deg")) for s in cols)),
+        ("coupling iterations per step", *(num(_get(s, "mean_iterations"), 3) for s in cols)),
+    ]
+    return Table(tuple(columns), tuple(rows), "cycle means of the last flapping cycle at the speed and incidence of "
+                 "the case's [flight] (whole vehicle, parasite drag included; lift and thrust in wind axes)")
+
+
+def modes_table(found: list[CaseResults]) -> Table | None:
+    with_modes = _with(found, "modes")
+    if not with_modes:
+        return None
+    freqs = [f.results["modes"].summary.get("frequencies_hz", []) for f in with_modes]
+    count = max(len(x) for x in freqs)
+    rows = tuple((str(i + 1), *(num(x[i]) if i < len(x) else DASH for x in freqs)) for i in range(count))
+    return Table(("mode", *(f"{f.case.case.name} [Hz]" for f in with_modes)), rows,
+                 "natural frequencies of the wing skeleton (clamped at the hinge, not flapping)")
+
+
+def trim_table(found: list[CaseResults]) -> Table | None:
+    with_trim = _with(found, "trim")
+    if not with_trim:
+        return None
+    sums = [f.results["trim"].summary for f in with_trim]
+    wing = [_get(f.results.get("geometry").summary, "wing_mass") if "geometry" in f.results else None
+            for f in with_trim]
+
+    def ratio(s, w):
+        return num(100.0 * w / s["mass"], 3) if w is not None and _get(s, "mass") else DASH
+
+    rows = (
+        ("flight speed U [m/s]", *(num(_get(s, "velocity")) for s in sums)),
+        ("incidence [deg]", *(num(_get(s, "angle_of_attack_deg")) for s in sums)),
+        ("mass [g]", *(num(_get(s, "mass") * 1e3 if _get(s, "mass") is not None else None) for s in sums)),
+        ("weight = mean lift [N]", *(num(_get(s, "lift")) for s in sums)),
+        ("wing pair mass / vehicle mass [%]", *(ratio(s, w) for s, w in zip(sums, wing))),
+        ("tail moment [N m]", *(num(_get(s, "tail_moment")) for s in sums)),
+        ("residual X [N]", *(num(_get(s, "residual", "X"), 3) for s in sums)),
+        ("residual Z [N]", *(num(_get(s, "residual", "Z"), 3) for s in sums)),
+        ("residual M [N m]", *(num(_get(s, "residual", "M"), 3) for s in sums)),
+        ("pitch inertia [kg m^2]", *(num(_get(s, "pitch_inertia")) for s in sums)),
+        ("runs", *(str(len(s.get("evaluations", []))) for s in sums)),
+        ("state", *(str(s.get("message", DASH)) for s in sums)),
+    )
+    return Table(("", *(f.case.case.name for f in with_trim)), rows,
+                 "trim: mean thrust = drag by the flight speed, weight = mean lift, the tail moment cancelling the "
+                 "mean pitching moment about the CG")
+
+
+def derivative_verdict(summary: dict, name: str) -> str:
+    """What a reader should make of one fitted derivative: given in the case, or the fit's linearity (R^2) and
+    how far the runs' periodicity scatter reaches into its response (stability/derivatives.py's warnings)."""
+    if name in summary.get("given", []):
+        return "given in the case"
+    r2 = _get(summary, "fit_r2", name)
+    scatter = _get(summary, "scatter_to_response", name)
+    words = []
+    if r2 is not None and r2 < R2_MIN:
+        curved = any(w.startswith(f"{name}: ") and "is curved" in w for w in summary.get("warnings", []))
+        words.append("curved, the symmetric steps keep the slope" if curved else "NOT linear: check the runs")
+    else:
+        words.append("linear")
+    if scatter is not None and scatter > SCATTER_MAX:
+        words.append(f"uncertain: run scatter {scatter:.2g} of the response")
+    return "; ".join(words)
+
+
+def derivatives_table(found: list[CaseResults]) -> Table | None:
+    with_d = _with(found, "derivatives")
+    if not with_d:
+        return None
+    sums = [f.results["derivatives"].summary for f in with_d]
+    columns = ["derivative", "unit"]
+    for f in with_d:
+        columns += [f.case.case.name, "R^2", "verdict"]
+    rows = []
+    for name, unit in DERIVATIVES:
+        if not any(name in s for s in sums):
+            continue
+        row = [name, unit]
+        for s in sums:
+            row += [num(_get(s, name)), num(_get(s, "fit_r2", name), 5), derivative_verdict(s, name) if name in s
+                    else DASH]
+        rows.append(tuple(row))
+    return Table(tuple(columns), tuple(rows), "cycle-averaged stability derivatives at trim (trim stability axes, "
+                 "moments about the CG, SI), least-squares slopes of the perturbed runs' cycle means")
+
+
+def _phase(degrees) -> str:
+    """A phase to 0.1 degree (a round-off phase of -1e-14 degrees reads 0)."""
+    return num(round(degrees, 1) if isinstance(degrees, float) else degrees, 4)
+
+
+def _mode_time(mode: dict) -> str:
+    if "time_to_half_s" in mode:
+        return f"half in {num(mode['time_to_half_s'])}"
+    if "time_to_double_s" in mode:
+        return f"double in {num(mode['time_to_double_s'])}"
+    return DASH
+
+
+def eigen_tables(f: CaseResults) -> list:
+    s = f.results["stability"].summary
+    modes = s.get("modes", [])
+    name = f.case.case.name
+    values = Table(("mode", "kind", "Re lambda [1/s]", "Im lambda [1/s]", "time to half / double [s]", "period [s]",
+                    "damping ratio", "natural frequency [rad/s]"),
+                   tuple((str(m.get("mode", i + 1)), m.get("kind", DASH), num(_get(m, "eigenvalue", 0)),
+                          num(_get(m, "eigenvalue", 1)), _mode_time(m), num(m.get("period_s")),
+                          num(m.get("damping_ratio"), 3), num(m.get("natural_frequency_rad_s")))
+                         for i, m in enumerate(modes)),
+                   f"{name}: eigenvalues of the longitudinal equations at trim "
+                   f"({'stable' if s.get('stable') else 'UNSTABLE'})")
+    parts = ("u", "w", "q", "theta")
+    vectors = Table(("mode", "kind", "|u/U|", "u phase [deg]", "|w/U|", "w phase [deg]", "|q c/U|", "q phase [deg]",
+                     "|theta|", "theta phase [deg]"),
+                    tuple((str(m.get("mode", i + 1)), m.get("kind", DASH),
+                           *(x for p in parts for x in (num(_get(m, "eigenvector", p, 0)),
+                                                        _phase(_get(m, "eigenvector", p, 1)))))
+                          for i, m in enumerate(modes)),
+                    f"{name}: eigenvectors, magnitude and phase of u/U, w/U, q c/U and theta (normalised to theta, "
+                    f"or to the largest component of a mode without pitch)")
+    return [values, vectors]
+
+
+def sweep_table(found: list[CaseResults]) -> Table | None:
+    with_s = _with(found, "sweep")
+    if not with_s:
+        return None
+    sums = [f.results["sweep"].summary for f in with_s]
+
+    def span(s):
+        v = s.get("values") or []
+        return f"{num(v[0])} to {num(v[-1])} ({len(v)} values)" if v else DASH
+
+    rows = (
+        ("parameter", *(s.get("parameter", DASH) for s in sums)),
+        ("unit", *(s.get("unit", DASH) for s in sums)),
+        ("range", *(span(s) for s in sums)),
+        ("stable share of the range", *(num(s.get("stable_fraction"), 3) for s in sums)),
+        ("critical values (stability changes)", *(", ".join(num(c, 5) for c in s.get("critical", [])) or "none"
+                                                  for s in sums)),
+        ("direction at the critical values", *(str(s.get("critical_direction") or DASH) for s in sums)),
+    )
+    return Table(("", *(f.case.case.name for f in with_s)), rows, "root locus of the CG position")
+
+
+def study_document(found: list[CaseResults], where: Path) -> Document:
+    """The report of ``found`` (one or several cases); ``where`` is the folder the report is written to (its own
+    figure goes there)."""
+    from .report_figures import cycle_coefficients, plot_coefficients
+
+    names = _names(found)
+    doc = Document(f"Flapping-wing study: {' vs '.join(names)}")
+    doc.add(Paragraph(f"fsi {__version__}. Results read from {', '.join(str(f.folder) for f in found)}. SI units; "
+                      "body axes x forward, z down; M nose up; angles in degrees."))
+    stale = [f"{f.case.case.name}/{n}" for f in found for n in f.results if not f.fresh.get(n, False)]
+    if stale:
+        doc.add(Paragraph("STALE (their case keys changed since they ran; rerun fsi run): " + ", ".join(stale) + "."))
+
+    doc.add(Heading("Cases"), case_table(found))
+    doc.add(*_figures(found, "geometry", "plan.png", "plan view of the lattice and the skeleton"))
+
+    doc.add(Heading("Loads over the last flapping cycle"), _state_note(found, "aero"), _state_note(found, "fsi"))
+    runs, drawn = [], set()
+    for f in found:
+        geo = f.results.get("geometry")
+        if geo is None:
+            continue
+        for stage, kind in (("aero", "rigid"), ("fsi", "flexible")):
+            r = f.results.get(stage)
+            if r is None or not r.path("history.h5").is_file() or (stage, r.summary.get("inputs_hash")) in drawn:
+                continue  # e.g. a flexible case's rigid reference run, the rigid case's own run: drawn once
+            drawn.add((stage, r.summary.get("inputs_hash")))
+            label = f"{f.case.case.name} ({kind})" if len(found) > 1 or stage == "fsi" or "fsi" in f.results \
+                else f.case.case.name
+            runs.append(cycle_coefficients(
+                r.path("history.h5"), label, stage == "fsi", float(r.summary.get("velocity", f.case.flight.velocity)),
+                float(r.summary.get("angle_of_attack_deg", f.case.flight.angle_of_attack_deg)),
+                f.case.flight.air_density, geo.summary["wing_area"], geo.summary["mean_aerodynamic_chord"]))
+    if runs:
+        plot_coefficients(runs, where / "coefficients.png",
+                          "force coefficients over the last cycle (q S, q S c with the wing pair's area and mean "
+                          "aerodynamic chord); downstroke shaded")
+        doc.add(Figure(where / "coefficients.png", "lift, thrust and pitching-moment coefficients over the last cycle, "
+                       "rigid (dashed) and flexible (solid) runs, the flap angle on top, the downstroke shaded"))
+    doc.add(cycle_table(found))
+
+    if _with(found, "fsi") or any("fsi" in f.missing for f in found):
+        doc.add(Heading("Wing deformation"))
+        doc.add(*_figures(found, "fsi", "snapshots.png", "the deformed wing over a downstroke (blue) on the rigid "
+                                                         "wing at the same flap angle (grey)"))
+        doc.add(*_figures(found, "fsi", "deflection.png", "tip deflection and twist over the last cycle"))
+
+    if _with(found, "modes") or any("modes" in f.missing for f in found):
+        doc.add(Heading("Natural modes of the skeleton"), _state_note(found, "modes"), modes_table(found))
+        doc.add(*_figures(found, "modes", "modes.png", "the first mode shapes"))
+
+    if _with(found, "trim") or any("trim" in f.missing for f in found):
+        doc.add(Heading("Trim"), _state_note(found, "trim"), trim_table(found))
+        doc.add(*_figures(found, "trim", "scan.png", "thrust - drag and lift against the flight speed (trim scan)"))
+
+    if _with(found, "derivatives") or any("derivatives" in f.missing for f in found):
+        doc.add(Heading("Stability derivatives"), _state_note(found, "derivatives"), derivatives_table(found))
+
+    if _with(found, "stability") or any("stability" in f.missing for f in found):
+        doc.add(Heading("Longitudinal eigen-analysis"), _state_note(found, "stability"))
+        for f in _with(found, "stability"):
+            doc.add(*eigen_tables(f))
+        doc.add(*_figures(found, "stability", "eigenvalues.png", "eigenvalues in the complex plane"))
+
+    if _with(found, "sweep") or any("sweep" in f.missing for f in found):
+        doc.add(Heading("CG sweep (root locus)"), _state_note(found, "sweep"), sweep_table(found))
+        doc.add(*_figures(found, "sweep", "root_locus.png", "root locus over the CG position, the roots at the "
+                                                            "critical CG marked, the region near the imaginary axis "
+                                                            "zoomed"))
+
+    if _with(found, "dynamics"):
+        doc.add(Heading("Multi-body flight simulation"))
+        for name, caption in (("velocity.png", "body velocities"), ("rates.png", "body angular rates"),
+                              ("attitude.png", "attitude"), ("position.png", "trajectory")):
+            doc.add(*_figures(found, "dynamics", name, caption))
+    return doc
+
+
+REPORT_VERSION = "1"
+"""Bumped when the report's content changes: a report written by another version is written again."""
+
+
+def report_folder(found: list[CaseResults], out: Path) -> Path:
+    """Where the report goes: ``<out>/<case>/report`` for one case, ``<out>/report--<a>--<b>...`` for several."""
+    if len(found) == 1:
+        return found[0].folder / "report"
+    return Path(out).expanduser() / "--".join(["report", *_names(found)])
+
+
+def report_key(found: list[CaseResults]) -> str:
+    """A digest of what the report shows: the version and, per case, each stored stage's inputs hash, run time
+    and freshness (a stage recomputed, or a case edited, changes it)."""
+    import hashlib
+    import json
+
+    state = {"version": f"{__version__}/{REPORT_VERSION}", "cases": [
+        {"name": f.case.case.name, "folder": str(f.folder), "missing": f.missing,
+         "stages": {n: [r.summary.get("inputs_hash"), r.summary.get("wall_time_s"), f.fresh.get(n)]
+                    for n, r in f.results.items()}} for f in found]}
+    return hashlib.sha256(json.dumps(state, sort_keys=True).encode()).hexdigest()
+
+
+def write_study_report(found: list[CaseResults], out: Path, only_if_changed: bool = False) -> tuple[Path, bool]:
+    """Write report.html (self-contained) and report.md into :func:`report_folder`; (the HTML's path, whether it
+    was written). With ``only_if_changed`` an existing report of the same :func:`report_key` is kept as it is
+    (an up-to-date ``fsi run`` writes nothing)."""
+    from .store import read_json, write_json, write_text
+    from .report_document import to_html, to_markdown
+
+    where = report_folder(found, out)
+    key = report_key(found)
+    marker = where / "report.json"
+    if only_if_changed and (where / "report.html").is_file() and marker.is_file():
+        try:
+            if read_json(marker).get("key") == key:
+                return where / "report.html", False
+        except (OSError, ValueError):
+            pass
+    where.mkdir(parents=True, exist_ok=True)
+    doc = study_document(found, where)
+    write_text(where / "report.md", to_markdown(doc, where))
+    write_text(where / "report.html", to_html(doc))
+    write_json(marker, {"key": key, "cases": _names(found)})
+    return where / "report.html", True

@@ -1,0 +1,126 @@
+"""`fsi report`'s document (fsi/report_document.py, fsi/report_study.py): the two renderings, the verdicts, the
+stale and missing stages, and when `fsi run` writes the report again. The full study's report in a browser:
+tests/fsi/test_dove_study.py."""
+
+import base64
+import json
+import os
+import stat
+
+import pytest
+
+from casedata import MINIMAL_CASE
+from fsi.case import parse_case
+from fsi.report_document import Document, Figure, Heading, Paragraph, Table, to_html, to_markdown
+from fsi.report_study import derivative_verdict, num
+
+PNG = base64.b64decode(  # a 1 x 1 PNG
+    "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNkYPhfDwAChwGA60e6kgAAAABJRU5ErkJggg==")
+
+
+def test_html_is_self_contained_and_escaped_markdown_links_relative(tmp_path):
+    fig = tmp_path / "stage" / "plot.png"
+    fig.parent.mkdir()
+    fig.write_bytes(PNG)
+    doc = Document("a <b> & c")
+    doc.add(Heading("h"), Paragraph("x < y"), Table(("a|b", "c"), (("1", "<2>"),), "cap"), Figure(fig, "the plot"),
+            None)
+    html = to_html(doc)
+    assert "a &lt;b&gt; &amp; c" in html and "x &lt; y" in html and "&lt;2&gt;" in html
+    assert "data:image/png;base64," + base64.b64encode(PNG).decode() in html  # embedded, not linked
+    assert "plot.png" not in html
+    where = tmp_path / "report"
+    where.mkdir()
+    md = to_markdown(doc, where)
+    assert "![the plot](../stage/plot.png)" in md
+    assert "| a\\|b | c |" in md  # a cell's | escaped
+
+
+def test_numbers_never_read_minus_zero_or_nan():
+    assert num(-0.0) == "0" and num(float("nan")) == "–" and num(None) == "–" and num(True) == "–"
+    assert num(1234.5678) == "1235" and num(1.5e-7, 3) == "1.5e-07"
+
+
+def test_derivative_verdicts():
+    """Linear, curved (symmetric steps keep the slope), not linear, uncertain by the runs' scatter, given."""
+    summary = {"fit_r2": {"Xu": 0.9999, "Xw": 0.97, "Zw": 0.9, "Mw": 0.9999},
+               "scatter_to_response": {"Xu": 0.01, "Mw": 0.3},
+               "warnings": ["Xw: the w-series is curved (R^2 = 0.97 ...)", "Zw: the w-series is not linear"],
+               "given": ["Mu"]}
+    assert derivative_verdict(summary, "Xu") == "linear"
+    assert derivative_verdict(summary, "Xw").startswith("curved")
+    assert derivative_verdict(summary, "Zw").startswith("NOT linear")
+    assert "uncertain" in derivative_verdict(summary, "Mw")
+    assert derivative_verdict(summary, "Mu") == "given in the case"
+
+
+def _case_file(tmp_path, d):
+    import tomli_w
+
+    path = tmp_path / f"{d['case']['name']}.toml"
+    path.write_text(tomli_w.dumps(d))
+    return path
+
+
+def test_report_of_a_partial_run_names_what_is_missing_and_stale(tmp_path, capsys):
+    """A case with only its geometry computed: the report says the aero stage is not computed; after an edit
+    of [wing] the geometry is STALE; fsi run writes the report only when a result changed."""
+    from fsi.cli import main
+
+    d = json.loads(json.dumps(MINIMAL_CASE))
+    d["case"]["name"] = "partial"
+    path = _case_file(tmp_path, d)
+    out = tmp_path / "out"
+    assert main(["geometry", str(path), "--out", str(out), "-q"]) == 0
+    assert main(["report", str(path), "--out", str(out)]) == 0
+    md = (out / "partial" / "report" / "report.md").read_text()
+    assert "aero stage: partial: not computed" in md and "plan view" in md
+    d["wing"]["root_chord"] = 0.09
+    path = _case_file(tmp_path, d)
+    assert main(["report", str(path), "--out", str(out)]) == 0
+    assert "STALE" in (out / "partial" / "report" / "report.md").read_text()
+    capsys.readouterr()
+
+
+def test_the_report_needs_distinct_case_names_and_a_writable_folder(tmp_path, capsys):
+    from fsi.cli import main
+
+    d = json.loads(json.dumps(MINIMAL_CASE))
+    d["case"]["name"] = "same"
+    path = _case_file(tmp_path, d)
+    other = tmp_path / "other"
+    other.mkdir()
+    copy = other / "same.toml"
+    copy.write_text(path.read_text())
+    assert main(["report", str(path), str(copy), "--out", str(tmp_path / "out")]) == 2
+    assert "same [case] name" in capsys.readouterr().err
+    assert main(["geometry", str(path), "--out", str(tmp_path / "out"), "-q"]) == 0
+    if os.geteuid() == 0:
+        pytest.skip("root writes into a read-only folder")
+    folder = tmp_path / "out" / "same"
+    folder.chmod(stat.S_IRUSR | stat.S_IXUSR)
+    try:
+        assert main(["report", str(path), "--out", str(tmp_path / "out")]) == 2
+        assert "cannot write the report" in capsys.readouterr().err
+    finally:
+        folder.chmod(stat.S_IRWXU)
+
+
+def test_run_writes_the_report_once_per_change(tmp_path, capsys):
+    from fsi.cli import main
+    from fsi.report import load_results
+    from fsi.report_study import report_key
+
+    d = json.loads(json.dumps(MINIMAL_CASE))
+    d["case"]["name"] = "once"
+    d["run"] = {"stages": ["geometry"]}
+    path = _case_file(tmp_path, d)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    html = out / "once" / "report" / "report.html"
+    first = html.stat().st_mtime_ns
+    assert "report       written" in capsys.readouterr().out
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    assert "report       up to date" in capsys.readouterr().out and html.stat().st_mtime_ns == first
+    marker = json.loads((out / "once" / "report" / "report.json").read_text())
+    assert marker["key"] == report_key([load_results(parse_case(d), out)])
