@@ -145,8 +145,8 @@ def _run(args, stages: Optional[list[str]]) -> int:
         try:
             html, written = _write_report([load_results(case, _out(args, case))], _out(args, case),
                                           only_if_changed=True)
-        except UserError as error:  # the stages' results stand (e.g. a read-only results folder read up to date)
-            print(f"fsi: warning: {error}", file=sys.stderr)
+        except Exception as error:  # the stages' results stand (e.g. a read-only results folder read up to date)
+            print(f"fsi: warning: the report was not written: {error}", file=sys.stderr)
         else:
             if not args.quiet:
                 print(f"report       {'written' if written else 'up to date':10s} {html}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .pipeline import case_folder, stage_hash
+from .pipeline import case_folder, default_stages, resolve_order, stage_hash
 from .stages import ORDER, REGISTRY, StageResult
 
 _KEYS = {
@@ -56,18 +56,22 @@ def _is_number(value) -> bool:
 @dataclass
 class CaseResults:
     """What is stored for a case: its folder, each computed stage's result (in ORDER) and whether it is up to
-    date with the case file (its inputs' hash matches); ``missing``: the stages that apply but have no result."""
+    date with the case file (its inputs' hash matches and every stage it needs is up to date: a result computed
+    from a stale one is stale too); ``missing``: the stages `fsi run` runs for the case that have no result;
+    ``not_run``: stages that apply but are not among those (``[run] stages``) and have no result."""
 
     case: object
     folder: Path
     results: dict[str, StageResult] = field(default_factory=dict)
     fresh: dict[str, bool] = field(default_factory=dict)
     missing: list[str] = field(default_factory=list)
+    not_run: list[str] = field(default_factory=list)
 
 
 def load_results(case, out: str | Path) -> CaseResults:
     """The stored results of the stages that apply to ``case`` under the results folder ``out``."""
-    found = CaseResults(case, case_folder(case, out))
+    found = CaseResults(case, case_folder(case, out).resolve())
+    planned = set(resolve_order(default_stages(case)))
     for name in ORDER:
         if name not in REGISTRY:
             continue
@@ -76,10 +80,10 @@ def load_results(case, out: str | Path) -> CaseResults:
             continue
         result = StageResult.load(name, found.folder / name)
         if result is None:
-            found.missing.append(name)
+            (found.missing if name in planned else found.not_run).append(name)
             continue
         inputs = {n: found.results[n] for n in stage.needs if n in found.results}
-        found.fresh[name] = (len(inputs) == len(stage.needs)
+        found.fresh[name] = (len(inputs) == len(stage.needs) and all(found.fresh[n] for n in inputs)
                              and result.summary.get("inputs_hash") == stage_hash(stage, case, inputs))
         found.results[name] = result
     return found
@@ -92,6 +96,8 @@ def report(case, out: str | Path) -> str:
     for name in ORDER:
         if name in found.missing:
             lines.append(f"\n{name}: not computed")
+        elif name in found.not_run:
+            lines.append(f"\n{name}: not among the stages fsi run runs for this case ([run] stages)")
         if name not in found.results:
             continue
         result = found.results[name]

@@ -12,15 +12,12 @@ import math
 from pathlib import Path
 
 from . import __version__
+from .errors import UserError
 from .report import CaseResults
 from .report_document import Document, Figure, Heading, Paragraph, Table
 
 DERIVATIVES = (("Xu", "N s/m"), ("Xw", "N s/m"), ("Zu", "N s/m"), ("Zw", "N s/m"), ("Mu", "N s"), ("Mw", "N s"),
                ("Xq", "N s"), ("Zq", "N s"), ("Mq", "N m s"))
-R2_MIN = 0.99
-"""A fit of R^2 below this is flagged (stability/derivatives.py ``fit_derivatives``'s r2_min)."""
-SCATTER_MAX = 0.1
-"""A derivative whose runs' cycle-mean scatter exceeds this share of its response is flagged as uncertain."""
 DASH = "–"
 
 
@@ -53,6 +50,8 @@ def _state_note(found: list[CaseResults], stage: str) -> Paragraph | None:
     for f in found:
         if stage in f.missing:
             notes.append(f"{f.case.case.name}: not computed (fsi run computes it)")
+        elif stage in f.not_run:
+            notes.append(f"{f.case.case.name}: not among the stages fsi run runs for this case ([run] stages)")
         elif stage in f.results and not f.fresh.get(stage, False):
             notes.append(f"{f.case.case.name}: STALE, its case keys changed since it ran (rerun fsi run)")
     return Paragraph(f"{stage} stage: " + "; ".join(notes) + ".") if notes else None
@@ -113,7 +112,7 @@ def cycle_table(found: list[CaseResults]) -> Table:
                 cols.append(f.results[stage].summary)
     rows = [
         ("lift [N]", *(num(_get(s, "lift")) for s in cols)),
-        ("thrust [N]", *(num(_get(s, "thrust")) for s in cols)),
+        ("net thrust (thrust - drag) [N]", *(num(_get(s, "thrust")) for s in cols)),
         ("X (body) [N]", *(num(_get(s, "mean", "X")) for s in cols)),
         ("Z (body) [N]", *(num(_get(s, "mean", "Z")) for s in cols)),
         ("M (about the CG) [N m]", *(num(_get(s, "mean", "M")) for s in cols)),
@@ -124,7 +123,9 @@ def cycle_table(found: list[CaseResults]) -> Table:
                                                 if _get(s, "tip_deflection_amplitude") is not None else None)
                                             for s in cols)),
         ("tip twist amplitude [deg]", *(num(_get(s, "tip_twist_amplitude_deg")) for s in cols)),
-        ("coupling iterations per step", *(num(_get(s, "mean_iterations"), 3) for s in cols)),
+        ("coupling iterations per step (per cycle: periodic scheme)",
+         *(f"{num(_get(s, 'mean_iterations'), 3)} per {s.get('iterations_per', 'step')}"
+           if _get(s, "mean_iterations") is not None else DASH for s in cols)),
     ]
     return Table(tuple(columns), tuple(rows), "cycle means of the last flapping cycle at the speed and incidence of "
                  "the case's [flight] (whole vehicle, parasite drag included; lift and thrust in wind axes)")
@@ -150,15 +151,27 @@ def trim_table(found: list[CaseResults]) -> Table | None:
             for f in with_trim]
 
     def ratio(s, w):
-        return num(100.0 * w / s["mass"], 3) if w is not None and _get(s, "mass") else DASH
+        return num(100.0 * w / s["mass"], 3) if w and _get(s, "mass") else DASH
+
+    def how(f, s):
+        t = f.case.trim
+        if s.get("given"):
+            return "given in the case (no runs)"
+        solved = ", ".join(t.unknowns)
+        weight = "weight = mean lift" if t.mass == "from-lift" else "mass given, weight = lift solved"
+        moment = "tunable tail moment" if t.tail else ("tail incidence" if "tail_incidence" in t.unknowns
+                                                       else "pitching moment not trimmed")
+        return f"thrust = drag by {solved}; {weight}; M = 0 by the {moment}"
 
     rows = (
+        ("trimmed", *(how(f, s) for f, s in zip(with_trim, sums))),
         ("flight speed U [m/s]", *(num(_get(s, "velocity")) for s in sums)),
         ("incidence [deg]", *(num(_get(s, "angle_of_attack_deg")) for s in sums)),
         ("mass [g]", *(num(_get(s, "mass") * 1e3 if _get(s, "mass") is not None else None) for s in sums)),
-        ("weight = mean lift [N]", *(num(_get(s, "lift")) for s in sums)),
+        ("mean lift [N]", *(num(_get(s, "lift")) for s in sums)),
         ("wing pair mass / vehicle mass [%]", *(ratio(s, w) for s, w in zip(sums, wing))),
         ("tail moment [N m]", *(num(_get(s, "tail_moment")) for s in sums)),
+        ("tail incidence [deg]", *(num(_get(s, "tail_incidence_deg")) for s in sums)),
         ("residual X [N]", *(num(_get(s, "residual", "X"), 3) for s in sums)),
         ("residual Z [N]", *(num(_get(s, "residual", "Z"), 3) for s in sums)),
         ("residual M [N m]", *(num(_get(s, "residual", "M"), 3) for s in sums)),
@@ -167,25 +180,29 @@ def trim_table(found: list[CaseResults]) -> Table | None:
         ("state", *(str(s.get("message", DASH)) for s in sums)),
     )
     return Table(("", *(f.case.case.name for f in with_trim)), rows,
-                 "trim: mean thrust = drag by the flight speed, weight = mean lift, the tail moment cancelling the "
-                 "mean pitching moment about the CG")
+                 "trim: cycle means in equilibrium (moments about the CG)")
 
 
-def derivative_verdict(summary: dict, name: str) -> str:
-    """What a reader should make of one fitted derivative: given in the case, or the fit's linearity (R^2) and
-    how far the runs' periodicity scatter reaches into its response (stability/derivatives.py's warnings)."""
+def derivative_verdict(summary: dict, name: str, r2_min: float = 0.99) -> str:
+    """What a reader should make of one fitted derivative, by the derivatives stage's own tests: given in the case;
+    or its fit's linearity (R^2 against the case's [derivatives] r2_min: "curved" where the stage found a parabola
+    fitting the symmetric steps, whose slope is still the derivative at trim, else not linear) and whether the
+    runs' cycle-to-cycle scatter exceeds 1 / RESPONSE_TO_SCATTER of its response (fsi/stages/derivatives.py: the
+    stage warns that the slope is that uncertain)."""
+    from .stages.derivatives import RESPONSE_TO_SCATTER
+
     if name in summary.get("given", []):
         return "given in the case"
     r2 = _get(summary, "fit_r2", name)
     scatter = _get(summary, "scatter_to_response", name)
     words = []
-    if r2 is not None and r2 < R2_MIN:
+    if r2 is not None and r2 < r2_min:
         curved = any(w.startswith(f"{name}: ") and "is curved" in w for w in summary.get("warnings", []))
         words.append("curved, the symmetric steps keep the slope" if curved else "NOT linear: check the runs")
     else:
         words.append("linear")
-    if scatter is not None and scatter > SCATTER_MAX:
-        words.append(f"uncertain: run scatter {scatter:.2g} of the response")
+    if scatter is not None and scatter * RESPONSE_TO_SCATTER > 1.0:
+        words.append(f"uncertain by {scatter:.2g} of its response (run scatter)")
     return "; ".join(words)
 
 
@@ -202,9 +219,10 @@ def derivatives_table(found: list[CaseResults]) -> Table | None:
         if not any(name in s for s in sums):
             continue
         row = [name, unit]
-        for s in sums:
-            row += [num(_get(s, name)), num(_get(s, "fit_r2", name), 5), derivative_verdict(s, name) if name in s
-                    else DASH]
+        for f, s in zip(with_d, sums):
+            r2_min = f.case.derivatives.r2_min if f.case.derivatives is not None else 0.99
+            row += [num(_get(s, name)), num(_get(s, "fit_r2", name), 5),
+                    derivative_verdict(s, name, r2_min) if name in s else DASH]
         rows.append(tuple(row))
     return Table(tuple(columns), tuple(rows), "cycle-averaged stability derivatives at trim (trim stability axes, "
                  "moments about the CG, SI), least-squares slopes of the perturbed runs' cycle means")
@@ -264,16 +282,60 @@ def sweep_table(found: list[CaseResults]) -> Table | None:
         ("stable share of the range", *(num(s.get("stable_fraction"), 3) for s in sums)),
         ("critical values (stability changes)", *(", ".join(num(c, 5) for c in s.get("critical", [])) or "none"
                                                   for s in sums)),
-        ("direction at the critical values", *(str(s.get("critical_direction") or DASH) for s in sums)),
+        ("direction at the critical values (from the sweep's start to its stop)",
+         *(", ".join(str(d) for d in s.get("critical_direction") or []) or DASH for s in sums)),
     )
     return Table(("", *(f.case.case.name for f in with_s)), rows, "root locus of the CG position")
+
+
+def _loads(found: list[CaseResults], where: Path) -> list:
+    """The coefficient figure of every case's aero (rigid) and fsi (flexible) runs and the table of their cycle
+    means. A run two cases share (a flexible case's rigid reference is the rigid case's own run: the same stored
+    inputs) is drawn once, named after both; a history that cannot be read is said so, not fatal."""
+    import dataclasses
+
+    from .report_figures import cycle_coefficients, plot_coefficients
+
+    blocks, runs, drawn = [], [], {}
+    for f in found:
+        geo = f.results.get("geometry")
+        for stage, kind in (("aero", "rigid"), ("fsi", "flexible")):
+            r = f.results.get(stage)
+            if r is None or geo is None or not r.path("history.h5").is_file():
+                continue
+            key = (stage, r.summary.get("inputs_hash"), r.summary.get("version"))
+            if key in drawn:
+                i = drawn[key]
+                runs[i] = dataclasses.replace(runs[i], label=f"{runs[i].label} = {f.case.case.name} ({kind})")
+                continue
+            label = f"{f.case.case.name} ({kind})" if len(found) > 1 or "fsi" in f.results else f.case.case.name
+            try:
+                runs.append(cycle_coefficients(
+                    r.path("history.h5"), label, stage == "fsi", float(r.summary.get("velocity", f.case.flight.velocity)),
+                    float(r.summary.get("angle_of_attack_deg", f.case.flight.angle_of_attack_deg)),
+                    f.case.flight.air_density, float(geo.summary["wing_area"]),
+                    float(geo.summary["mean_aerodynamic_chord"])))
+            except (OSError, KeyError, ValueError) as error:  # a torn file, results of an older version
+                blocks.append(Paragraph(f"{label}: the last cycle could not be read from {r.path('history.h5')} "
+                                        f"({type(error).__name__}: {error}); fsi run --force recomputes it"))
+                continue
+            drawn[key] = len(runs) - 1
+    if runs:
+        plot_coefficients(runs, where / "coefficients.png",
+                          "force coefficients over the last cycle (q S, q S c with the wing pair's area and mean "
+                          "aerodynamic chord); downstroke shaded")
+        blocks.insert(0, Figure(where / "coefficients.png", "lift, net thrust (thrust - drag) and pitching-moment "
+                                "coefficients over the last cycle, rigid (dashed) and flexible (solid) runs, the flap "
+                                "angle on top, the downstroke shaded"))
+    table = cycle_table(found)
+    if len(table.columns) > 1:
+        blocks.append(table)
+    return blocks
 
 
 def study_document(found: list[CaseResults], where: Path) -> Document:
     """The report of ``found`` (one or several cases); ``where`` is the folder the report is written to (its own
     figure goes there)."""
-    from .report_figures import cycle_coefficients, plot_coefficients
-
     names = _names(found)
     doc = Document(f"Flapping-wing study: {' vs '.join(names)}")
     doc.add(Paragraph(f"fsi {__version__}. Results read from {', '.join(str(f.folder) for f in found)}. SI units; "
@@ -282,34 +344,12 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
     if stale:
         doc.add(Paragraph("STALE (their case keys changed since they ran; rerun fsi run): " + ", ".join(stale) + "."))
 
-    doc.add(Heading("Cases"), case_table(found))
+    doc.add(Heading("Cases"), _state_note(found, "geometry"), case_table(found))
     doc.add(*_figures(found, "geometry", "plan.png", "plan view of the lattice and the skeleton"))
 
-    doc.add(Heading("Loads over the last flapping cycle"), _state_note(found, "aero"), _state_note(found, "fsi"))
-    runs, drawn = [], set()
-    for f in found:
-        geo = f.results.get("geometry")
-        if geo is None:
-            continue
-        for stage, kind in (("aero", "rigid"), ("fsi", "flexible")):
-            r = f.results.get(stage)
-            if r is None or not r.path("history.h5").is_file() or (stage, r.summary.get("inputs_hash")) in drawn:
-                continue  # e.g. a flexible case's rigid reference run, the rigid case's own run: drawn once
-            drawn.add((stage, r.summary.get("inputs_hash")))
-            label = f"{f.case.case.name} ({kind})" if len(found) > 1 or stage == "fsi" or "fsi" in f.results \
-                else f.case.case.name
-            runs.append(cycle_coefficients(
-                r.path("history.h5"), label, stage == "fsi", float(r.summary.get("velocity", f.case.flight.velocity)),
-                float(r.summary.get("angle_of_attack_deg", f.case.flight.angle_of_attack_deg)),
-                f.case.flight.air_density, geo.summary["wing_area"], geo.summary["mean_aerodynamic_chord"]))
-    if runs:
-        plot_coefficients(runs, where / "coefficients.png",
-                          "force coefficients over the last cycle (q S, q S c with the wing pair's area and mean "
-                          "aerodynamic chord); downstroke shaded")
-        doc.add(Figure(where / "coefficients.png", "lift, thrust and pitching-moment coefficients over the last cycle, "
-                       "rigid (dashed) and flexible (solid) runs, the flap angle on top, the downstroke shaded"))
-    doc.add(cycle_table(found))
-
+    if any(n in f.results or n in f.missing for f in found for n in ("aero", "fsi")):
+        doc.add(Heading("Loads over the last flapping cycle"), _state_note(found, "aero"), _state_note(found, "fsi"))
+        doc.add(*_loads(found, where))
     if _with(found, "fsi") or any("fsi" in f.missing for f in found):
         doc.add(Heading("Wing deformation"))
         doc.add(*_figures(found, "fsi", "snapshots.png", "the deformed wing over a downstroke (blue) on the rigid "
@@ -326,6 +366,9 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
 
     if _with(found, "derivatives") or any("derivatives" in f.missing for f in found):
         doc.add(Heading("Stability derivatives"), _state_note(found, "derivatives"), derivatives_table(found))
+        for f in _with(found, "derivatives"):
+            for warning in f.results["derivatives"].summary.get("warnings", []):
+                doc.add(Paragraph(f"{f.case.case.name}, derivatives stage: {warning}"))
 
     if _with(found, "stability") or any("stability" in f.missing for f in found):
         doc.add(Heading("Longitudinal eigen-analysis"), _state_note(found, "stability"))
@@ -335,9 +378,12 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
 
     if _with(found, "sweep") or any("sweep" in f.missing for f in found):
         doc.add(Heading("CG sweep (root locus)"), _state_note(found, "sweep"), sweep_table(found))
-        doc.add(*_figures(found, "sweep", "root_locus.png", "root locus over the CG position, the roots at the "
-                                                            "critical CG marked, the region near the imaginary axis "
-                                                            "zoomed"))
+        for f in _with(found, "sweep"):
+            critical = f.results["sweep"].summary.get("critical") or []
+            marked = ("the roots at the critical CG marked (red)" if critical else
+                      "no critical CG in the swept range: the stability does not change over it")
+            doc.add(*_figures([f], "sweep", "root_locus.png", f"root locus over the CG position, {marked}; the "
+                                                              "region near the imaginary axis zoomed"))
 
     if _with(found, "dynamics"):
         doc.add(Heading("Multi-body flight simulation"))
@@ -375,10 +421,17 @@ def write_study_report(found: list[CaseResults], out: Path, only_if_changed: boo
     """Write report.html (self-contained) and report.md into :func:`report_folder`; (the HTML's path, whether it
     was written). With ``only_if_changed`` an existing report of the same :func:`report_key` is kept as it is
     (an up-to-date ``fsi run`` writes nothing)."""
-    from .store import read_json, write_json, write_text
     from .report_document import to_html, to_markdown
+    from .store import RESULTS_MARKER, claim_results_folder, read_json, write_json, write_text
 
+    for f in found:  # the report is written into fsi's own folders only, and reads results that exist
+        if not (f.folder / RESULTS_MARKER).is_file():
+            state = "was not made by fsi" if f.folder.exists() else "does not exist"
+            raise UserError(f"no results of case {f.case.case.name!r}: {f.folder} {state} (fsi run "
+                            f"{f.case.source or 'CASE.toml'} --out {Path(out)} computes them)")
     where = report_folder(found, out)
+    if len(found) > 1:
+        claim_results_folder(where)
     key = report_key(found)
     marker = where / "report.json"
     if only_if_changed and (where / "report.html").is_file() and marker.is_file():

@@ -118,11 +118,16 @@ def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray
     # the two slowest roots (smallest |lambda|) at every CG, where the crossings near the origin happen: the box of
     # 95 % of them, symmetric about the origin, 30 % margin
     slowest = np.take_along_axis(eig, np.argsort(np.abs(eig), axis=1)[:, :2], axis=1)
-    half_width = 1.3 * max(float(np.percentile(np.abs(slowest.real), 95)), 1e-9)
-    height = 1.3 * max(float(np.percentile(np.abs(slowest.imag), 95)), half_width)
+    # and the roots that cross at a critical CG (marked): a crossing pair need not be the slowest
+    crossing = np.array([z for c in critical for z in eig[int(np.argmin(np.abs(values - c)))] if abs(z.real) <
+                         0.05 * max(abs(z), 1e-12)] or [0j])
+    half_width = 1.3 * max(float(np.percentile(np.abs(slowest.real), 95)), float(np.max(np.abs(crossing.real))), 1e-9)
+    height = 1.3 * max(float(np.percentile(np.abs(slowest.imag), 95)), float(np.max(np.abs(crossing.imag))),
+                       half_width)
     zoom.set_xlim(-half_width, half_width)
     zoom.set_ylim(-height, height)
-    zoom.set_title("near the origin (the two slowest roots at every CG)", fontsize=8)
+    zoom.set_title("near the origin (the two slowest roots at every CG, and those crossing at a critical CG)",
+                   fontsize=8)
     fig.colorbar(sc, ax=zoom, label=label)
     crit = ", ".join(f"{c:.5f}" for c in critical) or "none"
     ax.set_title(f"{ctx.case.case.name}: root locus over the CG (critical: {crit} {'m' if unit == 'm' else 'MAC'})",

@@ -259,7 +259,7 @@ def test_an_up_to_date_fsi_run_keeps_its_report_in_a_read_only_folder(tmp_path, 
     try:
         assert main(["run", str(case)]) == 0
         err = capsys.readouterr().err
-        assert "warning: cannot write" in err and "report" in err
+        assert "warning: the report was not written: cannot write" in err and "report.md" in err
     finally:
         monkeypatch.undo()
         for path in [folder, *folder.rglob("*")]:

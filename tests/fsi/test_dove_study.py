@@ -15,6 +15,7 @@ import pytest
 import tomli_w
 
 from casedata import CASES, run_quietly
+from fsi.report_study import num
 
 STAGES_FLEXIBLE = ["geometry", "modes", "aero", "fsi", "trim", "derivatives", "stability", "sweep"]
 STAGES_RIGID = ["geometry", "aero", "trim", "derivatives", "stability", "sweep"]
@@ -34,15 +35,15 @@ DESIGN_KEYS = {
 
 
 def reduced(name: str, folder: Path) -> Path:
-    """The bundled case at a test's resolution: half the beam elements, at most 6 cycles per run, a shorter trim
-    scan and CG sweep; the physics (planform, lattice, skeleton, kinematics, leading edge, drag, coupling) is the
-    case's own. (A 4 x 8 lattice makes the trim's tighter coupling tolerance unreachable in 30 sub-iterations at
-    some speeds, and so does 30 steps per cycle: measured.)"""
+    """The bundled case at a test's resolution: 6 x 12 wing panels instead of 6 x 24, half the beam elements, at
+    most 6 cycles per run, 100 CG positions; the physics (planform, tail, skeleton, kinematics, leading edge,
+    drag, coupling, trim) is the case's own. (A 4 x 8 lattice makes the trim's coupling tolerance unreachable in
+    30 sub-iterations at some speeds, and so do 30 steps per cycle: measured.)"""
     d = tomllib.loads((CASES / f"{name}.toml").read_text())
+    d["wing"]["spanwise_panels"] = 12
     for rod in d["structure"]["rods"]:
         rod["elements"] = max(2, rod["elements"] // 2)
     d["aero"]["max_cycles"] = 6
-    d["trim"].update(scan_points=3, max_evaluations=8)
     d["stability"]["cg_sweep"]["count"] = 100
     path = folder / f"{name}.toml"
     path.write_text(tomli_w.dumps(d))
@@ -142,9 +143,16 @@ def test_the_comparison_report_renders_in_a_browser(study, tmp_path):
     markdown = (where / "report.md").read_text()
     for link in [line[line.index("](") + 2:-1] for line in markdown.splitlines() if line.startswith("![")]:
         assert (where / link).is_file(), link  # the Markdown twin's figures resolve from its folder
+    alone = tmp_path / "alone" / "report.html"  # opened away from the results: nothing but the file itself
+    alone.parent.mkdir()
+    alone.write_text(html)
+    results = folder / "results"
+    trim = json.loads((results / "dove-flexible" / "trim" / "summary.json").read_text())
+    derivatives = json.loads((results / "dove-rigid" / "derivatives" / "summary.json").read_text())
+    modes = json.loads((results / "dove-flexible" / "stability" / "summary.json").read_text())["modes"]
     driver = _browser()
     try:
-        driver.get((where / "report.html").resolve().as_uri())
+        driver.get(alone.as_uri())
         images = driver.execute_script(
             "return Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight, i.alt]);")
         assert len(images) >= 12, images  # plan views, coefficients, snapshots, modes, scans, eigenvalues, loci
@@ -153,8 +161,18 @@ def test_the_comparison_report_renders_in_a_browser(study, tmp_path):
             "return Array.from(document.querySelectorAll('th')).map(t => t.textContent);")
         for header in ("R^2", "verdict", "damping ratio", "|w/U|", "theta phase [deg]", "dove-rigid", "dove-flexible"):
             assert header in headers, header
-        cells = driver.execute_script("return Array.from(document.querySelectorAll('td')).map(t => t.textContent);")
-        assert "Mw" in cells and "flight speed U [m/s]" in cells and "critical values (stability changes)" in cells
+        rows = driver.execute_script("return Array.from(document.querySelectorAll('tr')).map("
+                                     "r => Array.from(r.children).map(c => c.textContent));")
+        by_label = {}
+        for row in rows:
+            by_label.setdefault(row[0], row[1:])
+        # the figures shown are the stored ones: the trim speed, a derivative, an eigenvalue's damping ratio
+        assert by_label["flight speed U [m/s]"][1] == num(trim["velocity"])
+        assert by_label["Mw"][:4] == ["N s", num(derivatives["Mw"]), num(derivatives["fit_r2"]["Mw"], 5), "linear"]
+        damped = [m for m in modes if m["kind"] == "oscillatory"]
+        assert damped and any(num(m["damping_ratio"], 3) in row and num(m["period_s"]) in row
+                              for m in damped for row in rows)
+        assert "critical values (stability changes)" in by_label
         height = driver.execute_script("return document.body.scrollHeight;")
         driver.set_window_size(1280, min(int(height), 16000))
         shot = tmp_path / "report.png"

@@ -124,3 +124,51 @@ def test_run_writes_the_report_once_per_change(tmp_path, capsys):
     assert "report       up to date" in capsys.readouterr().out and html.stat().st_mtime_ns == first
     marker = json.loads((out / "once" / "report" / "report.json").read_text())
     assert marker["key"] == report_key([load_results(parse_case(d), out)])
+
+
+def test_cycle_coefficients_are_the_wind_axis_forces_over_q_s(tmp_path):
+    """C_L = lift / (q S) with the lift normal to the freestream (up: -Z turned by alpha), C_T = thrust / (q S)
+    along the flight direction, C_M = M / (q S c): a history of known body forces gives them exactly."""
+    import math
+
+    import h5py
+    import numpy as np
+
+    from fsi.report_figures import cycle_coefficients
+
+    alpha = math.radians(5.0)
+    lift, thrust, moment = 1.5, 0.2, -0.03
+    # body axes (x forward, z down), the freestream from ahead and below at alpha: lift up and thrust forward in
+    # wind axes, resolved into body X, Z
+    X = thrust * math.cos(alpha) + lift * math.sin(alpha)
+    Z = thrust * math.sin(alpha) - lift * math.cos(alpha)
+    n = 8
+    with h5py.File(tmp_path / "history.h5", "w") as f:
+        f["phase"] = (np.arange(n) / n)[::-1].copy()
+        f["flap_angle"] = np.sin(2 * np.pi * np.arange(n) / n)
+        f["forces"] = np.tile([X, 0.0, Z], (n, 1))
+        f["moments"] = np.tile([0.0, moment, 0.0], (n, 1))
+    U, rho, S, c = 8.0, 1.2, 0.05, 0.1
+    r = cycle_coefficients(tmp_path / "history.h5", "x", False, U, 5.0, rho, S, c)
+    qs = 0.5 * rho * U ** 2 * S
+    np.testing.assert_allclose(r.lift, lift / qs, rtol=1e-12)
+    np.testing.assert_allclose(r.thrust, thrust / qs, rtol=1e-12)
+    np.testing.assert_allclose(r.moment, moment / (qs * c), rtol=1e-12)
+    assert np.all(np.diff(r.phase) > 0)  # sorted by phase
+
+
+def test_a_sweep_with_a_critical_cg_is_reported_with_it(tmp_path, capsys):
+    """cases/given-derivatives.toml (stability and sweep from given derivatives, no aero runs) changes stability
+    at one CG: the report gives the value and says its roots are marked; the stages that case does not run are
+    said not to be run, not "not computed"."""
+    from casedata import CASES
+    from fsi.cli import main
+
+    out = tmp_path / "out"
+    assert main(["run", str(CASES / "given-derivatives.toml"), "--out", str(out), "-q"]) == 0
+    sweep = json.loads((out / "given-derivatives" / "sweep" / "summary.json").read_text())
+    assert len(sweep["critical"]) == 1
+    md = (out / "given-derivatives" / "report" / "report.md").read_text()
+    assert num(sweep["critical"][0], 5) in md and "the roots at the critical CG marked" in md
+    assert "not computed" not in md
+    capsys.readouterr()
