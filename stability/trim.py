@@ -23,10 +23,12 @@ and the equations are, with the unknowns they are paired with:
 
 One unknown: a scan of ``scan_points`` values across the bounds (all evaluated
 in one batch, so they can run in parallel), then Brent's method (scipy brentq)
-in the sign-change bracket nearest the starting value. Two or three unknowns:
-Newton's method on the residuals scaled by their tolerances, with a
-forward-difference Jacobian (its columns in one batch) and a backtracking line
-search, kept inside the bounds. Every evaluation is cached;
+in the sign-change bracket nearest the starting value. Two unknowns (velocity and
+alpha): Newton's method on the residuals scaled by their tolerances, with a
+forward-difference Jacobian (its columns in one batch) updated by Broyden's formula, a
+trust region and a backtracking line search, kept inside the bounds. The tail incidence,
+when an unknown, is solved for M = 0 at every flight point the outer method visits
+(secant in i_t), and the outer method solves the force equations for the others. Every evaluation is cached;
 the evaluation budget and the tolerances come from the caller ([trim] section).
 When no equilibrium exists within the bounds, TrimError lists what was scanned.
 """
@@ -226,7 +228,36 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
         Xw, Zw = _to_wind(X, Z, point[1])
         return np.array([Xw if e == "X" else (Zw + settings.mass * g if e == "Z" else M) for e in eqs])
 
-    if len(unknowns) == 1:
+    if with_incidence:
+        # M = 0 is solved for the tail incidence at every flight point the outer solver visits (_TailBalance):
+        # the tail's moment is nearly linear in its incidence but scales with the dynamic pressure, so Newton on
+        # (U, i_t) together mispredicts M far from the start (a step in U changes the incidence that balances it)
+        balance = _TailBalance(f, settings)
+        flight = [u for u in unknowns if u != "tail_incidence"]
+        flight_eqs = [e for e in eqs if e != "M"]
+        keep = [k for k, e in enumerate(eqs) if e != "M"]
+
+        def balanced_residuals(point) -> np.ndarray:
+            return residuals(balance(point))[keep]
+
+        if len(flight) == 1:
+            point = _solve_1d(f, balanced_residuals, start, flight[0], flight_eqs[0], settings,
+                              scan_residuals=lambda p: residuals(p)[keep])
+        else:
+            point = _solve_newton(f, balanced_residuals, start, [index[u] for u in flight], flight_eqs, settings)
+        point = balance(point)
+        M = f(point)[2]
+        if abs(M) > settings.moment_tolerance:
+            at_bound = point[2] in (settings.tail_incidence_bounds[0], settings.tail_incidence_bounds[1])
+            raise TrimError(
+                (f"trim: the tail cannot balance the pitching moment within tail_incidence_bounds_deg at the "
+                 f"equilibrium {_describe(point)}: M = {M:+.4g} N m" if at_bound else
+                 f"trim: M = 0 not reached to moment_tolerance = {settings.moment_tolerance:g} N m by the tail "
+                 f"incidence at the equilibrium {_describe(point)} (M = {M:+.4g} N m after "
+                 f"{_TailBalance.ITERATIONS} secant steps): the runs' cycle means scatter by more than the tolerance; "
+                 f"loosen [trim] moment_tolerance or tighten [aero] periodic_tolerance")
+                + "\n" + format_evaluations(f.log), f.log)
+    elif len(unknowns) == 1:
         point = _solve_1d(f, residuals, start, unknowns[0], eqs[0], settings)
     else:
         point = _solve_newton(f, residuals, start, [index[u] for u in unknowns], eqs, settings)
@@ -254,7 +285,76 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
                       float(point[2]) if with_incidence else None)
 
 
-def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: TrimSettings) -> tuple:
+class _TailBalance:
+    """The tail incidence i_t that makes M = 0 (to moment_tolerance) at a flight point (U, alpha).
+
+    The moment is modelled as M = U^2 (m(U) + sigma i_t): the tail's moment slope scales with the dynamic
+    pressure, and m(U) (the wings' and the tail's moment at zero incidence, per U^2) is interpolated linearly in
+    U between the runs already made at this alpha: every evaluation, the scan's at the starting incidence too,
+    informs it. The first incidence tried is the model's; secant steps follow (each updating sigma), at most
+    ITERATIONS. sigma starts from a forward difference. Returns the point (U, alpha, i_t), at the bound of the
+    incidence when M = 0 lies beyond it, or at the best incidence tried when the runs' cycle means scatter by
+    more than the tolerance (trim() judges the solution's M)."""
+
+    ITERATIONS = 6
+
+    def __init__(self, f: _Cached, s: TrimSettings):
+        self.f, self.s = f, s
+        self.lo, self.hi = s.tail_incidence_bounds
+        self.known: dict[tuple, float] = {}
+        self.sigma: float | None = None  # dM/di_t / U^2 [N m s^2/m^2 per rad]
+
+    def _moment(self, U: float, a: float, i: float) -> float:
+        return float(self.f((U, a, i))[2])
+
+    def _predict(self, U: float, a: float) -> float | None:
+        """The incidence the model balances at U, from the cached runs at this alpha (None without any)."""
+        runs = [(k[0], M / k[0] ** 2 - self.sigma * k[2]) for k, (_, _, M) in self.f.cache.items()
+                if len(k) == 3 and abs(k[1] - a) < 1e-12]
+        if not runs:
+            return None
+        speeds = sorted({u for u, _ in runs})
+        m = np.array([np.mean([v for u, v in runs if u == w]) for w in speeds])
+        zero = float(np.interp(U, speeds, m)) if len(speeds) == 1 or speeds[0] <= U <= speeds[-1] else \
+            float(np.polyval(np.polyfit(speeds[:2] if U < speeds[0] else speeds[-2:],
+                                        m[:2] if U < speeds[0] else m[-2:], 1), U))
+        return float(np.clip(-zero / self.sigma, self.lo, self.hi)) if self.sigma else None
+
+    def __call__(self, point) -> tuple:
+        U, a = float(point[0]), float(point[1])
+        key = (round(U, 12), round(a, 12))
+        if key in self.known:
+            return (U, a, self.known[key])
+        if self.sigma is None:
+            i0 = float(np.clip(point[2], self.lo, self.hi))
+            h = self.s.fd_incidence_step if i0 + self.s.fd_incidence_step <= self.hi else -self.s.fd_incidence_step
+            M0, M1 = (float(v[2]) for v in self.f.many([(U, a, i0), (U, a, i0 + h)]))
+            self.sigma = (M1 - M0) / h / U ** 2
+        guess = self._predict(U, a)
+        i = float(np.clip(point[2], self.lo, self.hi)) if guess is None else guess
+        M = self._moment(U, a, i)
+        best = (abs(M), i)
+        for _ in range(self.ITERATIONS):
+            if abs(M) <= self.s.moment_tolerance or self.sigma == 0.0:
+                break
+            new = float(np.clip(i - M / (self.sigma * U ** 2), self.lo, self.hi))
+            if new == i:  # the incidence that balances M lies beyond the bounds
+                break
+            M_new = self._moment(U, a, new)
+            if M_new != M:
+                self.sigma = (M_new - M) / (new - i) / U ** 2
+            i, M = new, M_new
+            best = min(best, (abs(M), i))
+        self.known[key] = best[1]
+        return (U, a, best[1])
+
+
+def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: TrimSettings,
+              scan_residuals=None) -> tuple:
+    """Scan, then Brent in the sign-change bracket nearest the start. ``scan_residuals`` (default
+    ``residuals``) judges the scan's points: with a tail incidence to balance, the scan's runs at the starting
+    incidence (the force equation hardly depends on it), and Brent's iterates balanced."""
+    scan_r = residuals if scan_residuals is None else scan_residuals
     lo, hi = s.velocity_bounds if unknown == "velocity" else s.alpha_bounds
     j = 0 if unknown == "velocity" else 1
     x0 = start[j]
@@ -270,19 +370,22 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
         return point(x0)
     grid = np.unique(np.append(np.linspace(lo, hi, max(int(s.scan_points), 2)), x0))
     f.many([point(x) for x in grid])
-    vals = np.array([r(x) for x in grid])
+    vals = np.array([float(scan_r(point(x))[0]) for x in grid])
     hit = np.flatnonzero(np.abs(vals) <= s.force_tolerance)
-    if hit.size:
+    if hit.size and scan_residuals is None:
         return point(grid[hit[np.argmin(np.abs(grid[hit] - x0))]])
     brackets = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0)
     if brackets.size == 0:
         name = "thrust - drag (X)" if eq == "X" else "Z + m g"
         unit = "m/s" if unknown == "velocity" else "deg"
         shown = grid if unknown == "velocity" else np.degrees(grid)
-        trend = "exceeds zero" if np.all(vals > 0) else "stays below zero"
+        above = bool(np.all(vals > 0))
+        trend = "exceeds zero" if above else "stays below zero"
+        meaning = ("" if eq != "X" else " (thrust exceeds drag at every speed)" if above
+                   else " (drag exceeds thrust at every speed)")
         raise TrimError(
             f"trim: no equilibrium within the bounds: {name} {trend} for every {unknown} scanned in "
-            f"[{shown[0]:.4g}, {shown[-1]:.4g}] {unit} (e.g. thrust exceeds drag at every speed); "
+            f"[{shown[0]:.4g}, {shown[-1]:.4g}] {unit}{meaning}; "
             f"widen [trim] bounds or change the drag/kinematics\n" + format_evaluations(f.log), f.log)
     mids = 0.5 * (grid[brackets] + grid[brackets + 1])
     i = brackets[np.argmin(np.abs(mids - x0))]
@@ -298,6 +401,10 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
                    maxiter=max(s.max_evaluations, 1))
     except _Done as done:
         x = done.x
+    except ValueError:  # the balanced ends of the scan's bracket have one sign: the tail moved the root out
+        raise TrimError(f"trim: the bracket [{grid[i]:.4g}, {grid[i + 1]:.4g}] of the scan (at the starting tail "
+                        f"incidence) holds no root once the tail balances M; give [tail] incidence_deg near the "
+                        f"trimmed incidence or more [trim] scan_points\n" + format_evaluations(f.log), f.log) from None
     return point(float(x))
 
 
@@ -307,15 +414,22 @@ def _describe(point: tuple) -> str:
 
 
 def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: list[str], s: TrimSettings) -> tuple:
-    """Damped Newton on the unknowns ``free`` (indices into the point (U, alpha[, i_t])) with forward differences;
-    each residual scaled by its tolerance (forces by force_tolerance, M by moment_tolerance), so that the step
-    weighs a newton against a newton-metre as the tolerances do, and converged when every scaled residual is
-    at most 1."""
+    """Newton on the unknowns ``free`` (indices into the point (U, alpha[, i_t])), each residual scaled by its
+    tolerance (forces by force_tolerance, M by moment_tolerance: the step weighs a newton against a newton-metre
+    as the tolerances do), converged when every scaled residual is at most 1.
+
+    The Jacobian is taken by forward differences (its columns in one batch) at the start and whenever a step
+    fails, and updated by Broyden's rank-one formula after every accepted step (Dennis & Schnabel 1996, Numerical
+    Methods for Unconstrained Optimization and Nonlinear Equations, section 8.1): one run per iteration instead
+    of n + 1. A step is limited to a quarter of each unknown's bounds (a trust region: thrust - drag is far from
+    linear in the speed, and a full step from a distant start leaves the region where the linearisation holds)
+    and halved until the scaled residual norm decreases."""
     bounds = [s.velocity_bounds, s.alpha_bounds, s.tail_incidence_bounds]
     fd = [s.fd_velocity_step, s.fd_alpha_step, s.fd_incidence_step]
     lo = np.array([bounds[j][0] for j in free])
     hi = np.array([bounds[j][1] for j in free])
     h = np.array([fd[j] for j in free])
+    reach = 0.25 * (hi - lo)
     scale = np.array([s.moment_tolerance if e == "M" else s.force_tolerance for e in eqs])
     n = len(free)
 
@@ -328,31 +442,51 @@ def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: lis
     def scaled(x: np.ndarray) -> np.ndarray:
         return residuals(point(x)) / scale
 
-    x = np.array([start[j] for j in free])
-    r = scaled(x)
-    while np.max(np.abs(r)) > 1.0:
+    def jacobian(x: np.ndarray, r: np.ndarray) -> np.ndarray:
         steps = [h[k] if x[k] + h[k] <= hi[k] else -h[k] for k in range(n)]  # stay inside the bounds
         perturbed = [x + steps[k] * np.eye(n)[k] for k in range(n)]
         f.many([point(p) for p in perturbed])  # the columns in one batch (in parallel where batch allows)
-        J = np.column_stack([(scaled(perturbed[k]) - r) / steps[k] for k in range(n)])
+        return np.column_stack([(scaled(perturbed[k]) - r) / steps[k] for k in range(n)])
+
+    x = np.array([start[j] for j in free])
+    r = scaled(x)
+    J, fresh = None, False
+    while np.max(np.abs(r)) > 1.0:
+        if J is None:
+            J, fresh = jacobian(x, r), True
         try:
             dx = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
+            if not fresh:
+                J = None
+                continue
             raise TrimError(f"trim: singular Jacobian of ({', '.join(eqs)}) in the unknowns: the forces do not "
                             f"depend on them near {_describe(point(x))}\n" + format_evaluations(f.log),
                             f.log) from None
+        dx *= min(1.0, float(np.min(reach / np.maximum(np.abs(dx), 1e-300))))
         step, norm0 = 1.0, np.linalg.norm(r)
         while True:
             xn = np.clip(x + step * dx, lo, hi)
             rn = scaled(xn)
-            if np.linalg.norm(rn) < norm0 or step < 1.0 / 16:
+            if np.linalg.norm(rn) < norm0 or step < 1.0 / 8:
                 break
             step *= 0.5
-        if np.linalg.norm(rn) >= norm0 and np.allclose(xn, x, rtol=0, atol=1e-12):
-            raise TrimError(f"trim: no equilibrium within the bounds: Newton is stuck at {_describe(point(x))} with "
-                            f"residual {(r * scale).tolist()}\n" + format_evaluations(f.log), f.log)
-        if np.linalg.norm(rn) >= norm0 and np.any((xn == lo) | (xn == hi)):
-            raise TrimError("trim: no equilibrium within the bounds: the Newton step leaves the bounds at "
-                            f"{_describe(point(xn))}\n" + format_evaluations(f.log), f.log)
-        x, r = xn, rn
+        if np.linalg.norm(rn) >= norm0:
+            if not fresh:  # Broyden's Jacobian has drifted: take it afresh here and try again
+                J = None
+                continue
+            if np.allclose(xn, x, rtol=0, atol=1e-12):
+                raise TrimError(f"trim: no equilibrium within the bounds: Newton is stuck at {_describe(point(x))} "
+                                f"with residual {(r * scale).tolist()}\n" + format_evaluations(f.log), f.log)
+            if np.any((xn == lo) | (xn == hi)):
+                raise TrimError("trim: no equilibrium within the bounds: the Newton step leaves the bounds at "
+                                f"{_describe(point(xn))}\n" + format_evaluations(f.log), f.log)
+        if fresh and np.linalg.norm(rn) > 0.99 * norm0:  # a fresh Newton step gains under 1 %: a floor, no root
+            raise TrimError(f"trim: no equilibrium within the bounds: Newton is stuck at {_describe(point(xn))} "
+                            f"with residual {(rn * scale).tolist()} (a fresh Newton step reduces it by under "
+                            f"1 %)\n" + format_evaluations(f.log), f.log)
+        s_ = xn - x
+        if np.dot(s_, s_) > 0:
+            J = J + np.outer(rn - r - J @ s_, s_) / np.dot(s_, s_)
+        x, r, fresh = xn, rn, False
     return point(x)

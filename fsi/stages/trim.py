@@ -204,7 +204,8 @@ STAGE = Stage(
     uses=GEOMETRY_FILES,
     flexible_reads=FLEXIBLE_SECTIONS,
     flexible_uses=FLEXIBLE_FILES,
-    version="2",  # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin
+    version="3",  # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
+                  # 3: the tail incidence balances M at every flight point (stability/trim.py _TailBalance)
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="the case has no [trim] section",
