@@ -157,7 +157,7 @@ def trim_table(found: list[CaseResults]) -> Table | None:
         t = f.case.trim
         if s.get("given"):
             return "given in the case (no runs)"
-        solved = ", ".join(t.unknowns)
+        solved = " and ".join(u.replace("_", " ") for u in t.unknowns if u != "tail_incidence")
         weight = "weight = mean lift" if t.mass == "from-lift" else "mass given, weight = lift solved"
         moment = "tunable tail moment" if t.tail else ("tail incidence" if "tail_incidence" in t.unknowns
                                                        else "pitching moment not trimmed")

@@ -174,3 +174,32 @@ def test_tail_incidence_needs_a_flight_unknown_and_no_tunable_tail():
         trim(TailModel(), 4.0, 0.1, TrimSettings(unknowns=("tail_incidence",), tail=False))
     with pytest.raises(ValueError, match="tunable tail moment"):
         trim(TailModel(), 4.0, 0.1, TrimSettings(unknowns=("velocity", "tail_incidence"), tail=True))
+
+
+def test_tail_incidence_trim_from_a_distant_start():
+    """The tail's moment slope grows with U^2, so the incidence that balances M depends on the speed: the trim
+    balances M in i_t at every speed it visits and finds the same equilibrium from either end of the bounds,
+    in fewer runs than a Newton step in (U, i_t) took (it mispredicted M 5 m/s away; issue 14)."""
+    s = TrimSettings(unknowns=("velocity", "tail_incidence"), tail=False, force_tolerance=1e-9,
+                     moment_tolerance=1e-10, velocity_bounds=(0.5, 30.0), max_evaluations=40)
+    results = [trim(TailModel(), U0, np.radians(4.0), s) for U0 in (0.6, 4.0, 29.0)]
+    for r in results:
+        assert r.converged and abs(r.residual["M"]) <= 1e-10
+        assert r.velocity == pytest.approx(results[1].velocity, rel=1e-7)
+        assert len(r.evaluations) <= 25
+
+
+def test_a_moment_noisier_than_its_tolerance_is_reported_as_such():
+    """Cycle means that scatter by more than the moment tolerance (a free wake) leave M unbalanced: the trim says
+    so and names the keys, instead of spending its budget on the noise."""
+    rng = np.random.default_rng(1)
+
+    class Noisy(TailModel):
+        def __call__(self, U, a, it):
+            X, Z, M = super().__call__(U, a, it)
+            return X, Z, M + 1e-6 * rng.standard_normal()
+
+    s = TrimSettings(unknowns=("velocity", "tail_incidence"), tail=False, force_tolerance=1e-6,
+                     moment_tolerance=1e-9, velocity_bounds=(0.5, 30.0), max_evaluations=60)
+    with pytest.raises(TrimError, match="scatter by more than the tolerance; loosen"):
+        trim(Noisy(), 4.0, np.radians(4.0), s)
