@@ -305,12 +305,16 @@ class _TailBalance:
         self.sigma: float | None = None  # dM/di_t / U^2 [N m s^2/m^2 per rad]
 
     def _moment(self, U: float, a: float, i: float) -> float:
-        return float(self.f((U, a, i))[2])
+        M = float(self.f((U, a, i))[2])
+        if not np.isfinite(M):
+            raise TrimError(f"trim: the run at {_describe((U, a, i))} returned a non-finite pitching moment ({M})\n"
+                            + format_evaluations(self.f.log), self.f.log)
+        return M
 
     def _predict(self, U: float, a: float) -> float | None:
         """The incidence the model balances at U, from the cached runs at this alpha (None without any)."""
         runs = [(k[0], M / k[0] ** 2 - self.sigma * k[2]) for k, (_, _, M) in self.f.cache.items()
-                if len(k) == 3 and abs(k[1] - a) < 1e-12]
+                if len(k) == 3 and abs(k[1] - a) < 1e-12 and np.isfinite(M)]
         if not runs:
             return None
         speeds = sorted({u for u, _ in runs})
@@ -318,7 +322,8 @@ class _TailBalance:
         zero = float(np.interp(U, speeds, m)) if len(speeds) == 1 or speeds[0] <= U <= speeds[-1] else \
             float(np.polyval(np.polyfit(speeds[:2] if U < speeds[0] else speeds[-2:],
                                         m[:2] if U < speeds[0] else m[-2:], 1), U))
-        return float(np.clip(-zero / self.sigma, self.lo, self.hi)) if self.sigma else None
+        guess = -zero / self.sigma if self.sigma else float("nan")
+        return float(np.clip(guess, self.lo, self.hi)) if np.isfinite(guess) else None
 
     def __call__(self, point) -> tuple:
         U, a = float(point[0]), float(point[1])
@@ -328,20 +333,25 @@ class _TailBalance:
         if self.sigma is None:
             i0 = float(np.clip(point[2], self.lo, self.hi))
             h = self.s.fd_incidence_step if i0 + self.s.fd_incidence_step <= self.hi else -self.s.fd_incidence_step
-            M0, M1 = (float(v[2]) for v in self.f.many([(U, a, i0), (U, a, i0 + h)]))
+            self.f.many([(U, a, i0), (U, a, i0 + h)])
+            M0, M1 = self._moment(U, a, i0), self._moment(U, a, i0 + h)
+            if M1 == M0:
+                raise TrimError(f"trim: the pitching moment does not change with the tail incidence at "
+                                f"{_describe((U, a, i0))} (M = {M0:+.4g} N m at i_t and i_t + {np.degrees(h):.3g} "
+                                f"deg): the tail cannot trim it\n" + format_evaluations(self.f.log), self.f.log)
             self.sigma = (M1 - M0) / h / U ** 2
         guess = self._predict(U, a)
         i = float(np.clip(point[2], self.lo, self.hi)) if guess is None else guess
         M = self._moment(U, a, i)
         best = (abs(M), i)
         for _ in range(self.ITERATIONS):
-            if abs(M) <= self.s.moment_tolerance or self.sigma == 0.0:
+            if abs(M) <= self.s.moment_tolerance:
                 break
             new = float(np.clip(i - M / (self.sigma * U ** 2), self.lo, self.hi))
             if new == i:  # the incidence that balances M lies beyond the bounds
                 break
             M_new = self._moment(U, a, new)
-            if M_new != M:
+            if M_new != M:  # the secant slope (a slope of 0 would stop the steps: kept from before then)
                 self.sigma = (M_new - M) / (new - i) / U ** 2
             i, M = new, M_new
             best = min(best, (abs(M), i))
@@ -366,7 +376,7 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
     def r(x: float) -> float:
         return float(residuals(point(x))[0])
 
-    if abs(r(x0)) <= s.force_tolerance:
+    if scan_residuals is None and abs(r(x0)) <= s.force_tolerance:
         return point(x0)
     grid = np.unique(np.append(np.linspace(lo, hi, max(int(s.scan_points), 2)), x0))
     f.many([point(x) for x in grid])
@@ -389,6 +399,28 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
             f"widen [trim] bounds or change the drag/kinematics\n" + format_evaluations(f.log), f.log)
     mids = 0.5 * (grid[brackets] + grid[brackets + 1])
     i = brackets[np.argmin(np.abs(mids - x0))]
+    if scan_residuals is not None:
+        # the scan judged its points at the starting tail incidence; balanced, the root may lie in another
+        # interval: the intervals are tried with their ends balanced, the scan's brackets first, nearest the start
+        balanced: dict[int, float] = {}
+
+        def at(k: int) -> float:
+            if k not in balanced:
+                balanced[k] = r(grid[k])
+            return balanced[k]
+
+        middle = 0.5 * (grid[:-1] + grid[1:])
+        order = sorted(range(grid.size - 1), key=lambda k: (k not in set(brackets.tolist()), abs(middle[k] - x0)))
+        for k in order:
+            for end in (k, k + 1):
+                if abs(at(end)) <= s.force_tolerance:
+                    return point(grid[end])
+            if np.sign(at(k)) * np.sign(at(k + 1)) < 0:
+                i = k
+                break
+        else:
+            raise TrimError(f"trim: no equilibrium within the bounds once the tail balances M at the scanned "
+                            f"{unknown} values\n" + format_evaluations(f.log), f.log)
 
     def r_stop(x: float) -> float:
         v = r(x)
@@ -401,10 +433,6 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
                    maxiter=max(s.max_evaluations, 1))
     except _Done as done:
         x = done.x
-    except ValueError:  # the balanced ends of the scan's bracket have one sign: the tail moved the root out
-        raise TrimError(f"trim: the bracket [{grid[i]:.4g}, {grid[i + 1]:.4g}] of the scan (at the starting tail "
-                        f"incidence) holds no root once the tail balances M; give [tail] incidence_deg near the "
-                        f"trimmed incidence or more [trim] scan_points\n" + format_evaluations(f.log), f.log) from None
     return point(float(x))
 
 
@@ -471,22 +499,24 @@ def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: lis
             if np.linalg.norm(rn) < norm0 or step < 1.0 / 8:
                 break
             step *= 0.5
-        if np.linalg.norm(rn) >= norm0:
-            if not fresh:  # Broyden's Jacobian has drifted: take it afresh here and try again
-                J = None
-                continue
-            if np.allclose(xn, x, rtol=0, atol=1e-12):
-                raise TrimError(f"trim: no equilibrium within the bounds: Newton is stuck at {_describe(point(x))} "
-                                f"with residual {(r * scale).tolist()}\n" + format_evaluations(f.log), f.log)
+        gained = np.linalg.norm(rn) < norm0
+        slow = np.linalg.norm(rn) > 0.99 * norm0  # under 1 % gained (or lost)
+        if slow and fresh:  # even a fresh Jacobian's step gains nothing: a floor of the residual
             if np.any((xn == lo) | (xn == hi)):
                 raise TrimError("trim: no equilibrium within the bounds: the Newton step leaves the bounds at "
                                 f"{_describe(point(xn))}\n" + format_evaluations(f.log), f.log)
-        if fresh and np.linalg.norm(rn) > 0.99 * norm0:  # a fresh Newton step gains under 1 %: a floor, no root
-            raise TrimError(f"trim: no equilibrium within the bounds: Newton is stuck at {_describe(point(xn))} "
-                            f"with residual {(rn * scale).tolist()} (a fresh Newton step reduces it by under "
-                            f"1 %)\n" + format_evaluations(f.log), f.log)
-        s_ = xn - x
-        if np.dot(s_, s_) > 0:
-            J = J + np.outer(rn - r - J @ s_, s_) / np.dot(s_, s_)
-        x, r, fresh = xn, rn, False
+            best = rn if gained else r
+            raise TrimError(
+                f"trim: Newton has stalled at {_describe(point(xn if gained else x))}: residual "
+                f"{(best * scale).tolist()}, {np.max(np.abs(best)):.3g} times the tolerances: no equilibrium within "
+                f"the bounds, or the runs' cycle means scatter by more than the tolerances\n"
+                + format_evaluations(f.log), f.log)
+        if gained:
+            s_ = xn - x
+            if np.dot(s_, s_) > 0:
+                J = J + np.outer(rn - r - J @ s_, s_) / np.dot(s_, s_)
+            x, r = xn, rn
+        fresh = False
+        if slow:  # Broyden's Jacobian has drifted: take it afresh here
+            J = None
     return point(x)

@@ -203,3 +203,67 @@ def test_a_moment_noisier_than_its_tolerance_is_reported_as_such():
                      moment_tolerance=1e-9, velocity_bounds=(0.5, 30.0), max_evaluations=60)
     with pytest.raises(TrimError, match="scatter by more than the tolerance; loosen"):
         trim(Noisy(), 4.0, np.radians(4.0), s)
+
+
+def test_newton_pinned_on_a_bound_stops_early():
+    """A Newton step held at a bound that gains under 1 % with a fresh Jacobian ends the trim with a message,
+    instead of creeping along the bound until the budget is spent (review of issue 14)."""
+    s = TrimSettings(unknowns=("velocity", "angle_of_attack"), mass=0.01, force_tolerance=1e-9,
+                     velocity_bounds=(0.5, 30.0), alpha_bounds=(np.radians(-5), np.radians(30)), max_evaluations=200)
+    f = Model()
+    try:
+        trim(f, 0.6, np.radians(25.0), s)
+    except TrimError as error:
+        assert "no equilibrium" in str(error) or "stalled" in str(error)
+    assert f.calls < 60
+
+
+def test_tail_balance_refuses_nan_and_a_tail_without_effect():
+    """A run whose moment is not finite, or a moment that does not change with the tail incidence, ends the trim
+    with what happened; the force function is never asked for a NaN incidence."""
+    seen = []
+
+    class NaNMoment(TailModel):
+        def __call__(self, U, a, it):
+            seen.append(it)
+            X, Z, M = super().__call__(U, a, it)
+            return X, Z, float("nan") if U > 5.0 else M
+
+    s = TrimSettings(unknowns=("velocity", "tail_incidence"), tail=False, velocity_bounds=(0.5, 30.0))
+    with pytest.raises(TrimError, match="non-finite pitching moment"):
+        trim(NaNMoment(), 4.0, np.radians(4.0), s)
+    assert all(np.isfinite(seen))
+
+    class Deaf(TailModel):
+        def __call__(self, U, a, it):
+            X, Z, M = super().__call__(U, a, 0.0)
+            return X, Z, M
+
+    with pytest.raises(TrimError, match="does not change with the tail incidence"):
+        trim(Deaf(), 4.0, np.radians(4.0), s)
+
+
+def test_a_force_error_inside_brent_is_not_taken_for_a_bracket():
+    """An exception of the force function itself propagates (it is not reported as a bracket without a root)."""
+    class Broken(Model):
+        def __call__(self, U, a):
+            if 4.5 < U < 7.0:
+                raise ValueError("the solver broke")
+            return super().__call__(U, a)
+
+    with pytest.raises(ValueError, match="the solver broke"):
+        trim(Broken(), 4.0, np.radians(4.0), TrimSettings(scan_points=5, velocity_bounds=(0.5, 30.0)))
+
+
+def test_a_tail_that_moves_the_root_to_another_scan_interval():
+    """X depends on the tail incidence too (the tail's drag and lift): the scan at the starting incidence brackets
+    the root in one interval, the balanced residuals in another, and the trim finds it there."""
+    class Dragging(TailModel):
+        def __call__(self, U, a, it):
+            X, Z, M = super().__call__(U, a, it)
+            return X + 0.1 * U * U * it, Z, M
+
+    s = TrimSettings(unknowns=("velocity", "tail_incidence"), tail=False, force_tolerance=1e-9,
+                     moment_tolerance=1e-10, velocity_bounds=(0.5, 30.0), scan_points=6, max_evaluations=60)
+    r = trim(Dragging(), 4.0, np.radians(4.0), s)
+    assert r.converged and abs(r.residual["X"]) <= 1e-9 and abs(r.residual["M"]) <= 1e-10
