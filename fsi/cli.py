@@ -142,9 +142,9 @@ def _run(args, stages: Optional[list[str]]) -> int:
     if stages is None:  # the whole pipeline: its report, written again only when a result changed
         from .report import load_results
 
+        out = _out(args, case)
         try:
-            html, written = _write_report([load_results(case, _out(args, case))], _out(args, case),
-                                          only_if_changed=True)
+            html, written = _write_report([load_results(case, out)], out, only_if_changed=True)
         except Exception as error:  # the stages' results stand (e.g. a read-only results folder read up to date)
             print(f"fsi: warning: the report was not written: {error}", file=sys.stderr)
         else:
@@ -163,16 +163,16 @@ def _batch(args, interrupted) -> int:
 
 def _report(args) -> int:
     from .case import load_case
-    from .report import load_results, report
+    from .report import load_results, report_text
 
     cases = [load_case(path) for path in args.cases]
     names = [case.case.name for case in cases]
     if len(set(names)) < len(names):
         raise UserError(f"fsi report: two of the cases have the same [case] name ({', '.join(names)}): "
                         "they share a results folder")
-    for case in cases:
-        print(report(case, _out(args, case)))
     found = [load_results(case, _out(args, case)) for case in cases]
+    for results in found:
+        print(report_text(results))
     html, _ = _write_report(found, _out(args, cases[0]))
     print(f"report: {html} (and report.md beside it)")
     return 0

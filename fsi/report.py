@@ -91,8 +91,12 @@ def load_results(case, out: str | Path) -> CaseResults:
 
 def report(case, out: str | Path) -> str:
     """A plain-text report: one block per stage (computed, stale or missing)."""
-    found = load_results(case, out)
-    lines = [f"case {case.case.name}: results in {found.folder}"]
+    return report_text(load_results(case, out))
+
+
+def report_text(found: CaseResults) -> str:
+    """The plain-text report of results already loaded (:func:`load_results`)."""
+    lines = [f"case {found.case.case.name}: results in {found.folder}"]
     for name in ORDER:
         if name in found.missing:
             lines.append(f"\n{name}: not computed")

@@ -27,11 +27,10 @@ class CycleCoefficients:
     lift: np.ndarray
     thrust: np.ndarray
     moment: np.ndarray
-    velocity: float
 
 
-def cycle_coefficients(history: Path, label: str, flexible: bool, velocity: float, alpha_deg: float, density: float, area: float,
-                       chord: float) -> CycleCoefficients:
+def cycle_coefficients(history: Path, label: str, flexible: bool, velocity: float, alpha_deg: float, density: float,
+                       area: float, chord: float) -> CycleCoefficients:
     """The coefficients of a stage's history.h5 (aero or fsi: body-axis forces and moments over the last cycle)."""
     import h5py
 
@@ -44,7 +43,7 @@ def cycle_coefficients(history: Path, label: str, flexible: bool, velocity: floa
     qs = 0.5 * density * velocity ** 2 * area
     order = np.argsort(phase)
     return CycleCoefficients(label, flexible, phase[order], np.degrees(flap[order]), (forces @ lift_dir)[order] / qs,
-                             (forces @ thrust_dir)[order] / qs, moments[order, 1] / (qs * chord), velocity)
+                             (forces @ thrust_dir)[order] / qs, moments[order, 1] / (qs * chord))
 
 
 def plot_coefficients(runs: list[CycleCoefficients], path: Path, title: str) -> None:
@@ -58,7 +57,7 @@ def plot_coefficients(runs: list[CycleCoefficients], path: Path, title: str) -> 
         for ax, y, name in zip(axes[1:], (r.lift, r.thrust, r.moment), ("C_L", "C_T", "C_M")):
             ax.plot(r.phase, y, **style, label=f"{r.label}: mean {name} = {np.mean(y):+.3f}")
     if runs:
-        shade_downstroke(axes, downstroke_spans(runs[0].phase, np.radians(runs[0].flap_deg)))
+        shade_downstroke(axes, downstroke_spans(runs[0].phase, runs[0].flap_deg))  # any unit: where it falls
     for ax, label in zip(axes, ("flap angle, tip up [deg]", "C_L (lift, wind axes)", "C_T (thrust, wind axes)",
                                 "C_M (pitch about the CG)")):
         ax.set_ylabel(label, fontsize=8)

@@ -21,11 +21,12 @@ DERIVATIVES = (("Xu", "N s/m"), ("Xw", "N s/m"), ("Zu", "N s/m"), ("Zw", "N s/m"
 DASH = "–"
 
 
-def num(value, digits: int = 4) -> str:
-    """A figure to ``digits`` significant digits; a dash for a missing or non-finite one."""
+def num(value, digits: int = 4, scale: float = 1.0) -> str:
+    """``value`` x ``scale`` (a unit change) to ``digits`` significant digits; a dash for a missing or non-finite
+    value."""
     if value is None or isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         return DASH
-    return f"{value + 0.0:.{digits}g}"  # + 0.0: no "-0"
+    return f"{value * scale + 0.0:.{digits}g}"  # + 0.0: no "-0"
 
 
 def _get(summary, *keys):
@@ -61,6 +62,11 @@ def _with(found: list[CaseResults], stage: str) -> list[CaseResults]:
     return [f for f in found if stage in f.results]
 
 
+def _shown(found: list[CaseResults], stage: str) -> bool:
+    """Whether the report has a section for ``stage``: a case has its result, or fsi run would compute it."""
+    return any(stage in f.results or stage in f.missing for f in found)
+
+
 def _figures(found: list[CaseResults], stage: str, filename: str, caption: str) -> list[Figure]:
     return [Figure(f.results[stage].path(filename), f"{f.case.case.name}: {caption}")
             for f in _with(found, stage) if f.results[stage].path(filename).is_file()]
@@ -71,9 +77,9 @@ def case_table(found: list[CaseResults]) -> Table:
     def row(label, get):
         return (label, *(get(f) for f in found))
 
-    def geo(key, scale=1.0, digits=4):
-        return lambda f: num(_get(f.results["geometry"].summary, key) * scale if "geometry" in f.results
-                             and _get(f.results["geometry"].summary, key) is not None else None, digits)
+    def geo(key, scale=1.0):
+        return lambda f: num(_get(f.results["geometry"].summary, key) if "geometry" in f.results else None,
+                             scale=scale)
 
     rows = [
         row("description", lambda f: f.case.case.description or DASH),
@@ -119,9 +125,7 @@ def cycle_table(found: list[CaseResults]) -> Table:
         ("periodic", *("yes" if _get(s, "periodic") else "no" for s in cols)),
         ("cycles", *(num(_get(s, "cycles")) for s in cols)),
         ("change of the last cycle's means", *(num(_get(s, "cycle_change"), 3) for s in cols)),
-        ("tip deflection amplitude [mm]", *(num(_get(s, "tip_deflection_amplitude") * 1e3
-                                                if _get(s, "tip_deflection_amplitude") is not None else None)
-                                            for s in cols)),
+        ("tip deflection amplitude [mm]", *(num(_get(s, "tip_deflection_amplitude"), scale=1e3) for s in cols)),
         ("tip twist amplitude [deg]", *(num(_get(s, "tip_twist_amplitude_deg")) for s in cols)),
         ("coupling iterations per step (per cycle: periodic scheme)",
          *(f"{num(_get(s, 'mean_iterations'), 3)} per {s.get('iterations_per', 'step')}"
@@ -147,7 +151,7 @@ def trim_table(found: list[CaseResults]) -> Table | None:
     if not with_trim:
         return None
     sums = [f.results["trim"].summary for f in with_trim]
-    wing = [_get(f.results.get("geometry").summary, "wing_mass") if "geometry" in f.results else None
+    wing = [_get(f.results["geometry"].summary, "wing_mass") if "geometry" in f.results else None
             for f in with_trim]
 
     def ratio(s, w):
@@ -167,7 +171,7 @@ def trim_table(found: list[CaseResults]) -> Table | None:
         ("trimmed", *(how(f, s) for f, s in zip(with_trim, sums))),
         ("flight speed U [m/s]", *(num(_get(s, "velocity")) for s in sums)),
         ("incidence [deg]", *(num(_get(s, "angle_of_attack_deg")) for s in sums)),
-        ("mass [g]", *(num(_get(s, "mass") * 1e3 if _get(s, "mass") is not None else None) for s in sums)),
+        ("mass [g]", *(num(_get(s, "mass"), scale=1e3) for s in sums)),
         ("mean lift [N]", *(num(_get(s, "lift")) for s in sums)),
         ("wing pair mass / vehicle mass [%]", *(ratio(s, w) for s, w in zip(sums, wing))),
         ("tail moment [N m]", *(num(_get(s, "tail_moment")) for s in sums)),
@@ -347,36 +351,36 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
     doc.add(Heading("Cases"), _state_note(found, "geometry"), case_table(found))
     doc.add(*_figures(found, "geometry", "plan.png", "plan view of the lattice and the skeleton"))
 
-    if any(n in f.results or n in f.missing for f in found for n in ("aero", "fsi")):
+    if _shown(found, "aero") or _shown(found, "fsi"):
         doc.add(Heading("Loads over the last flapping cycle"), _state_note(found, "aero"), _state_note(found, "fsi"))
         doc.add(*_loads(found, where))
-    if _with(found, "fsi") or any("fsi" in f.missing for f in found):
+    if _shown(found, "fsi"):
         doc.add(Heading("Wing deformation"))
         doc.add(*_figures(found, "fsi", "snapshots.png", "the deformed wing over a downstroke (blue) on the rigid "
                                                          "wing at the same flap angle (grey)"))
         doc.add(*_figures(found, "fsi", "deflection.png", "tip deflection and twist over the last cycle"))
 
-    if _with(found, "modes") or any("modes" in f.missing for f in found):
+    if _shown(found, "modes"):
         doc.add(Heading("Natural modes of the skeleton"), _state_note(found, "modes"), modes_table(found))
         doc.add(*_figures(found, "modes", "modes.png", "the first mode shapes"))
 
-    if _with(found, "trim") or any("trim" in f.missing for f in found):
+    if _shown(found, "trim"):
         doc.add(Heading("Trim"), _state_note(found, "trim"), trim_table(found))
         doc.add(*_figures(found, "trim", "scan.png", "thrust - drag and lift against the flight speed (trim scan)"))
 
-    if _with(found, "derivatives") or any("derivatives" in f.missing for f in found):
+    if _shown(found, "derivatives"):
         doc.add(Heading("Stability derivatives"), _state_note(found, "derivatives"), derivatives_table(found))
         for f in _with(found, "derivatives"):
             for warning in f.results["derivatives"].summary.get("warnings", []):
                 doc.add(Paragraph(f"{f.case.case.name}, derivatives stage: {warning}"))
 
-    if _with(found, "stability") or any("stability" in f.missing for f in found):
+    if _shown(found, "stability"):
         doc.add(Heading("Longitudinal eigen-analysis"), _state_note(found, "stability"))
         for f in _with(found, "stability"):
             doc.add(*eigen_tables(f))
         doc.add(*_figures(found, "stability", "eigenvalues.png", "eigenvalues in the complex plane"))
 
-    if _with(found, "sweep") or any("sweep" in f.missing for f in found):
+    if _shown(found, "sweep"):
         doc.add(Heading("CG sweep (root locus)"), _state_note(found, "sweep"), sweep_table(found))
         for f in _with(found, "sweep"):
             critical = f.results["sweep"].summary.get("critical") or []

@@ -234,8 +234,8 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
         # (U, i_t) together mispredicts M far from the start (a step in U changes the incidence that balances it)
         balance = _TailBalance(f, settings)
         flight = [u for u in unknowns if u != "tail_incidence"]
-        flight_eqs = [e for e in eqs if e != "M"]
         keep = [k for k, e in enumerate(eqs) if e != "M"]
+        flight_eqs = [eqs[k] for k in keep]
 
         def balanced_residuals(point) -> np.ndarray:
             return residuals(balance(point))[keep]

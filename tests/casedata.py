@@ -53,3 +53,16 @@ def run_quietly(argv: list[str]) -> tuple[int, str]:
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         status = main(argv)
     return status, err.getvalue()
+
+
+DESIGN_SUMMARY_KEYS = {
+    "aero": {"mean", "lift", "thrust", "periodic", "cycle_change", "cycles", "steps_per_cycle", "panels",
+             "wake_panels"},
+    "modes": {"frequencies_hz"},
+    "trim": {"velocity", "angle_of_attack_deg", "mass", "tail_moment", "residual"},
+    "derivatives": {"Xu", "Xw", "Zu", "Zw", "Mu", "Mw", "samples", "fit_r2"},
+    "stability": {"eigenvalues", "modes", "stable", "system_matrix"},
+    "sweep": {"parameter", "values", "eigenvalues", "critical"},
+}
+"""DESIGN.md §6's fixed keys of each stage's summary.json (every stage adds inputs_hash, version, wall_time_s)."""
+DESIGN_SUMMARY_KEYS["fsi"] = DESIGN_SUMMARY_KEYS["aero"] | {"coupling_iterations", "tip_deflection_amplitude"}

@@ -108,19 +108,19 @@ def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray
         a.set_xlabel("Re(lambda) [1/s]")
         a.grid(alpha=0.3)
     ax.set_ylabel("Im(lambda) [1/s]")
-    for k, c in enumerate(critical):  # the roots at the CG sample nearest each critical value
-        at = eig[int(np.argmin(np.abs(values - c)))]
+    short_unit = "m" if unit == "m" else "MAC"
+    at_critical = [eig[int(np.argmin(np.abs(values - c)))] for c in critical]  # the CG samples nearest them
+    for k, (c, at) in enumerate(zip(critical, at_critical)):
         for a in (ax, zoom):
             a.plot(at.real, at.imag, "x", color="red", ms=8, mew=1.8,
-                   label=f"roots at the critical CG {c:.4g} {'m' if unit == 'm' else 'MAC'}" if k == 0 else None)
+                   label=f"roots at the critical CG {c:.4g} {short_unit}" if k == 0 else None)
     if critical:
         ax.legend(fontsize=7, loc="upper left")
     # the two slowest roots (smallest |lambda|) at every CG, where the crossings near the origin happen: the box of
     # 95 % of them, symmetric about the origin, 30 % margin
     slowest = np.take_along_axis(eig, np.argsort(np.abs(eig), axis=1)[:, :2], axis=1)
     # and the roots that cross at a critical CG (marked): a crossing pair need not be the slowest
-    crossing = np.array([z for c in critical for z in eig[int(np.argmin(np.abs(values - c)))] if abs(z.real) <
-                         0.05 * max(abs(z), 1e-12)] or [0j])
+    crossing = np.array([z for at in at_critical for z in at if abs(z.real) < 0.05 * max(abs(z), 1e-12)] or [0j])
     half_width = 1.3 * max(float(np.percentile(np.abs(slowest.real), 95)), float(np.max(np.abs(crossing.real))), 1e-9)
     height = 1.3 * max(float(np.percentile(np.abs(slowest.imag), 95)), float(np.max(np.abs(crossing.imag))),
                        half_width)
@@ -130,7 +130,7 @@ def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray
                    fontsize=8)
     fig.colorbar(sc, ax=zoom, label=label)
     crit = ", ".join(f"{c:.5f}" for c in critical) or "none"
-    ax.set_title(f"{ctx.case.case.name}: root locus over the CG (critical: {crit} {'m' if unit == 'm' else 'MAC'})",
+    ax.set_title(f"{ctx.case.case.name}: root locus over the CG (critical: {crit} {short_unit})",
                  fontsize=9)
     fig.tight_layout()
     save_figure(fig, ctx.dir / "root_locus.png")

@@ -14,24 +14,12 @@ import numpy as np
 import pytest
 import tomli_w
 
-from casedata import CASES, run_quietly
+from casedata import CASES, DESIGN_SUMMARY_KEYS, run_quietly
 from fsi.report_study import num
 
 STAGES_FLEXIBLE = ["geometry", "modes", "aero", "fsi", "trim", "derivatives", "stability", "sweep"]
 STAGES_RIGID = ["geometry", "aero", "trim", "derivatives", "stability", "sweep"]
 
-DESIGN_KEYS = {
-    "aero": {"mean", "lift", "thrust", "periodic", "cycle_change", "cycles", "steps_per_cycle", "panels",
-             "wake_panels"},
-    "fsi": {"mean", "lift", "thrust", "periodic", "cycle_change", "cycles", "steps_per_cycle", "panels",
-            "wake_panels", "coupling_iterations", "tip_deflection_amplitude"},
-    "modes": {"frequencies_hz"},
-    "trim": {"velocity", "angle_of_attack_deg", "mass", "tail_moment", "residual"},
-    "derivatives": {"Xu", "Xw", "Zu", "Zw", "Mu", "Mw", "samples", "fit_r2"},
-    "stability": {"eigenvalues", "modes", "stable", "system_matrix"},
-    "sweep": {"parameter", "values", "eigenvalues", "critical"},
-}
-"""DESIGN.md §6's fixed keys of each stage's summary.json (every stage adds inputs_hash, version, wall_time_s)."""
 
 
 def reduced(name: str, folder: Path) -> Path:
@@ -83,7 +71,7 @@ def test_both_cases_run_every_stage_with_the_design_keys(study):
         assert present == sorted(stages), name
         for stage in stages:
             summary = json.loads((case_dir / stage / "summary.json").read_text())
-            keys = DESIGN_KEYS.get(stage, set()) | {"inputs_hash", "version", "wall_time_s"}
+            keys = DESIGN_SUMMARY_KEYS.get(stage, set()) | {"inputs_hash", "version", "wall_time_s"}
             assert keys <= set(summary), (name, stage, keys - set(summary))
             for key in keys:
                 _finite(summary[key], f"{name}/{stage}.{key}")

@@ -8,14 +8,13 @@ import h5py
 import numpy as np
 import pytest
 
-from casedata import spar_wing_case
+from casedata import DESIGN_SUMMARY_KEYS, spar_wing_case
 from fsi.case import parse_case
 from fsi.pipeline import run_pipeline
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
-DESIGN_KEYS = {"mean", "lift", "thrust", "periodic", "cycle_change", "cycles", "steps_per_cycle", "panels",
-               "wake_panels", "coupling_iterations", "tip_deflection_amplitude"}
+DESIGN_KEYS = DESIGN_SUMMARY_KEYS["fsi"]
 
 
 def test_fsi_stage_outputs_and_cache(tmp_path):
