@@ -1,35 +1,41 @@
 """``fsi batch``: many cases (and the sweeps they declare, fsi.case.batch), one results folder each, and a table.
 
-Every case file is read and every case of its sweep validated before anything runs; then the
-cases run on the executor (``--workers N`` processes or ``--scheduler``): with at least as many
-cases as workers, one case per worker (its stages one after another inside it, so N workers fly
-N cases at once); with fewer, the cases one after another in this process, each stage's runs (the
-trim scan, the derivatives' perturbations) spread over every worker. Progress goes to stderr as cases finish (done, failed, elapsed and an estimate of the
-time left from the mean time per finished case). The key results of every case are tabulated
-in ``batch.csv`` and ``batch.md`` beside the cases' folders (the ``--out`` folder, or the first
-case's [run] output_directory): case, trim speed, incidence, mass, tail moment, the six
-derivatives, the eigenvalues, stable, the critical CG positions of the sweep, and the case's
-state. A table file there that fsi did not write is never overwritten (refused before any run).
-Paths are made absolute before the cases leave this process: on a cluster the workers must see
-the same file system (the results folder and the files the cases name).
+Every case file is read and every case of its sweep validated before anything runs. Then the cases fly
+together on one executor (``--workers N`` processes or ``--scheduler``): each case's pipeline runs in a
+thread of this process (up to CASES_PER_WORKER x N cases at once), every stage that flies one run or none
+computed as one job on the executor, and the runs of the ``parallel`` stages (the trim's flight points, the
+derivatives' perturbations) as jobs of their own; so the jobs of every stage of every case are pooled on the
+same workers, and a worker is never left idle while a case's single-run stage runs elsewhere. With one worker
+the cases run one after another in this process. Progress goes to stderr (fsi.batch_progress: cases and jobs
+done, failed, elapsed, and the time left estimated from the finished jobs' own times). The key results of
+every case are tabulated in ``batch.csv`` and ``batch.md`` beside the cases' folders (the ``--out`` folder, or
+the first case's [run] output_directory): case, trim speed, incidence, mass, tail moment, the six derivatives,
+the eigenvalues, stable, the critical CG positions of the sweep, and the case's state. A table file there that
+fsi did not write is never overwritten (refused before any run). Paths are made absolute before the cases
+leave this process: on a cluster the workers must see the same file system (the results folder and the files
+the cases name).
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import sys
-import time
 import tomllib
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Callable, Optional
 
+from .batch_progress import BatchProgress, CaseRuns
 from .errors import CaseError, StageError, UserError
+from .executor import single_blas_thread
 from .store import read_json, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
            "Mw", "eigenvalues_1_s", "stable", "critical_cg", "state")
 MD_TITLE = "# fsi batch results"
+CASES_PER_WORKER = 2
+"""Cases flown at once per worker: a case's stages come one after another and a trim's steps one run at a time, so
+one case rarely keeps a worker busy; two per worker keep the queue full without starting every case at once."""
 
 
 def read_cases(paths: list[str]) -> list[tuple[str, dict, Path]]:
@@ -55,36 +61,44 @@ def read_cases(paths: list[str]) -> list[tuple[str, dict, Path]]:
     return cases
 
 
-def _run_case(job: tuple, interrupted: Callable[[], bool] = lambda: False, **options) -> str:
-    """One case's pipeline (run_pipeline with ``options``); its state ('done' or 'failed: ...'). After a Ctrl-C
-    (``interrupted()``) a failure is raised as the interruption it is."""
+def _run_case(job: tuple, runs, interrupted: Callable[[], bool]) -> str:
+    """One case's pipeline, its stages and their runs on ``runs`` (the case's CaseRuns); its state ('done' or
+    'failed: ...'). After a Ctrl-C (``interrupted()``) a failure is raised as the interruption it is."""
     raw, source, out, stages, force = job
     from .case import parse_case
     from .pipeline import run_pipeline
 
     case = parse_case(raw, source)
     try:
-        run_pipeline(case, out or case.run.output_directory, stages=stages, force=force, quiet=True, **options)
+        run_pipeline(case, out or case.run.output_directory, stages=stages, force=force, quiet=True, executor=runs,
+                     stages_on_executor=True, observer=runs)
     except (UserError, StageError) as error:
         if interrupted():
             raise KeyboardInterrupt from error
         return f"failed: {error}"
-    return "done"
-
-
-def _batch_job(job: tuple) -> str:
-    """Job function: one case's pipeline in this worker, its stages' runs in it too."""
-    return _run_case(job, workers=1)
-
-
-def _pooled_case(job: tuple, executor, interrupted: Callable[[], bool]) -> str:
-    """One case's pipeline in this process, its stages' runs on the batch's ``executor``; its state."""
-    try:
-        return _run_case(job, interrupted, executor=executor)
     except Exception as error:  # a bug in one case: the others still run, and the table says which
         if interrupted():
             raise KeyboardInterrupt from error
         return f"failed: internal error: {type(error).__name__}: {error}"
+    return "done"
+
+
+def _run_threads(jobs, runs, states: list, progress: BatchProgress, executor, interrupted, names) -> None:
+    """The cases' pipelines in threads of this process, all their jobs on the shared ``executor`` (module
+    docstring); ``states`` filled in as they end. Ctrl-C stops the executor, so that no case starts another job."""
+    with ThreadPoolExecutor(max_workers=min(len(jobs), CASES_PER_WORKER * executor.workers),
+                            thread_name_prefix="fsi-batch") as threads:
+        futures = {threads.submit(_run_case, job, runs[k], interrupted): k for k, job in enumerate(jobs)}
+        try:
+            for future in as_completed(futures):
+                k = futures[future]
+                states[k] = future.result()  # a case's KeyboardInterrupt comes out here
+                progress.case_done(names[k], states[k])
+        except BaseException:
+            executor.stop()
+            for future in futures:
+                future.cancel()
+            raise
 
 
 def _ours(path: Path, first_line: str) -> bool:
@@ -120,26 +134,23 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
         run["output_directory"] = str(Path(run.get("output_directory", "results")).expanduser().resolve())
     jobs = [(raw, str(Path(source).resolve()), out, stages, force) for _, raw, source in cases]
     states: list = [None] * len(jobs)
-    start = time.monotonic()
     executor = make_executor(workers, scheduler, first.run.cluster, cluster_prologue, worker_timeout)  # the first case's cluster
+    executor.shared = True
+    blas = single_blas_thread()  # here once, before the case threads (their pipelines' own limits then keep it)
     try:
-        if len(jobs) < executor.workers:
-            # fewer cases than workers: the cases one after another here, each stage's runs over every worker
-            outcomes = ((k, _pooled_case(job, executor, interrupted), None) for k, job in enumerate(jobs))
-        else:  # one case per worker
-            outcomes = executor.outcomes(_batch_job, jobs)
-        for done, (index, state, error) in enumerate(outcomes, start=1):
-            if interrupted():  # a Ctrl-C that reached the workers: their failures are the interruption's
-                raise KeyboardInterrupt
-            states[index] = state if error is None else f"failed: {type(error).__name__}: {error}"
-            if not quiet:
-                elapsed = time.monotonic() - start
-                left = elapsed / done * (len(jobs) - done)
-                failed = sum(1 for s in states if s and s != "done")
-                print(f"[batch] {done}/{len(jobs)} cases done ({failed} failed), {elapsed:.0f} s elapsed, about "
-                      f"{left:.0f} s left", file=sys.stderr, flush=True)
+        progress = BatchProgress({name: parse_case(raw, source) for name, raw, source in cases}, stages,
+                                 executor.workers, quiet)
+        runs = [CaseRuns(executor, progress, name) for name, _, _ in cases]
+        names = [name for name, _, _ in cases]
+        if executor.workers <= 1:  # the jobs run in this process: the cases one after another, here
+            for k, job in enumerate(jobs):
+                states[k] = _run_case(job, runs[k], interrupted)
+                progress.case_done(names[k], states[k])
+        else:
+            _run_threads(jobs, runs, states, progress, executor, interrupted, names)
     finally:
         executor.close()
+        blas.restore_original_limits()
     rows = []
     for (name, raw, source), state in zip(cases, states):
         case = parse_case(raw, source)

@@ -24,6 +24,9 @@ class CaseError(UserError):
         lines = "\n".join(f"{self.path}: {p}" for p in self.problems)
         super().__init__(f"{len(self.problems)} problem(s) in case file {self.path}:\n{lines}")
 
+    def __reduce__(self):  # rebuilt from its own arguments when it comes back from a worker process
+        return type(self), (self.path, self.problems)
+
 
 class StageError(Exception):
     """A stage failed while computing; exit status 1."""

@@ -24,6 +24,11 @@ The function must be a picklable top-level function. Backends:
   anything by itself, and a job-script prologue (shell lines: code) comes from ``--cluster-prologue FILE``,
   never from the case.
 
+An executor may be shared by threads of this process (``fsi batch`` flies several cases at once, each in its
+own thread, on one executor): ``outcomes`` may be called from several threads at the same time, and one
+caller that stops early cancels only its own queued jobs when the executor is ``shared``; ``stop()`` ends
+every job in flight (Ctrl-C).
+
 A Dask cluster that has had no worker for ``worker_timeout`` seconds (``--worker-timeout``) while runs wait,
 or whose scheduler is lost, ends the stage with a StageError (exit 1) saying so; the job store keeps what
 finished. On Dask a job whose worker is lost mid-job is run again on another by the scheduler (Dask's
@@ -35,6 +40,7 @@ the same way every time) and is reported as it is.
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 import time
@@ -82,6 +88,7 @@ def thread_settings(_item=None) -> dict:
 
 def _init_worker(threads: int) -> None:
     single_blas_thread()  # as in the pipeline (fsi.pipeline)
+
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     try:
         import numba
@@ -95,9 +102,16 @@ class Executor:
     """Runs independent jobs; subclasses decide where (this class: in this process, in order)."""
 
     workers: int = 1
+    shared: bool = False  # set by a caller whose threads share this executor (module docstring)
+    stopped: bool = False  # after stop(): no job starts any more
+
+    def _refuse_when_stopped(self) -> None:
+        if self.stopped:
+            raise StageError("the runs were stopped (interrupted)")
 
     def outcomes(self, func: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Outcome]:
         """(index, result, error) of every item as its job completes (module docstring)."""
+        self._refuse_when_stopped()
         for index, item in enumerate(items):
             try:
                 yield index, func(item), None
@@ -120,8 +134,32 @@ class Executor:
             raise failure
         return results
 
+    def stop(self) -> None:
+        """End every job in flight now and start none after (Ctrl-C while threads share the executor: a thread
+        between two stages must not start the next)."""
+        self.stopped = True
+
     def close(self) -> None:
         pass
+
+
+class Timed:
+    """The job function ``func`` that also measures itself: ``Timed(func)(item)`` is (func(item), the seconds it
+    took where it ran), for a progress estimate made from the jobs' own times rather than from their waits in the
+    queue."""
+
+    def __init__(self, func: Callable[[Any], Any]):
+        self.func = func
+
+    def __call__(self, item):
+        start = time.perf_counter()
+        result = self.func(item)
+        return result, time.perf_counter() - start
+
+
+def _module_of(func) -> str:
+    """The module a job function comes from (the one a Timed wraps)."""
+    return _module_of(func.func) if isinstance(func, Timed) else func.__module__
 
 
 class LocalExecutor(Executor):
@@ -139,18 +177,28 @@ class LocalExecutor(Executor):
         self.workers = workers
         self._context = multiprocessing.get_context("forkserver")
         self._pool: Optional[ProcessPoolExecutor] = None  # started on first use
+        self._lock = threading.Lock()  # the pool is started, and abandoned, by one thread at a time
+
+    def _started_pool(self, func) -> ProcessPoolExecutor:
+        with self._lock:
+            self._refuse_when_stopped()
+            if self._pool is None:
+                self._context.set_forkserver_preload([_module_of(func)])
+                self._pool = ProcessPoolExecutor(
+                    max_workers=self.workers, mp_context=self._context, initializer=_init_worker,
+                    initargs=(threads_per_worker(self.workers),))
+            return self._pool
 
     def outcomes(self, func, items):
-        if self._pool is None:
-            self._context.set_forkserver_preload([func.__module__])
-            self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=self._context, initializer=_init_worker,
-                initargs=(threads_per_worker(self.workers),))
+        pool = self._started_pool(func)
         futures: dict = {}
         finished = False
         try:
             for index, item in enumerate(items):
-                futures[self._pool.submit(func, item)] = index
+                try:
+                    futures[pool.submit(func, item)] = index
+                except RuntimeError:  # shut down meanwhile by another thread that found it broken
+                    raise BrokenProcessPool("the pool was shut down") from None
             for future in as_completed(futures):
                 error = future.exception()
                 if isinstance(error, BrokenProcessPool):
@@ -158,20 +206,29 @@ class LocalExecutor(Executor):
                 yield futures[future], (None if error is not None else future.result()), error
             finished = True
         except BrokenProcessPool:
-            self._abandon()
+            self._abandon(pool)
             raise StageError("a worker process died (killed, or out of memory: each worker needs the memory of one run, "
                              "fsi check's estimate; fewer --workers need less); the runs that finished are kept and a "
                              "rerun computes only the missing ones") from None
         finally:
-            if not finished:  # interrupted (Ctrl-C, an error, the caller stopped): the runs in flight are stopped too
-                self._abandon()
+            if not finished:  # interrupted (Ctrl-C, an error, the caller stopped)
+                if self.shared:  # the other threads' jobs go on: only this caller's queued ones are dropped
+                    for future in futures:
+                        future.cancel()
+                else:  # the runs in flight are stopped too
+                    self._abandon(pool)
 
-    def _abandon(self) -> None:
-        """Stop the pool now: queued runs cancelled, running ones ended with their processes (a new pool starts on
-        the next map)."""
-        pool, self._pool = self._pool, None
-        if pool is None:
-            return
+    def stop(self) -> None:
+        self.stopped = True
+        self._abandon(self._pool)
+
+    def _abandon(self, pool: Optional[ProcessPoolExecutor]) -> None:
+        """Stop ``pool`` now, if it is still this executor's: queued runs cancelled, running ones ended with their
+        processes (a new pool starts on the next map)."""
+        with self._lock:
+            if pool is None or pool is not self._pool:
+                return
+            self._pool = None
         processes = list(getattr(pool, "_processes", {}).values())  # ProcessPoolExecutor keeps them here
         pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
@@ -231,20 +288,22 @@ class DaskExecutor(Executor):
 
     def outcomes(self, func, items):
         distributed = _dask()
+        self._refuse_when_stopped()
         futures = self._client.map(func, list(items), pure=False)
         index = {future.key: k for k, future in enumerate(futures)}
         pending = set(futures)
-        self._no_workers_since = None
+        no_workers_since = [None]  # this call's own: several threads may wait on the cluster at once
         try:
             while pending:
                 try:
                     done, pending = distributed.wait(pending, timeout=POLL_S, return_when="FIRST_COMPLETED")
                 except TimeoutError:
-                    self._check_workers(len(pending), len(futures))
+                    self._check_workers(len(pending), len(futures), no_workers_since)
                     continue
                 # every finished run's result fetched before the first is handed on: a worker lost meanwhile would
                 # take the results it holds with it
-                batch = [(future, *self._result(future, len(pending) + len(done), len(futures))) for future in done]
+                batch = [(future, *self._result(future, len(pending) + len(done), len(futures), no_workers_since))
+                         for future in done]
                 for future, result, error in batch:
                     yield index[future.key], result, error
         except (CancelledError, OSError, distributed.comm.core.CommClosedError) as error:
@@ -257,7 +316,7 @@ class DaskExecutor(Executor):
             except Exception:  # the scheduler is gone: nothing to cancel
                 pass
 
-    def _result(self, future, left: int, total: int):
+    def _result(self, future, left: int, total: int, no_workers_since: list):
         """(result, None) or (None, the job's exception) of a finished future; waits while a lost worker's result is
         computed again, within the no-worker timeout."""
         while True:
@@ -270,7 +329,7 @@ class DaskExecutor(Executor):
             except TimeoutError:
                 if future.status == "error":
                     continue
-                self._check_workers(left, total)
+                self._check_workers(left, total, no_workers_since)
             except CancelledError:
                 raise
             except Exception as error:  # the job's failure, or Dask's (KilledWorker: its workers kept dying)
@@ -278,18 +337,22 @@ class DaskExecutor(Executor):
                     return None, error
                 raise
 
-    def _check_workers(self, left: int, total: int) -> None:
-        """StageError once the cluster has had no worker for ``worker_timeout`` seconds (an RPC: raises OSError
-        when the scheduler is gone)."""
+    def _check_workers(self, left: int, total: int, no_workers_since: list) -> None:
+        """StageError once the cluster has had no worker for ``worker_timeout`` seconds, counted from
+        ``no_workers_since[0]`` (the caller's; set here) (an RPC: raises OSError when the scheduler is gone)."""
         if self._client.nthreads():
-            self._no_workers_since = None
+            no_workers_since[0] = None
             return
-        self._no_workers_since = self._no_workers_since or time.monotonic()
-        if time.monotonic() - self._no_workers_since > self.worker_timeout:
+        no_workers_since[0] = no_workers_since[0] or time.monotonic()
+        if time.monotonic() - no_workers_since[0] > self.worker_timeout:
             raise StageError(
                 f"the Dask cluster at {self.address} has had no worker for {self.worker_timeout:g} s with {left} of "
                 f"{total} runs left; start workers (or raise --worker-timeout) and run again: the finished runs are "
                 "kept and only the missing ones are computed")
+
+    def stop(self) -> None:
+        self.stopped = True
+        self.close()  # the client's futures are cancelled with it; the waiting threads end with a StageError
 
     def _close_cluster(self) -> None:
         if self._cluster is not None:

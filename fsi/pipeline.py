@@ -37,6 +37,40 @@ class StageOutcome:
     computed: bool
 
 
+class PipelineObserver:
+    """Told where a pipeline is (fsi.batch's progress): a stage starts computing, a stage ends (computed, or found up
+    to date). The methods do nothing here."""
+
+    def stage_started(self, name: str) -> None:
+        pass
+
+    def stage_ended(self, name: str, computed: bool) -> None:
+        pass
+
+
+@dataclass(frozen=True)
+class StageJob:
+    """One stage computed as a job on the executor (``run_pipeline(stages_on_executor=True)``): what ``_compute``
+    needs, picklable; the worker writes the stage's folder (the same file system as this process: fsi.batch makes
+    the paths absolute)."""
+
+    case: Case
+    stage: str
+    dir: Path
+    inputs: dict
+    digest: str
+    verbose: bool
+    reuse_jobs: bool
+
+
+def compute_stage(job: StageJob) -> dict:
+    """Job function: the stage of ``job`` computed where the job runs (its own runs, if any, in that process); its
+    summary. Its warnings name the case."""
+    result = _compute(REGISTRY[job.stage], job.case, job.dir, job.inputs, job.digest, Executor(), 1, True, job.verbose,
+                      reuse_jobs=job.reuse_jobs, name_case=True)
+    return result.summary
+
+
 def available_stages() -> list[str]:
     return [name for name in ORDER if name in REGISTRY]
 
@@ -173,13 +207,20 @@ def run_pipeline(
     executor: Optional[Executor] = None,
     cluster_prologue: tuple[str, ...] = (),
     worker_timeout: float = WORKER_TIMEOUT_S,
+    stages_on_executor: bool = False,
+    observer: Optional[PipelineObserver] = None,
 ) -> list[StageOutcome]:
     """Run the stages (default: all that apply) and what they need; returns each stage's outcome.
 
     force: recompute the requested stages even when cached (what they need is
     reused when its inputs are unchanged). scheduler / cluster_prologue: where the jobs run
-    (fsi.executor.make_executor; "cluster" starts the case's [run.cluster]).
+    (fsi.executor.make_executor; "cluster" starts the case's [run.cluster]). stages_on_executor: every stage
+    that is not ``parallel`` (that flies one run or none) is computed as one job on the executor too, so that a
+    caller flying several pipelines at once in threads (fsi.batch) keeps this process free of the solvers' work;
+    the ``parallel`` stages run here and their runs there, and every stage's messages name the case. observer:
+    told of every stage's start and end.
     """
+    observer = observer or PipelineObserver()
     if case.batch is not None:
         raise UserError(f"{case.source or 'case'}: [batch] declares a sweep of cases: run it with `fsi batch`")
     requested = stages if stages is not None else default_stages(case)
@@ -219,11 +260,12 @@ def run_pipeline(
                 if cached is not None and cached.summary.get("inputs_hash") == digest and not (force and name in requested):
                     results[name] = cached
                     outcomes.append(StageOutcome(name, cached, computed=False))
+                    observer.stage_ended(name, computed=False)
                     if not quiet and verbose:
                         print(f"[{name}] up to date", flush=True)
                     continue
                 estimate = stage_seconds(case, [name]).get(name, 0.0)
-                share = max(1, executor.workers) if name in ("trim", "derivatives") else 1  # their runs in parallel
+                share = max(1, executor.workers) if stage.parallel else 1  # their runs in parallel
                 if estimate / share > WARN_SECONDS and not quiet:
                     print(f"[{name}] may take about {estimate / share / 60:.0f} min on {share} worker(s) (an estimate "
                           "from the case, fsi.resources)", file=sys.stderr, flush=True)
@@ -231,9 +273,18 @@ def run_pipeline(
                     raise UserError(f"stage {name!r} is not up to date in {folder}, which cannot be written "
                                     f"({read_only}): a read-only results folder can only be read by an up-to-date run; "
                                     "give a writable --out")
-                results[name] = _compute(stage, case, stage_dir, inputs, digest, executor, workers, quiet, verbose,
-                                         reuse_jobs=not (force and name in requested))
+                reuse_jobs = not (force and name in requested)
+                observer.stage_started(name)
+                if stages_on_executor and not stage.parallel:
+                    if not quiet:
+                        print(f"[{name}] running on the executor", flush=True)
+                    job = StageJob(case, name, stage_dir, inputs, digest, verbose, reuse_jobs)
+                    results[name] = StageResult(name, stage_dir, executor.map(compute_stage, [job])[0])
+                else:
+                    results[name] = _compute(stage, case, stage_dir, inputs, digest, executor, workers, quiet, verbose,
+                                             reuse_jobs=reuse_jobs, name_case=stages_on_executor)
                 outcomes.append(StageOutcome(name, results[name], computed=True))
+                observer.stage_ended(name, computed=True)
         except UserError:
             if created and lock is not None and not any(outcome.computed for outcome in outcomes):
                 _remove_new_folder(folder)  # under the lock: no other run is using it
@@ -250,12 +301,12 @@ def run_pipeline(
 
 
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose,
-             reuse_jobs: bool = True) -> StageResult:
+             reuse_jobs: bool = True, name_case: bool = False) -> StageResult:
     summary_path = stage_dir / "summary.json"
     fresh_stage_folder(stage_dir)
     ctx = StageContext(case=case, dir=stage_dir, inputs=inputs, executor=executor, workers=workers, quiet=quiet,
                        verbose=verbose, stage=stage.name, reuse_jobs=reuse_jobs,
-                       stage_version=stage.version)
+                       stage_version=stage.version, name_case=name_case)
     if not quiet:
         print(f"[{stage.name}] running", flush=True)
     start = time.perf_counter()

@@ -168,14 +168,23 @@ def pyplot():
     return plt
 
 
-def save_figure(fig, path: str | Path, dpi: int = 120) -> None:
-    """Save a matplotlib figure atomically and close it."""
-    import matplotlib.pyplot as plt
+def figure(figsize: tuple[float, float]):
+    """A matplotlib Figure outside pyplot's registry of open figures: safe to draw while other threads of this
+    process draw theirs (fsi batch flies the trim stages of several cases in threads of one process)."""
+    from matplotlib.figure import Figure
 
+    return Figure(figsize=figsize)
+
+
+def save_figure(fig, path: str | Path, dpi: int = 120) -> None:
+    """Save a matplotlib figure atomically and close it (a pyplot one; a :func:`figure` needs no closing)."""
     path = Path(path)
     buffer = io.BytesIO()
     fig.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
+    if fig.canvas.manager is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     write_bytes(path, buffer.getvalue())
 
 

@@ -31,6 +31,8 @@ class Stage:
     func: run(ctx) -> summary dict (JSON-serialisable).
     applies: whether `fsi run` runs it for a case (e.g. only with a [dynamics] section).
     requirement: what the case lacks when `applies` is false (shown to the user).
+    parallel: its runs are independent jobs that it maps over the executor (``StageContext.map_jobs``: the trim
+    scan, the derivatives' perturbations); a stage without runs of its own, or with one, is not.
     """
 
     name: str
@@ -40,6 +42,7 @@ class Stage:
     func: Callable[["StageContext"], dict]
     applies: Callable[["Case"], bool] = lambda case: True
     requirement: str = ""
+    parallel: bool = False
     uses: dict[str, tuple[str, ...]] = field(default_factory=dict)
     """Files of a needed stage it reads, e.g. {"geometry": ("lattice.npz",)}: for that
     stage the hash covers the content of these files instead of the stage's inputs, so
@@ -94,6 +97,11 @@ class StageContext:
     notes: list[str] = field(default_factory=list)
     reuse_jobs: bool = True  # false with --force: every run of the stage is computed again
     stage_version: str = ""  # the running stage's version (part of its runs' keys in the job store)
+    name_case: bool = False  # messages name the case too (fsi batch: several cases' stages print at once)
+
+    @property
+    def _prefix(self) -> str:
+        return f"[{self.case.case.name}: {self.stage}]" if self.name_case else f"[{self.stage}]"
 
     def map_jobs(self, func: Callable[[Any], Any], jobs: list, progress: Optional[Callable[[int], None]] = None) -> list:
         """``func(job)`` of every job on the executor, through the results folder's job store (fsi.jobstore): results
@@ -115,9 +123,9 @@ class StageContext:
     def log(self, message: str) -> None:
         """A progress message on stderr (silent with --quiet)."""
         if not self.quiet:
-            print(f"[{self.stage}] {message}", file=sys.stderr, flush=True)
+            print(f"{self._prefix} {message}", file=sys.stderr, flush=True)
 
     def warn(self, message: str) -> None:
         """A warning: printed and kept in the summary's `warnings`."""
         self.notes.append(message)
-        print(f"[{self.stage}] warning: {message}", file=sys.stderr, flush=True)
+        print(f"{self._prefix} warning: {message}", file=sys.stderr, flush=True)

@@ -247,6 +247,7 @@ STAGE = Stage(
     uses=GEOMETRY_FILES,
     flexible_reads=FLEXIBLE_SECTIONS,
     flexible_uses=FLEXIBLE_FILES,
+    parallel=True,
     # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
     # 3: the perturbed runs fly the geometry stage's lattice (before: one rebuilt from [wing])
     version="3",

@@ -27,7 +27,7 @@ from stability.trim import TrimError, TrimSettings, trim
 from ..builders import load_skeleton
 from ..errors import StageError, UserError
 from ..jobs import FlightJob, mean_forces
-from ..store import pyplot, save_figure
+from ..store import figure, save_figure
 from .base import Stage, StageContext
 
 # What the trim and derivatives runs read: the rigid wing's aerodynamics; a flexible wing's runs are
@@ -178,12 +178,11 @@ def _inertia_origin(vehicle) -> str:
 def _plot_scan(ctx: StageContext, evaluations: list[dict], settings: TrimSettings, result) -> None:
     if not evaluations:
         return
-    plt = pyplot()
-
     key = "angle_of_attack_deg" if "angle_of_attack" in settings.unknowns else "velocity"
     ev = sorted(evaluations, key=lambda e: (e[key], e["velocity"]))
     x = np.array([e[key] for e in ev])
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = figure(figsize=(6, 4))  # drawn in this process, maybe beside other cases' trims (fsi batch)
+    ax = fig.subplots()
     ax.plot(x, [e["X_wind"] for e in ev], "o-", label="thrust - drag, X_w [N]")
     ax.plot(x, [-e["Z_wind"] for e in ev], "s--", label="lift, -Z_w [N]")
     ax.axhline(0.0, color="0.5", lw=0.8)
@@ -204,6 +203,7 @@ STAGE = Stage(
     uses=GEOMETRY_FILES,
     flexible_reads=FLEXIBLE_SECTIONS,
     flexible_uses=FLEXIBLE_FILES,
+    parallel=True,
     version="3",  # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
                   # 3: the tail incidence balances M at every flight point (stability/trim.py _TailBalance)
     func=run,

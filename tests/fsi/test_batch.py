@@ -101,18 +101,58 @@ def test_an_entry_of_an_array_of_tables_is_set_by_its_index():
     assert data["structure"]["rods"][1]["section"] == {}  # the file's own data untouched
 
 
-def test_fewer_cases_than_workers_run_here_with_their_runs_over_the_workers(tmp_path, capsys):
-    """One case on two workers: run in the batch's process (fsi.batch._pooled_case), its stage runs on the pool."""
-    import fsi.batch
+def test_the_jobs_of_several_cases_are_pooled_on_the_workers(tmp_path, capsys, monkeypatch):
+    """Two cases on two workers: their aero stages are in flight on the executor at the same time (each case's
+    pipeline in its own thread, its single-run stages as jobs), the results equal `fsi run`'s bit for bit, and the
+    progress counts jobs and gives the time left once the first run is in."""
+    import threading
+    import time
 
-    calls = []
-    real = fsi.batch._pooled_case
-    fsi.batch._pooled_case = lambda job, executor, interrupted: (calls.append(executor.workers)
-                                                                 or real(job, executor, interrupted))
-    try:
-        status = main(["batch", str(_write(tmp_path, "alone")), "--stages", "geometry", "--out", str(tmp_path / "o"),
-                       "--workers", "2", "-q"])
-    finally:
-        fsi.batch._pooled_case = real
-    assert status == 0, capsys.readouterr().err
-    assert calls == [2] and (tmp_path / "o" / "alone" / "geometry" / "summary.json").is_file()
+    from fsi.batch_progress import CaseRuns
+
+    spans, real = [], CaseRuns.outcomes
+
+    def recorded(self, func, items):
+        start = time.monotonic()
+        yield from real(self, func, items)
+        spans.append((self.name, self.stage, start, time.monotonic(), threading.current_thread().name))
+
+    monkeypatch.setattr(CaseRuns, "outcomes", recorded)
+    paths = [_write(tmp_path, name, flight={"velocity": v, "angle_of_attack_deg": 4.0})
+             for name, v in (("one", 5.0), ("two", 6.0))]
+    out = tmp_path / "o"
+    status = main(["batch", *map(str, paths), "--stages", "aero", "--out", str(out), "--workers", "2"])
+    err = capsys.readouterr().err
+    assert status == 0, err
+    aero = {name: (start, end, thread) for name, stage, start, end, thread in spans if stage == "aero"}
+    assert set(aero) == {"one", "two"} and aero["one"][2] != aero["two"][2]  # one thread per case
+    assert max(aero["one"][0], aero["two"][0]) < min(aero["one"][1], aero["two"][1])  # both in flight at once
+    assert "2/2 cases done (0 failed), 4 jobs done (0 failed)" in err  # geometry and aero of each
+    assert "time left: known after the first run" in err and " s left" in err
+    monkeypatch.setattr(CaseRuns, "outcomes", real)
+    assert main(["run", str(paths[1]), "--stages", "aero", "--out", str(tmp_path / "single"), "-q"]) == 0
+    batch, single = (json.loads((folder / "two" / "aero" / "summary.json").read_text()) for folder in (out, tmp_path / "single"))
+    assert batch["mean"] == single["mean"] and batch["cycle_change"] == single["cycle_change"]
+
+
+def test_the_time_left_is_the_jobs_measured_speed_times_the_estimated_work_left():
+    """fsi.batch_progress: t_left = (measured / estimated seconds of the finished jobs) x (estimated seconds of the
+    stages not ended, at least their jobs in flight) / workers, on a clock of its own."""
+    from fsi.batch_progress import BatchProgress
+    from fsi.case import parse_case
+
+    cases = {name: parse_case({**MINIMAL_CASE, "case": {"name": name}}, f"{name}.toml") for name in ("a", "b")}
+    now = [0.0]
+    progress = BatchProgress(cases, ["aero"], workers=2, quiet=True, clock=lambda: now[0])
+    estimate = progress.estimates["a"]["aero"]
+    assert estimate > 0.0 and progress.estimates["b"] == {"aero": estimate}  # geometry flies no run: not estimated
+    assert progress.seconds_left() is None  # nothing measured yet
+    progress.jobs_submitted("a", "aero", 1, estimate)
+    progress.job_done("a", estimate, 3.0 * estimate, "aero")  # three times slower than estimated
+    assert progress.seconds_left() == 3.0 * estimate / 2  # b's aero left, on two workers
+    progress.jobs_submitted("b", "aero", 4, estimate)  # more runs than estimated in flight: they count
+    assert abs(progress.seconds_left() - 3.0 * 4 * estimate / 2) < 1e-12
+    progress.stage_ended("b", "aero")
+    assert progress.seconds_left() == 0.0
+    progress.case_done("a", "failed: x")
+    assert progress.line(10.0).startswith("[batch] 1/2 cases done (1 failed), 1 jobs done (0 failed), 10 s elapsed")

@@ -119,3 +119,34 @@ def test_ctrl_c_during_the_kernels_exits_130_with_one_line(tmp_path, delay):
     assert "Traceback" not in err and "internal error" not in err, err
     assert not (aero_dir / "summary.json").exists()  # interrupted inside the stage
     all_files_complete(out)
+
+
+def test_ctrl_c_stops_a_pooled_batch_and_its_workers(tmp_path):
+    """SIGINT to the process group (a terminal's Ctrl-C) while two cases fly on two workers (fsi.batch: the cases in
+    threads, their runs on one pool): exit 130 with the one line, no traceback, no torn file, and no process of the
+    group left behind (the pool is stopped, and no case thread starts another job)."""
+    paths = []
+    for name in ("c1", "c2"):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(tomli_w.dumps({**CASE, "case": {"name": name}, "aero": {"steps_per_cycle": 40, "cycles": 12}}))
+        paths.append(str(path))
+    out = tmp_path / "out"
+    proc = fsi(["batch", *paths, "--stages", "aero", "--out", str(out), "--workers", "2"], start_new_session=True)
+    for name in ("c1", "c2"):
+        inside_stage(proc, out / name / "aero", 0.0)
+    time.sleep(0.3)
+    os.killpg(proc.pid, signal.SIGINT)
+    status, err = finished(proc, 60)
+    assert status == 130, err
+    assert "fsi: interrupted" in err and "Traceback" not in err and "internal error" not in err, err
+    deadline = time.time() + 10
+    while time.time() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        raise AssertionError("processes of the batch's group are still running")
+    assert not (out / "c1" / "aero" / "summary.json").exists() and not (out / "c2" / "aero" / "summary.json").exists()
+    all_files_complete(out)

@@ -56,3 +56,31 @@ def test_single_blas_thread_reaches_every_library_and_is_undone():
     finally:
         limiter.restore_original_limits()
     assert thread_settings()["blas"] == before
+
+
+def test_threads_share_a_local_executor_and_stop_ends_them_all(tmp_path):
+    """fsi batch's threads share one pool: a caller that stops early drops only its own queued jobs (the other
+    thread's job still returns), and stop() ends every job and refuses the next one (Ctrl-C)."""
+    import threading
+
+    from fsi.errors import StageError
+    from jobsamples import CountedJob, square
+
+    executor = make_executor(2)
+    executor.shared = True
+    try:
+        results = {}
+        slow = threading.Thread(target=lambda: results.setdefault(
+            "slow", executor.map(square, [CountedJob(3.0, str(tmp_path / "a.log"), seconds=1.0)])))
+        slow.start()
+        quick = executor.outcomes(square, [CountedJob(float(k), str(tmp_path / "b.log"), seconds=0.2) for k in range(6)])
+        next(quick)
+        quick.close()  # this caller stops after its first result
+        slow.join(30)
+        assert results["slow"] == [(9.0, -3.0)]
+        executor.stop()
+        with pytest.raises(StageError, match="stopped"):
+            executor.map(square, [CountedJob(2.0, str(tmp_path / "c.log"))])
+        assert not (tmp_path / "c.log").exists()
+    finally:
+        executor.close()
