@@ -5,8 +5,11 @@ together on one executor (``--workers N`` processes or ``--scheduler``): each ca
 thread of this process (up to CASES_PER_WORKER x N cases at once), every stage that flies one run or none
 computed as one job on the executor, and the runs of the ``parallel`` stages (the trim's flight points, the
 derivatives' perturbations) as jobs of their own; so the jobs of every stage of every case are pooled on the
-same workers, and a worker is never left idle while a case's single-run stage runs elsewhere. With one worker
-the cases run one after another in this process. Progress goes to stderr (fsi.batch_progress: cases and jobs
+same workers, and a worker is never left idle while a case's single-run stage runs elsewhere (a trim's search
+steps go there too). A Dask cluster is taken to have at least ELASTIC_WORKERS workers (more may join after the
+start). With the jobs in this process (one worker, no scheduler) the cases run one after another here. A case
+whose results folder is in use by another run fails at once, naming it (a thread waiting on the lock would not
+hear Ctrl-C); Ctrl-C stops the executor, so that no case starts another job, and exits 130. Progress goes to stderr (fsi.batch_progress: cases and jobs
 done, failed, elapsed, and the time left estimated from the finished jobs' own times). The key results of
 every case are tabulated in ``batch.csv`` and ``batch.md`` beside the cases' folders (the ``--out`` folder, or
 the first case's [run] output_directory): case, trim speed, incidence, mass, tail moment, the six derivatives,
@@ -36,6 +39,8 @@ MD_TITLE = "# fsi batch results"
 CASES_PER_WORKER = 2
 """Cases flown at once per worker: a case's stages come one after another and a trim's steps one run at a time, so
 one case rarely keeps a worker busy; two per worker keep the queue full without starting every case at once."""
+ELASTIC_WORKERS = 16
+"""Workers counted for a Dask cluster with fewer at the start (its workers may join later: queue jobs starting)."""
 
 
 def read_cases(paths: list[str]) -> list[tuple[str, dict, Path]]:
@@ -68,10 +73,11 @@ def _run_case(job: tuple, runs, interrupted: Callable[[], bool]) -> str:
     from .case import parse_case
     from .pipeline import run_pipeline
 
-    case = parse_case(raw, source)
     try:
+        case = parse_case(raw, source)
+        # a folder in use by another run fails the case at once: a thread waiting on its lock would not hear Ctrl-C
         run_pipeline(case, out or case.run.output_directory, stages=stages, force=force, quiet=True, executor=runs,
-                     stages_on_executor=True, observer=runs)
+                     stages_on_executor=True, observer=runs, wait_for_lock=False)
     except (UserError, StageError) as error:
         if interrupted():
             raise KeyboardInterrupt from error
@@ -86,7 +92,8 @@ def _run_case(job: tuple, runs, interrupted: Callable[[], bool]) -> str:
 def _run_threads(jobs, runs, states: list, progress: BatchProgress, executor, interrupted, names) -> None:
     """The cases' pipelines in threads of this process, all their jobs on the shared ``executor`` (module
     docstring); ``states`` filled in as they end. Ctrl-C stops the executor, so that no case starts another job."""
-    with ThreadPoolExecutor(max_workers=min(len(jobs), CASES_PER_WORKER * executor.workers),
+    workers = max(executor.workers, ELASTIC_WORKERS) if executor.elastic else executor.workers
+    with ThreadPoolExecutor(max_workers=min(len(jobs), CASES_PER_WORKER * workers),
                             thread_name_prefix="fsi-batch") as threads:
         futures = {threads.submit(_run_case, job, runs[k], interrupted): k for k, job in enumerate(jobs)}
         try:
@@ -142,7 +149,7 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
                                  executor.workers, quiet)
         runs = [CaseRuns(executor, progress, name) for name, _, _ in cases]
         names = [name for name, _, _ in cases]
-        if executor.workers <= 1:  # the jobs run in this process: the cases one after another, here
+        if not executor.remote:  # the jobs run in this process: the cases one after another, here
             for k, job in enumerate(jobs):
                 states[k] = _run_case(job, runs[k], interrupted)
                 progress.case_done(names[k], states[k])

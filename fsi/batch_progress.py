@@ -28,8 +28,8 @@ from collections import defaultdict
 from typing import Callable, Optional
 
 from .executor import Executor, Timed
-from .errors import UserError
-from .pipeline import PipelineObserver, compute_stage, default_stages, plan_stages
+from .pipeline import PipelineObserver, compute_stage, default_stages, resolve_order
+from .stages import REGISTRY
 from .resources import run_seconds, stage_seconds
 
 PRINT_EVERY_S = 5.0
@@ -49,9 +49,10 @@ class BatchProgress:
         self.estimates: dict[str, dict[str, float]] = {}
         self.run_estimate: dict[str, float] = {}
         for name, case in cases.items():
-            try:
-                order = plan_stages(case, stages if stages is not None else default_stages(case))
-            except UserError:  # the case's pipeline says why when it runs
+            try:  # the stages that apply, without plan_stages' checks (the case's pipeline makes them, and says why)
+                order = [n for n in resolve_order(stages if stages is not None else default_stages(case))
+                         if REGISTRY[n].applies(case)]
+            except Exception:  # an estimate is never worth a failed batch
                 order = []
             self.estimates[name] = stage_seconds(case, order)
             self.run_estimate[name] = run_seconds(case)

@@ -40,6 +40,7 @@ the same way every time) and is reported as it is.
 from __future__ import annotations
 
 import os
+import signal
 import threading
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -87,6 +88,9 @@ def thread_settings(_item=None) -> dict:
 
 
 def _init_worker(threads: int) -> None:
+    # Ctrl-C reaches the whole process group: the pipeline's process stops its workers (LocalExecutor._abandon); a
+    # worker of its own would print a KeyboardInterrupt traceback, idle or not
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     single_blas_thread()  # as in the pipeline (fsi.pipeline)
 
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
@@ -102,6 +106,8 @@ class Executor:
     """Runs independent jobs; subclasses decide where (this class: in this process, in order)."""
 
     workers: int = 1
+    remote: bool = False  # the jobs run in other processes
+    elastic: bool = False  # workers may join after it started (a Dask cluster): ``workers`` is the count at start
     shared: bool = False  # set by a caller whose threads share this executor (module docstring)
     stopped: bool = False  # after stop(): no job starts any more
 
@@ -171,6 +177,8 @@ class LocalExecutor(Executor):
     everything again (as spawned workers do).
     """
 
+    remote = True
+
     def __init__(self, workers: int):
         import multiprocessing
 
@@ -219,8 +227,10 @@ class LocalExecutor(Executor):
                     self._abandon(pool)
 
     def stop(self) -> None:
-        self.stopped = True
-        self._abandon(self._pool)
+        with self._lock:  # a pool being started now sees stopped, or is the one abandoned
+            self.stopped = True
+            pool = self._pool
+        self._abandon(pool)
 
     def _abandon(self, pool: Optional[ProcessPoolExecutor]) -> None:
         """Stop ``pool`` now, if it is still this executor's: queued runs cancelled, running ones ended with their
@@ -258,6 +268,9 @@ def _dask():
 class DaskExecutor(Executor):
     """Jobs submitted to a Dask distributed scheduler: one at ``address``, or (``local_workers``) a
     ``LocalCluster`` of that many single-thread worker processes started for this executor and closed with it."""
+
+    remote = True
+    elastic = True
 
     def __init__(self, address: Optional[str] = None, local_workers: Optional[int] = None,
                  worker_timeout: float = WORKER_TIMEOUT_S):

@@ -67,7 +67,7 @@ def compute_stage(job: StageJob) -> dict:
     """Job function: the stage of ``job`` computed where the job runs (its own runs, if any, in that process); its
     summary. Its warnings name the case."""
     result = _compute(REGISTRY[job.stage], job.case, job.dir, job.inputs, job.digest, Executor(), 1, True, job.verbose,
-                      reuse_jobs=job.reuse_jobs, name_case=True)
+                      reuse_jobs=job.reuse_jobs, pooled=True)
     return result.summary
 
 
@@ -278,11 +278,12 @@ def run_pipeline(
                 if stages_on_executor and not stage.parallel:
                     if not quiet:
                         print(f"[{name}] running on the executor", flush=True)
+                    fresh_stage_folder(stage_dir)  # here first: a job that never starts leaves no stale summary
                     job = StageJob(case, name, stage_dir, inputs, digest, verbose, reuse_jobs)
                     results[name] = StageResult(name, stage_dir, executor.map(compute_stage, [job])[0])
                 else:
                     results[name] = _compute(stage, case, stage_dir, inputs, digest, executor, workers, quiet, verbose,
-                                             reuse_jobs=reuse_jobs, name_case=stages_on_executor)
+                                             reuse_jobs=reuse_jobs, pooled=stages_on_executor)
                 outcomes.append(StageOutcome(name, results[name], computed=True))
                 observer.stage_ended(name, computed=True)
         except UserError:
@@ -301,12 +302,14 @@ def run_pipeline(
 
 
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose,
-             reuse_jobs: bool = True, name_case: bool = False) -> StageResult:
+             reuse_jobs: bool = True, pooled: bool = False) -> StageResult:
+    """Compute ``stage`` into ``stage_dir``. ``pooled``: one of several pipelines flown at once by this process (fsi
+    batch): the messages name the case, and a stage's lone runs go to the executor too."""
     summary_path = stage_dir / "summary.json"
     fresh_stage_folder(stage_dir)
     ctx = StageContext(case=case, dir=stage_dir, inputs=inputs, executor=executor, workers=workers, quiet=quiet,
                        verbose=verbose, stage=stage.name, reuse_jobs=reuse_jobs,
-                       stage_version=stage.version, name_case=name_case)
+                       stage_version=stage.version, name_case=pooled, single_runs_here=not pooled)
     if not quiet:
         print(f"[{stage.name}] running", flush=True)
     start = time.perf_counter()

@@ -116,10 +116,8 @@ def run(ctx: StageContext) -> dict:
         U, a, *incidence = point
         return flight_job(ctx, U, a, tail_incidence_deg=math.degrees(incidence[0]) if incidence else None)
 
-    def one(*point):
-        out = mean_forces(job(point))
-        bar.update(1)
-        return out
+    def one(*point):  # a search step: kept in the job store like the scan's runs (a rerun resumes the search)
+        return ctx.map_jobs(mean_forces, [job(point)], progress=bar.update, single=True)[0]
 
     def batch(points):
         return ctx.map_jobs(mean_forces, [job(p) for p in points], progress=bar.update)

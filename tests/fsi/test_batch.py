@@ -156,3 +156,28 @@ def test_the_time_left_is_the_jobs_measured_speed_times_the_estimated_work_left(
     assert progress.seconds_left() == 0.0
     progress.case_done("a", "failed: x")
     assert progress.line(10.0).startswith("[batch] 1/2 cases done (1 failed), 1 jobs done (0 failed), 10 s elapsed")
+
+
+def test_a_batch_flies_every_trim_run_on_the_workers_and_matches_fsi_run(tmp_path, capsys):
+    """Two trimmed cases (tests/fsi/test_cluster.py's quick wing) on two workers: every run of the trim, its search
+    steps too, goes through the job store to the workers (one stored job per evaluation), and the trim and the
+    derivatives are the same bits as `fsi run`'s (serial, search steps in its own process)."""
+    import os
+
+    from test_cluster import _case_file
+
+    paths = [_case_file(tmp_path, name) for name in ("t1", "t2")]
+    out = tmp_path / "o"
+    assert main(["batch", *map(str, paths), "--stages", "derivatives", "--out", str(out), "--workers", "2", "-q"]) == 0
+    assert main(["run", str(paths[0]), "--stages", "derivatives", "--out", str(tmp_path / "single"), "-q"]) == 0
+    capsys.readouterr()
+    for name in ("t1", "t2"):
+        trim = json.loads((out / name / "trim" / "summary.json").read_text())
+        derivatives = json.loads((out / name / "derivatives" / "summary.json").read_text())
+        stored = len(os.listdir(out / name / "jobs"))
+        assert stored == len(trim["evaluations"]) + len(derivatives["samples"]) - 1, stored  # the trim point is reused
+    single = {stage: json.loads((tmp_path / "single" / "t1" / stage / "summary.json").read_text())
+              for stage in ("trim", "derivatives")}
+    batch = {stage: json.loads((out / "t1" / stage / "summary.json").read_text()) for stage in ("trim", "derivatives")}
+    assert batch["trim"]["velocity"] == single["trim"]["velocity"]
+    assert all(batch["derivatives"][k] == single["derivatives"][k] for k in ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw"))
