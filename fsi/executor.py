@@ -240,12 +240,14 @@ class LocalExecutor(Executor):
                 return
             self._pool = None
         processes = list(getattr(pool, "_processes", {}).values())  # ProcessPoolExecutor keeps them here
-        pool.shutdown(wait=False, cancel_futures=True)
-        for process in processes:
-            if process.is_alive():
-                process.terminate()
-        for process in processes:
-            process.join(5)
+        try:
+            pool.shutdown(wait=False, cancel_futures=True)
+        finally:  # the workers ignore SIGINT: a second Ctrl-C here must not leave them running
+            for process in processes:
+                if process.is_alive():
+                    process.terminate()
+            for process in processes:
+                process.join(5)
 
     def close(self) -> None:
         if self._pool is not None:

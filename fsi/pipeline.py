@@ -67,7 +67,7 @@ def compute_stage(job: StageJob) -> dict:
     """Job function: the stage of ``job`` computed where the job runs (its own runs, if any, in that process); its
     summary. Its warnings name the case."""
     result = _compute(REGISTRY[job.stage], job.case, job.dir, job.inputs, job.digest, Executor(), 1, True, job.verbose,
-                      reuse_jobs=job.reuse_jobs, pooled=True)
+                      reuse_jobs=job.reuse_jobs, pooled=True, fresh=False)  # the sender made the folder fresh
     return result.summary
 
 
@@ -302,11 +302,13 @@ def run_pipeline(
 
 
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose,
-             reuse_jobs: bool = True, pooled: bool = False) -> StageResult:
+             reuse_jobs: bool = True, pooled: bool = False, fresh: bool = True) -> StageResult:
     """Compute ``stage`` into ``stage_dir``. ``pooled``: one of several pipelines flown at once by this process (fsi
-    batch): the messages name the case, and a stage's lone runs go to the executor too."""
+    batch): the messages name the case, and a stage's lone runs go to the executor too. ``fresh``: empty the folder
+    first (false where the caller did: once only, which a shared file system of cluster nodes prefers)."""
     summary_path = stage_dir / "summary.json"
-    fresh_stage_folder(stage_dir)
+    if fresh:
+        fresh_stage_folder(stage_dir)
     ctx = StageContext(case=case, dir=stage_dir, inputs=inputs, executor=executor, workers=workers, quiet=quiet,
                        verbose=verbose, stage=stage.name, reuse_jobs=reuse_jobs,
                        stage_version=stage.version, name_case=pooled, single_runs_here=not pooled)
