@@ -66,15 +66,12 @@ def read_cases(paths: list[str]) -> list[tuple[str, dict, Path]]:
     return cases
 
 
-def _run_case(job: tuple, runs, interrupted: Callable[[], bool]) -> str:
+def _run_case(case, out: Optional[str], stages, force: bool, runs, interrupted: Callable[[], bool]) -> str:
     """One case's pipeline, its stages and their runs on ``runs`` (the case's CaseRuns); its state ('done' or
     'failed: ...'). After a Ctrl-C (``interrupted()``) a failure is raised as the interruption it is."""
-    raw, source, out, stages, force = job
-    from .case import parse_case
     from .pipeline import run_pipeline
 
     try:
-        case = parse_case(raw, source)
         # a folder in use by another run fails the case at once: a thread waiting on its lock would not hear Ctrl-C
         run_pipeline(case, out or case.run.output_directory, stages=stages, force=force, quiet=True, executor=runs,
                      stages_on_executor=True, observer=runs, wait_for_lock=False)
@@ -89,13 +86,14 @@ def _run_case(job: tuple, runs, interrupted: Callable[[], bool]) -> str:
     return "done"
 
 
-def _run_threads(jobs, runs, states: list, progress: BatchProgress, executor, interrupted, names) -> None:
-    """The cases' pipelines in threads of this process, all their jobs on the shared ``executor`` (module
-    docstring); ``states`` filled in as they end. Ctrl-C stops the executor, so that no case starts another job."""
+def _run_threads(run_case: Callable[[int], str], count: int, states: list, progress: BatchProgress, executor,
+                 names: list[str]) -> None:
+    """``run_case(k)`` of the ``count`` cases in threads of this process, all their jobs on the shared ``executor``
+    (module docstring); ``states`` filled in as they end. Ctrl-C stops the executor, so that no case starts another
+    job."""
     workers = max(executor.workers, ELASTIC_WORKERS) if executor.elastic else executor.workers
-    with ThreadPoolExecutor(max_workers=min(len(jobs), CASES_PER_WORKER * workers),
-                            thread_name_prefix="fsi-batch") as threads:
-        futures = {threads.submit(_run_case, job, runs[k], interrupted): k for k, job in enumerate(jobs)}
+    with ThreadPoolExecutor(max_workers=min(count, CASES_PER_WORKER * workers), thread_name_prefix="fsi-batch") as threads:
+        futures = {threads.submit(run_case, k): k for k in range(count)}
         try:
             for future in as_completed(futures):
                 k = futures[future]
@@ -139,28 +137,30 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
     for _, raw, _source in cases:
         run = raw.setdefault("run", {})
         run["output_directory"] = str(Path(run.get("output_directory", "results")).expanduser().resolve())
-    jobs = [(raw, str(Path(source).resolve()), out, stages, force) for _, raw, source in cases]
-    states: list = [None] * len(jobs)
+    parsed = [parse_case(raw, str(Path(source).resolve())) for _, raw, source in cases]
+    names = [name for name, _, _ in cases]
+    states: list = [None] * len(parsed)
     executor = make_executor(workers, scheduler, first.run.cluster, cluster_prologue, worker_timeout)  # the first case's cluster
     executor.shared = True
     blas = single_blas_thread()  # here once, before the case threads (their pipelines' own limits then keep it)
     try:
-        progress = BatchProgress({name: parse_case(raw, source) for name, raw, source in cases}, stages,
-                                 executor.workers, quiet)
-        runs = [CaseRuns(executor, progress, name) for name, _, _ in cases]
-        names = [name for name, _, _ in cases]
+        progress = BatchProgress(dict(zip(names, parsed)), stages, executor.workers, quiet)
+        runs = [CaseRuns(executor, progress, name) for name in names]
+
+        def run_case(k: int) -> str:
+            return _run_case(parsed[k], out, stages, force, runs[k], interrupted)
+
         if not executor.remote:  # the jobs run in this process: the cases one after another, here
-            for k, job in enumerate(jobs):
-                states[k] = _run_case(job, runs[k], interrupted)
+            for k in range(len(parsed)):
+                states[k] = run_case(k)
                 progress.case_done(names[k], states[k])
         else:
-            _run_threads(jobs, runs, states, progress, executor, interrupted, names)
+            _run_threads(run_case, len(parsed), states, progress, executor, names)
     finally:
         executor.close()
         blas.restore_original_limits()
     rows = []
-    for (name, raw, source), state in zip(cases, states):
-        case = parse_case(raw, source)
+    for name, case, state in zip(names, parsed, states):
         folder = Path(out or case.run.output_directory).expanduser() / name
         rows.append(table_row(name, folder, state))
         print(f"{name}: {state}")

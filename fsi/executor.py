@@ -92,7 +92,6 @@ def _init_worker(threads: int) -> None:
     # worker of its own would print a KeyboardInterrupt traceback, idle or not
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     single_blas_thread()  # as in the pipeline (fsi.pipeline)
-
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     try:
         import numba

@@ -311,7 +311,7 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
         fresh_stage_folder(stage_dir)
     ctx = StageContext(case=case, dir=stage_dir, inputs=inputs, executor=executor, workers=workers, quiet=quiet,
                        verbose=verbose, stage=stage.name, reuse_jobs=reuse_jobs,
-                       stage_version=stage.version, name_case=pooled, single_runs_here=not pooled)
+                       stage_version=stage.version, pooled=pooled)
     if not quiet:
         print(f"[{stage.name}] running", flush=True)
     start = time.perf_counter()

@@ -97,25 +97,25 @@ class StageContext:
     notes: list[str] = field(default_factory=list)
     reuse_jobs: bool = True  # false with --force: every run of the stage is computed again
     stage_version: str = ""  # the running stage's version (part of its runs' keys in the job store)
-    name_case: bool = False  # messages name the case too (fsi batch: several cases' stages print at once)
-    single_runs_here: bool = True  # a lone run (map_jobs(single=True)) flies in this process, on all its cores
+    pooled: bool = False  # one of several pipelines flown at once by this process (fsi batch): messages name the case,
+    # and a lone run (map_jobs(single=True)) goes to the executor, not to this process's cores
 
     @property
     def _prefix(self) -> str:
-        return f"[{self.case.case.name}: {self.stage}]" if self.name_case else f"[{self.stage}]"
+        return f"[{self.case.case.name}: {self.stage}]" if self.pooled else f"[{self.stage}]"
 
     def map_jobs(self, func: Callable[[Any], Any], jobs: list, progress: Optional[Callable[[int], None]] = None,
                  single: bool = False) -> list:
         """``func(job)`` of every job on the executor, through the results folder's job store (fsi.jobstore): results
         stored by an earlier, interrupted run are reused, the others are stored as they arrive. ``single``: one run
-        that nothing runs beside (a trim's search step): in this process when ``single_runs_here`` (``fsi run``:
+        that nothing runs beside (a trim's search step): in this process unless ``pooled`` (``fsi run``:
         its threaded kernels on every core, where a worker has its share), else on the executor too (``fsi
         batch``, whose process flies several cases' pipelines at once and leaves the solvers to the workers)."""
         from ..executor import Executor
         from ..jobstore import JOBS_FOLDER, JobStore
 
         store = JobStore(self.dir.parent / JOBS_FOLDER, self.stage_version)
-        executor = Executor() if single and self.single_runs_here else self.executor
+        executor = Executor() if single and not self.pooled else self.executor
         results = store.map(executor, func, jobs, progress=progress, reuse=self.reuse_jobs)
         if self.verbose and store.reused:
             self.log(f"{store.reused} of {len(jobs)} runs reused from {store.folder}, {store.computed} computed")
