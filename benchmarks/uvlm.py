@@ -35,15 +35,19 @@ KP = dict(density=1.225, core_radius=1e-3, wake="free", shed_fraction=0.25, far_
 
 
 def standard_run(nc: int, ns: int, cycles: int = 3, steps_per_cycle: int = 40, theta: float = 0.0,
-                 tail: bool = False, suction_efficiency: float = 1.0):
+                 tail: bool = False, suction_efficiency: float = 1.0, lesp_critical: float | None = None,
+                 shedding: list | None = None):
     """Run the standard case; returns (solver, mean lift, mean thrust over the last cycle). ``tail``: with a
     horizontal tail (4 x 4 panels per half, span 0.16 m, chord 0.05 m, root leading edge 0.25 m behind the wing's:
-    issue 11's 'the tail adds at most 30 %'); ``suction_efficiency``: of the leading-edge suction kept."""
+    issue 11's 'the tail adds at most 30 %'); ``suction_efficiency``: of the leading-edge suction kept;
+    ``lesp_critical``: leading-edge shedding above it (cfd.leading_edge), the share of the wing's strips that shed
+    at each step appended to ``shedding``."""
     wing = build_wing_lattice("rectangle", 0.15, 0.08, nc, ns, "uniform", "uniform")
     motion = WingKinematics.sinusoid(10.0, np.radians(30.0))
     alpha = np.radians(4.0)
     opt = UVLMOptions(freestream=freestream(5.0, alpha), density=1.225, core_radius=1e-3, wake="free", symmetry=True,
-                      far_field_theta=theta, shed_fraction=0.25, suction_efficiency=suction_efficiency)
+                      far_field_theta=theta, shed_fraction=0.25, suction_efficiency=suction_efficiency,
+                      lesp_critical=lesp_critical)
     surfaces = [(nc, ns)]
     tail_x = None
     if tail:
@@ -55,7 +59,10 @@ def standard_run(nc: int, ns: int, cycles: int = 3, steps_per_cycle: int = 40, t
     for k in range(cycles * steps_per_cycle):
         x, v = motion.right_wing_state(wing, k * dt)
         xs, vs = ([x, tail_x], [v, np.zeros_like(tail_x)]) if tail else ([x], [v])
-        forces.append(solver.step(xs, vs, dt).force)
+        result = solver.step(xs, vs, dt)
+        forces.append(result.force)
+        if shedding is not None:
+            shedding.append(float(np.mean(result.leading_edge_shed[0] != 0.0)))
     f = np.array(forces[-steps_per_cycle:]).mean(axis=0)
     thrust_dir, lift_dir = wind_axes(alpha)
     return solver, float(f @ lift_dir), float(f @ thrust_dir)
@@ -98,7 +105,8 @@ def _time_case(nc, ns, theta, **kw):
     solver, lift, thrust = standard_run(nc, ns, theta=theta, **kw)
     warm = time.perf_counter() - t0
     return {"panels": solver.n_panels, "wake_panels": solver.n_wake_panels, "warm_solve_s": warm,
-            "time_per_step_s": warm / solver.steps, "mean_lift_N": lift, "mean_thrust_N": thrust}
+            "time_per_step_s": warm / solver.steps, "mean_lift_N": lift, "mean_thrust_N": thrust,
+            "leading_edge_panels": sum(s.lev_gamma.size for s in solver.surfaces) * 2}
 
 
 def _profile(nc, ns, theta):
@@ -163,6 +171,16 @@ def main(argv=None):
                    "ratio_target": 1.3, "panels": tail["panels"]}
     out["suction_efficiency"] = {"seconds": suction["warm_solve_s"],
                                  "ratio": suction["warm_solve_s"] / base["warm_solve_s"]}
+    # leading-edge shedding on (nearly) every strip at every step: a critical LESP of 0.01
+    runs = []
+    for _ in range(3):
+        share = []
+        runs.append((_time_case(nc, ns, args.theta, lesp_critical=0.01, shedding=share), share))
+    lesp_case, share = min(runs, key=lambda c: c[0]["warm_solve_s"])
+    out["lesp"] = {"seconds": lesp_case["warm_solve_s"], "ratio": lesp_case["warm_solve_s"] / base["warm_solve_s"],
+                   "ratio_target": 1.5, "lesp_critical": 0.01, "share_of_strip_steps_shedding": float(np.mean(share)),
+                   "leading_edge_panels": lesp_case["leading_edge_panels"],
+                   "finite": bool(np.isfinite(lesp_case["mean_lift_N"]))}
     out["cpu_steal_fraction"] = (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1])
     out["cases"] = cases
     out["kernel_evaluations_per_s"] = kernel_throughput()

@@ -13,7 +13,14 @@ from numba import njit
 @njit(cache=True, fastmath=False)
 def solve(a, b):
     """x with a x = b for a square matrix a (n, n) and b (n,); a and b are not modified."""
+    return solve_columns(a, b.copy().reshape(b.shape[0], 1))[:, 0]
+
+
+@njit(cache=True, fastmath=False)
+def solve_columns(a, b):
+    """x with a x = b for a square matrix a (n, n) and right-hand sides b (n, k); a and b are not modified."""
     n = a.shape[0]
+    k_cols = b.shape[1]
     m = a.copy()
     x = b.copy()
     for k in range(n):
@@ -30,19 +37,22 @@ def solve(a, b):
                 t = m[k, j]
                 m[k, j] = m[p, j]
                 m[p, j] = t
-            t = x[k]
-            x[k] = x[p]
-            x[p] = t
+            for c in range(k_cols):
+                t = x[k, c]
+                x[k, c] = x[p, c]
+                x[p, c] = t
         inv = 1.0 / m[k, k]
         for i in range(k + 1, n):
             f = m[i, k] * inv
             if f != 0.0:
                 for j in range(k + 1, n):
                     m[i, j] -= f * m[k, j]
-                x[i] -= f * x[k]
-    for k in range(n - 1, -1, -1):
-        s = x[k]
-        for j in range(k + 1, n):
-            s -= m[k, j] * x[j]
-        x[k] = s / m[k, k]
+                for c in range(k_cols):
+                    x[i, c] -= f * x[k, c]
+    for c in range(k_cols):
+        for k in range(n - 1, -1, -1):
+            s = x[k, c]
+            for j in range(k + 1, n):
+                s -= m[k, j] * x[j, c]
+            x[k, c] = s / m[k, k]
     return x

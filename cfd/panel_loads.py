@@ -22,6 +22,15 @@ F' = F + (1 - eta_s) T (sign(F.n) n - t). eta_s = 1 is the attached flow (no cha
 bit); an aft in-plane component (no suction) is left alone. The correction acts where the
 segment force acts, so the moments and vertex loads below include it.
 
+Leading-edge shedding (cfd.leading_edge, cfd.uvlm): on a thin surface the pressure acts normal to it, and the only
+in-plane (chordwise) force is the leading edge's suction, rho pi U^2 c A0^2 per unit span in thin-airfoil theory (the
+LDVM's C_s = 2 pi A0^2). A strip that sheds holds A0 at the critical LESP, and its new vortex sheet lies within a
+panel of the surface, where the in-plane Kutta-Joukowski forces of the lumped bound vortices are no longer that
+suction. On such a strip (``separated``) the spanwise segments keep their forces' normal and spanwise parts only;
+the solver adds the suction of the held A0 at the leading edge (cfd.uvlm). On the LDVM's case 1 (tests/cfd/
+test_lesp.py) the drag while the angle is held at 25 deg is then 0.78 against the CFD's 0.79 (0.72 with the
+lattice's own in-plane forces).
+
 The same loads lumped at the lattice vertices (what a structure sees, ``coupling``): a
 segment's force half to each of its two ring vertices, each ring vertex's share to the
 lattice vertices it is an affine combination of (ring row i < nc is 0.75 v_i + 0.25 v_i+1,
@@ -42,7 +51,7 @@ def _cross(ax, ay, az, bx, by, bz):
 
 @njit(cache=True)
 def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_span, v_chord, vinf, dgdt, rho, ref,
-                mirror, suction_efficiency=1.0):
+                mirror, suction_efficiency, separated):
     """Loads of one surface.
 
     rings, ring_vel: ring-lattice vertices and their velocities (nc + 1, ns + 1, 3) [m, m/s];
@@ -50,7 +59,8 @@ def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_spa
     (nc + 1, ns), g_chord (nc, ns + 1): net segment strengths [m^2/s]; v_span (nc + 1, ns, 3),
     v_chord (nc, ns + 1, 3): induced velocity at the segment midpoints [m/s]; vinf (3,) air
     velocity [m/s]; dgdt (nc, ns) ring dGamma/dt [m^2/s^2]; rho [kg/m^3]; ref (3,) moment
-    reference [m]; suction_efficiency eta_s in [0, 1] (module docstring; 1: attached flow).
+    reference [m]; suction_efficiency eta_s in [0, 1] (module docstring; 1: attached flow); separated (ns,): true on
+    the strips that shed from their leading edge (module docstring).
 
     Returns panel forces (nc, ns, 3), the pressure jump along the normal F.A / |A|^2 (nc, ns),
     the total force (3,) and moment (3,), and the loads lumped at the lattice vertices
@@ -78,6 +88,8 @@ def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_spa
             fx, fy, fz = k * cx, k * cy, k * cz
             if suction_efficiency < 1.0:
                 fx, fy, fz = _suction_corrected(fx, fy, fz, rings, area_vectors, p, j, suction_efficiency)
+            if separated[j]:
+                fx, fy, fz = _normal_only(fx, fy, fz, rings, area_vectors, p, j)
             pf[p, j, 0] += fx
             pf[p, j, 1] += fy
             pf[p, j, 2] += fz
@@ -142,28 +154,43 @@ def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_spa
 
 
 @njit(cache=True, inline="always")
-def _suction_corrected(fx, fy, fz, rings, area_vectors, p, j, eta):
-    """The force of a spanwise segment on panel (p, j) with its leading-edge suction scaled by eta and the lost
-    part turned normal to the panel, on the side of the force's normal component (module docstring)."""
+def _panel_axes(rings, area_vectors, p, j):
+    """Unit normal n and forward chordwise direction t of panel (p, j): from its trailing-edge side to its
+    leading-edge side, in the panel's plane."""
     ax = area_vectors[p, j, 0]
     ay = area_vectors[p, j, 1]
     az = area_vectors[p, j, 2]
     a = np.sqrt(ax * ax + ay * ay + az * az)
     nx, ny, nz = ax / a, ay / a, az / a
-    # forward chordwise direction: trailing-edge side of the panel to its leading-edge side, in the panel's plane
     dx = 0.5 * (rings[p, j, 0] + rings[p, j + 1, 0] - rings[p + 1, j, 0] - rings[p + 1, j + 1, 0])
     dy = 0.5 * (rings[p, j, 1] + rings[p, j + 1, 1] - rings[p + 1, j, 1] - rings[p + 1, j + 1, 1])
     dz = 0.5 * (rings[p, j, 2] + rings[p, j + 1, 2] - rings[p + 1, j, 2] - rings[p + 1, j + 1, 2])
     dn = dx * nx + dy * ny + dz * nz
     tx, ty, tz = dx - dn * nx, dy - dn * ny, dz - dn * nz
     t = np.sqrt(tx * tx + ty * ty + tz * tz)
-    tx, ty, tz = tx / t, ty / t, tz / t
+    return nx, ny, nz, tx / t, ty / t, tz / t
+
+
+@njit(cache=True, inline="always")
+def _suction_corrected(fx, fy, fz, rings, area_vectors, p, j, eta):
+    """The force of a spanwise segment on panel (p, j) with its leading-edge suction scaled by eta and the lost
+    part turned normal to the panel, on the side of the force's normal component (module docstring)."""
+    nx, ny, nz, tx, ty, tz = _panel_axes(rings, area_vectors, p, j)
     suction = fx * tx + fy * ty + fz * tz
     if suction <= 0.0:  # an aft in-plane force is no leading-edge suction
         return fx, fy, fz
     side = 1.0 if fx * nx + fy * ny + fz * nz >= 0.0 else -1.0
     lost = (1.0 - eta) * suction
     return fx + lost * (side * nx - tx), fy + lost * (side * ny - ty), fz + lost * (side * nz - tz)
+
+
+@njit(cache=True, inline="always")
+def _normal_only(fx, fy, fz, rings, area_vectors, p, j):
+    """The force of a spanwise segment on panel (p, j) without its chordwise in-plane component (a strip shedding
+    from its leading edge: its in-plane force is the leading edge's suction alone; module docstring)."""
+    _, _, _, tx, ty, tz = _panel_axes(rings, area_vectors, p, j)
+    along = fx * tx + fy * ty + fz * tz
+    return fx - along * tx, fy - along * ty, fz - along * tz
 
 
 @njit(cache=True, inline="always")

@@ -26,7 +26,18 @@ Katz & Plotkin, Low-Speed Aerodynamics (2nd ed.), ch. 13 (sections 13.9-13.12):
   unsteady Bernoulli equation, eq. 13.148), with dGamma/dt by second-order backward
   differences (first order at the second step, zero history before the start);
   optionally only a share of the leading-edge suction kept (``suction_efficiency``,
-  cfd.panel_loads).
+  cfd.panel_loads);
+- leading-edge vortex shedding (``lesp_critical``; Ramesh et al., J. Fluid Mech. 751, 2014, the
+  LDVM's criterion): a strip whose leading-edge suction parameter (cfd.leading_edge) exceeds the
+  critical value sheds vorticity from its leading edge, of the strength that holds it there, into a
+  free sheet of rings per surface (:class:`_Sheet`), tied to the first bound row as the wake is to
+  the trailing edge; the newest shed row lies shed_fraction of the way from the leading edge to the
+  row shed one step earlier (the LDVM puts its newest vortex a third of the way), the first from
+  where the leading edge's air went in a step. A strip whose own shed vorticity cannot hold its
+  LESP (less than MIN_SHED_AUTHORITY of it leaves the first panel's bound vorticity: the narrow tip
+  strips of a tapered wing) keeps attached flow. Verified in the 2-D limit against the LDVM and the
+  paper's CFD (tests/cfd/test_lesp.py); on a flapping 3-D wing the free sheet can still
+  become unstable (docs/fidelity.md).
 
 Frame: any inertial frame in which the far-field air moves with the uniform velocity
 ``options.freestream`` (m/s). Vertex positions (m) and velocities (m/s) are given in that
@@ -57,7 +68,9 @@ from numba import parallel_chunksize
 from .biot_savart import (aged_regularisation, lattice_regularisation, lattice_ring_influence, lattice_strengths,
                           lattice_velocity_exact, regularised_velocity, regularised_velocity_serial)
 from .geometry import panel_area_vectors, panel_centroids
+from .leading_edge import compact_sheet, lesp, shed_strengths, strip_geometry, suction_scale
 from .linalg import solve as dense_solve
+from .linalg import solve_columns as dense_solve_columns
 from .panel_loads import panel_loads
 from .treecode import regularised_tree_velocity
 from .wake_wing import keep_off_surface
@@ -68,6 +81,9 @@ PARALLEL_MIN_PAIRS = 20_000
 # Below this many point-segment pairs the wake is summed directly even with a treecode: a
 # lattice that small is about one tree leaf from every point, so the tree saves nothing.
 TREE_MIN_PAIRS = 20_000
+# The least share of a strip's shed vorticity that must leave its first panel's bound vorticity for the strip to shed
+# (cfd.uvlm.UVLMSolver._shed_leading_edge).
+MIN_SHED_AUTHORITY = 0.5
 # Wake vertex rows the wake clearance leaves alone: the newest shed row, which every solve places behind the trailing
 # edge (module docstring).
 WAKE_TIED_ROWS = 1
@@ -101,7 +117,11 @@ class UVLMOptions:
     # nu = core_viscosity [m^2/s], a1 = core_eddy_coefficient [-]; both 0: the core stays core_radius.
     core_viscosity: float = 0.0
     core_eddy_coefficient: float = 0.0
-    max_wake_rows: int | None = None  # truncation: keep at most this many wake ring rows per surface
+    # Leading-edge vortex shedding (cfd.leading_edge; Ramesh et al. 2014's LESP criterion): where a strip's leading-edge
+    # suction parameter exceeds this, a vortex sheet is shed from its leading edge at the strength that holds the LESP
+    # there. None: attached flow at the leading edge.
+    lesp_critical: float | None = None
+    max_wake_rows: int | None = None  # truncation: keep at most this many wake ring rows per surface (each sheet)
     # Wake vertices that cross a lifting surface in a step, or come closer to it than this [m], are put back on their
     # side at this distance (cfd.wake_wing); 0: the wake is convected freely.
     wake_clearance: float = 0.0
@@ -114,6 +134,11 @@ class UVLMOptions:
             raise ValueError("the wake core radius must be positive")
         if not 0.0 <= self.suction_efficiency <= 1.0:
             raise ValueError(f"the suction efficiency lies in [0, 1], got {self.suction_efficiency}")
+        if self.lesp_critical is not None and not self.lesp_critical > 0.0:
+            raise ValueError(f"the critical leading-edge suction parameter must be positive, got {self.lesp_critical}")
+        if self.lesp_critical is not None and self.suction_efficiency < 1.0:
+            raise ValueError("leading-edge shedding (lesp_critical) and a suction efficiency below 1 are two models of "
+                             "the same separation: choose one")
 
 
 @dataclass
@@ -128,6 +153,9 @@ class StepResult:
     gamma: list  # [(nc, ns)] ring circulations [m^2/s]
     panel_centroids: list  # [(nc, ns, 3)] [m]
     vertex_forces: list  # [(nc + 1, ns + 1, 3)] the loads lumped at the lattice vertices (cfd.panel_loads) [N]
+    lesp: list = field(default_factory=list)  # [(ns,)] leading-edge suction parameter of every strip (cfd.leading_edge)
+    # [(ns,)] circulation shed from the leading edge of every strip in this step (0: none; cfd.uvlm._Sheet) [m^2/s]
+    leading_edge_shed: list = field(default_factory=list)
 
 
 def ring_lattice(vertices: np.ndarray) -> np.ndarray:
@@ -183,6 +211,47 @@ class _Surface:
         # the wake's rows and the surface's vertices at the last committed step (the wake clearance's "before")
         self.wake_before: np.ndarray | None = None
         self.vertices_before: np.ndarray | None = None
+        # The leading-edge sheet (options.lesp_critical): vertex rows oldest first, the last one the first bound row
+        # of the last committed step (convected since); ring strengths between them; row ages; the rows before the step.
+        self.lev_points = np.zeros((0, ns + 1, 3))
+        self.lev_gamma = np.zeros((0, ns))
+        self.lev_age = np.zeros(0)
+        self.lev_before: np.ndarray | None = None
+
+
+class _Sheet:
+    """One surface's leading-edge sheet at a step: its committed rows (the newest one, where this step's shed vorticity
+    goes, placed by :meth:`UVLMSolver._sheet`), then the surface's first bound vortex row (the ring lattice's row 0, a
+    quarter panel behind the leading edge). The ring
+    between the last two rows is tied to the surface, as the newest wake ring is to the trailing edge: it shares the
+    first bound segments, whose net strength is the first ring's less the tied ring's, and carries the sheet's last
+    strength (no vorticity leaves the leading edge) unless the strip sheds, when it takes the strength that holds the
+    LESP (cfd.leading_edge). Its far segment is then the vorticity shed in the step. The segments on the bound row
+    are bound vorticity (the exact kernel, as the wing's); all others are free, with the wake's core."""
+
+    def __init__(self, points: np.ndarray, known_gamma: np.ndarray, age: np.ndarray):
+        self.points = points
+        self.n_cols = points.shape[1]
+        flat = points.reshape(-1, 3)
+        self.x, self.y, self.z = (np.ascontiguousarray(flat[:, k]) for k in range(3))
+        self.known_gamma = known_gamma
+        self.age = age
+        # the tied rings' strengths: the last shed ring's until a strip sheds
+        self.tied = known_gamma[-1].copy() if known_gamma.shape[0] else np.zeros(known_gamma.shape[1])
+        self.shed = np.zeros(known_gamma.shape[1])  # the circulation shed in this step [m^2/s]
+
+    def strengths(self):
+        """(g_span, g_chord) of the whole sheet with the tied rings' present strengths."""
+        return lattice_strengths(np.concatenate([self.known_gamma, self.tied[None, :]]), self.n_cols)
+
+    @property
+    def active(self) -> bool:
+        return bool(np.any(self.known_gamma != 0.0) or np.any(self.tied != 0.0))
+
+    @property
+    def bound_row(self) -> slice:
+        """The flattened vertices of the last row (the surface's first bound row)."""
+        return slice((self.points.shape[0] - 1) * self.n_cols, None)
 
 
 class UVLMSolver:
@@ -238,13 +307,13 @@ class UVLMSolver:
         vinf = np.asarray(opt.freestream, dtype=float)
         mirror = opt.symmetry
 
-        rings, ring_vel, colloc, colloc_vel, areas, centroids, lattices = [], [], [], [], [], [], []
+        rings, ring_vel, colloc, colloc_vel, areas, centroids, lattices, sheets = [], [], [], [], [], [], [], []
         vertices = [np.ascontiguousarray(x, dtype=float) for x in vertices]
+        vertex_velocities = [np.asarray(xd, dtype=float) for xd in vertex_velocities]
         for k, (surf, x) in enumerate(zip(self.surfaces, vertices)):
             if x.shape != (surf.nc + 1, surf.ns + 1, 3):
                 raise ValueError(f"surface {k}: vertices of shape {x.shape}, expected {(surf.nc + 1, surf.ns + 1, 3)}")
         for k, (surf, x, xd) in enumerate(zip(self.surfaces, vertices, vertex_velocities)):
-            xd = np.asarray(xd, dtype=float)
             r = ring_lattice(x)
             rings.append(r)
             ring_vel.append(ring_lattice(xd))
@@ -259,13 +328,9 @@ class UVLMSolver:
                 # committed wake stays as it is until commit().
                 wake_points = wake_points.copy()
                 wake_points[0] = x[-1] + opt.shed_fraction * (surf.wake_points[0] - r[-1])
-                if opt.wake_clearance > 0.0 and opt.wake == "free" and surf.wake_before is not None:
-                    # kept off this surface and every other (a tail in the wing's wake), as they are now (cfd.wake_wing)
-                    for other, x_other in zip(self.surfaces, vertices):
-                        if other.vertices_before is not None:
-                            keep_off_surface(wake_points, surf.wake_before, x_other, other.vertices_before,
-                                             opt.wake_clearance, WAKE_TIED_ROWS)
+                self._keep_off(wake_points, surf.wake_before, vertices, WAKE_TIED_ROWS)
             lattices.append(_Lattice(r, wake_points, surf.wake_age))
+            sheets.append(self._sheet(surf, x, r, vertices))
 
         pts = np.concatenate([c.reshape(-1, 3) for c in colloc])
         nrm = np.concatenate([a.reshape(-1, 3) for a in areas])
@@ -276,7 +341,7 @@ class UVLMSolver:
         # Kutta-tied wake ring with the wake core) and of the known wake on the normal velocity.
         aic = np.empty((pts.shape[0], int(self.offsets[-1])))
         rhs = -np.einsum("ij,ij->i", vinf[None, :] - vbody, nrm)
-        for k, (surf, lat) in enumerate(zip(self.surfaces, lattices)):
+        for k, (surf, lat, sheet) in enumerate(zip(self.surfaces, lattices, sheets)):
             aic[:, self.offsets[k]:self.offsets[k + 1]] = lattice_ring_influence(
                 pts, nrm, *lat.rows(0, lat.nc + 1 + lat.tied), lat.n_cols, lat.nc + 1, 0.0, opt.core_radius,
                 lat.tied, mirror)
@@ -284,7 +349,13 @@ class UVLMSolver:
                 g_s, g_c = lattice_strengths(surf.wake_gamma, lat.n_cols)
                 rhs -= np.einsum("ij,ij->i", _wake_velocity(pts, lat.rows(lat.nc + 1), g_s, g_c, lat.n_cols, opt,
                                                              lat.age[lat.nc + 1:]), nrm)
+            if sheet is not None and sheet.active:  # the leading-edge sheet, no vorticity shed in this step yet
+                rhs -= np.einsum("ij,ij->i", self._sheet_velocity(pts, sheet, sheet.strengths()), nrm)
         gamma = dense_solve(aic, rhs)
+        strips = [strip_geometry(x, xd, vinf) for x, xd in zip(vertices, vertex_velocities)]
+        scales = [suction_scale(*g) for g in strips]
+        if opt.lesp_critical is not None:
+            gamma = self._shed_leading_edge(gamma, aic, pts, nrm, sheets, scales)
 
         # Net segment strengths of every lattice (bound + wake) with the solved rings.
         strengths = []
@@ -292,6 +363,7 @@ class UVLMSolver:
             g_bound = gamma[self.offsets[k]:self.offsets[k + 1]].reshape(surf.nc, surf.ns)
             g_ring = np.concatenate([g_bound] + [g_bound[-1:], surf.wake_gamma] * lat.tied, axis=0)
             strengths.append((g_bound,) + lattice_strengths(g_ring, lat.n_cols))
+        sheet_strengths = [sheet.strengths() if sheet is not None and sheet.active else None for sheet in sheets]
 
         # Velocities at the bound segment midpoints (loads).
         targets, n_targets = [], []
@@ -300,29 +372,21 @@ class UVLMSolver:
             mid_c = 0.5 * (r[:-1] + r[1:])  # chordwise rows 0..nc-1
             targets += [mid_s.reshape(-1, 3), mid_c.reshape(-1, 3)]
             n_targets += [mid_s.shape[0] * mid_s.shape[1], mid_c.shape[0] * mid_c.shape[1]]
-        bound_targets = np.concatenate(targets)
-        v_ind = np.zeros_like(bound_targets)
-        for lat, (_, g_s, g_c) in zip(lattices, strengths):
-            n_wing = (lat.nc + 1) * lat.n_cols
-            # The wing on its own segment midpoints: exact kernel (a segment induces nothing on its own
-            # midpoint). The TE row's spanwise strength belongs to the wing part.
-            v_ind += lattice_velocity_exact(bound_targets, *lat.rows(0, lat.nc + 1), g_s[:n_wing], g_c[:n_wing],
-                                            lat.n_cols, mirror)
-            if lat.tied:
-                g_s_wake = g_s[lat.nc * lat.n_cols:].copy()
-                g_s_wake[:lat.n_cols] = 0.0
-                v_ind += _wake_velocity(bound_targets, lat.rows(lat.nc), g_s_wake, g_c[lat.nc * lat.n_cols:],
-                                        lat.n_cols, opt, lat.age[lat.nc:])
+        v_ind = self._bound_velocity(np.concatenate(targets), lattices, strengths, sheets, sheet_strengths)
 
         # Loads per panel (cfd.panel_loads).
-        result_forces, result_dp, result_gamma, result_vertex = [], [], [], []
+        result_forces, result_dp, result_gamma, result_vertex, result_lesp, result_shed = [], [], [], [], [], []
         total_f = np.zeros(3)
         total_m = np.zeros(3)
         ref = np.asarray(opt.moment_reference, dtype=float)
         v_parts = np.split(v_ind, np.cumsum(n_targets)[:-1])
-        for k, (surf, lat, (g_bound, g_s, g_c)) in enumerate(zip(self.surfaces, lattices, strengths)):
+        for k, (surf, lat, (g_bound, g_s, g_c), sheet) in enumerate(zip(self.surfaces, lattices, strengths, sheets)):
             nc, ns = surf.nc, surf.ns
-            # dGamma/dt by backward differences of the ring strengths (second order from the third step).
+            tied = sheet.tied if sheet is not None else np.zeros(ns)
+            shed = sheet.shed if sheet is not None else np.zeros(ns)
+            # dGamma/dt by backward differences of the ring strengths (second order from the third step): the
+            # potential jump across the surface, its rings being doublet panels of their strengths (a tied leading-
+            # edge ring is a doublet panel off the surface, from its first bound row to the shed row).
             hist = surf.gamma_history
             if len(hist) >= 2:
                 dgdt = (3.0 * g_bound - 4.0 * hist[-1] + hist[-2]) / (2.0 * dt)
@@ -334,32 +398,207 @@ class UVLMSolver:
             # trailing-edge ring, zero once a wake exists), chordwise rows 0..nc-1.
             g_span = g_s.reshape(-1, lat.n_cols)[:nc + 1, :ns]
             g_chord = g_c.reshape(-1, lat.n_cols)[:nc]
+            if np.any(tied != 0.0):  # the tied leading-edge rings share the first bound row (_Sheet)
+                g_span = g_span.copy()
+                g_span[0] -= tied
             pf, dp, force, mom, vf = panel_loads(
                 rings[k], ring_vel[k], areas[k], centroids[k], g_span, g_chord,
                 v_parts[2 * k].reshape(nc + 1, ns, 3), v_parts[2 * k + 1].reshape(nc, ns + 1, 3), vinf, dgdt,
-                opt.density, ref, mirror, float(opt.suction_efficiency))
+                opt.density, ref, mirror, float(opt.suction_efficiency), shed != 0.0)
+            strip_lesp = lesp(g_bound[0] - tied, scales[k])  # of the first panel's bound vorticity
+            if np.any(shed != 0.0):
+                chord, _, speed = strips[k]
+                suction = np.where(shed != 0.0, np.pi * opt.density * speed ** 2 * chord * strip_lesp ** 2, 0.0)
+                le_force, le_moment = self._leading_edge_suction(vertices[k], suction, pf, dp, areas[k], vf)
+                force = force + le_force
+                mom = mom + le_moment
             total_f += force
             total_m += mom
             result_forces.append(pf)
             result_dp.append(dp)
             result_gamma.append(g_bound.copy())
             result_vertex.append(vf)
+            result_lesp.append(strip_lesp)
+            result_shed.append(shed.copy())
 
-        self._pending = _Pending(dt, lattices, strengths, vertices)
-        return StepResult(self.time, total_f, total_m, result_forces, result_dp, result_gamma, centroids, result_vertex)
+        self._pending = _Pending(dt, lattices, strengths, vertices, sheets, sheet_strengths)
+        return StepResult(self.time, total_f, total_m, result_forces, result_dp, result_gamma, centroids, result_vertex,
+                          result_lesp, result_shed)
+
+    def _keep_off(self, points, before, vertices, first_row):
+        """Free-wake vertex rows ``points`` kept off every surface as it is now (cfd.wake_wing; a tail in the wing's
+        wake too), in place; rows before ``first_row`` are left alone."""
+        opt = self.options
+        if opt.wake_clearance > 0.0 and opt.wake == "free" and before is not None:
+            for other, x_other in zip(self.surfaces, vertices):
+                if other.vertices_before is not None:
+                    keep_off_surface(points, before, x_other, other.vertices_before, opt.wake_clearance, first_row)
+
+    def _sheet(self, surf, x, r, vertices):
+        """The surface's leading-edge sheet for this solve (:class:`_Sheet`), or None (attached flow, or the first
+        step: no leading edge shed from yet). ``x``: its vertices, ``r``: its ring lattice. The newest committed row
+        (where the leading edge's air went in the last step) is replaced by the row of this step's shed vorticity:
+        shed_fraction of the way from the leading edge to the row shed one step earlier (the LDVM's rule), or to that
+        newest row when it is the sheet's only one."""
+        opt = self.options
+        if opt.lesp_critical is None or surf.lev_points.shape[0] == 0:
+            return None
+        rows = surf.lev_points.copy()
+        seed = surf.lev_points[-2] if rows.shape[0] > 1 else surf.lev_points[-1]
+        rows[-1] = x[0] + opt.shed_fraction * (seed - x[0])
+        if rows.shape[0] > 1 and surf.lev_before is not None:
+            self._keep_off(rows[:-1], surf.lev_before[:-1], vertices, 0)
+        return _Sheet(np.concatenate([rows, r[:1]]), surf.lev_gamma, np.r_[surf.lev_age, 0.0])
+
+    def _shed_leading_edge(self, gamma0, aic, pts, nrm, sheets, scales):
+        """Ring strengths with vorticity shed from the leading edge of the strips whose |LESP| exceeds the critical
+        value, of the strength that holds it there (cfd.leading_edge.shed_strengths); sets the sheets' tied and shed
+        strengths. ``gamma0``: the strengths solved with no vorticity shed in this step (every tied ring at its
+        sheet's last strength). The strips shedding are found again with the shed vorticity in place until no other
+        one exceeds the value."""
+        opt = self.options
+        crit = float(opt.lesp_critical)
+        columns, strip_index, strip_first, strip_scale, strip_tied = [], [], [], [], []
+        for k, sheet in enumerate(sheets):
+            if sheet is None:
+                continue
+            # The tied rings as a lattice of the bound row, then the newest shed row: the bound segments take the
+            # exact kernel, the rest the wake's core. That order turns the rings round, hence the minus sign.
+            bound_first = np.ascontiguousarray(sheet.points[[-1, -2]].reshape(-1, 3).T)
+            tied = -lattice_ring_influence(pts, nrm, *bound_first, sheet.n_cols, 1, 0.0, opt.core_radius, False,
+                                           opt.symmetry)
+            for j in range(self.surfaces[k].ns):
+                columns.append(tied[:, j])
+                strip_index.append((k, j))
+                strip_first.append(self.offsets[k] + j)
+                strip_scale.append(scales[k][j])
+                strip_tied.append(sheet.tied[j])
+        if not columns:
+            return gamma0
+        strip_first, strip_scale, strip_tied = np.asarray(strip_first), np.asarray(strip_scale), np.asarray(strip_tied)
+        now = lesp(gamma0[strip_first] - strip_tied, strip_scale)
+        over = np.abs(now) > crit
+        if not over.any():
+            return gamma0
+        sign = np.where(now < 0.0, -1.0, 1.0)
+        response = dense_solve_columns(aic, np.ascontiguousarray(np.stack(columns, axis=1)))  # A^-1 B, every strip
+        # A strip sheds only where its shed vorticity can hold its LESP: where at least half of it leaves the
+        # first panel's bound vorticity (1 + G_ss >= 1/2; about 0.9 on a 2-D strip, down to 0 and below at the narrow
+        # tip strips of a tapered wing, whose leading-edge vortex is the tip vortex's).
+        able = 1.0 + response[strip_first, np.arange(len(columns))] >= MIN_SHED_AUTHORITY
+        shedding = over & able
+        if not shedding.any():
+            return gamma0
+        for _ in range(len(columns)):
+            s = np.flatnonzero(shedding)
+            shed = np.zeros(len(columns))
+            shed[s] = shed_strengths(gamma0[strip_first[s]] - strip_tied[s], response[strip_first[s]][:, s],
+                                     sign[s] * crit * strip_scale[s])
+            gamma = gamma0 - response @ shed
+            now = lesp(gamma[strip_first] - strip_tied - shed, strip_scale)
+            new = (np.abs(now) > crit * (1.0 + 1e-9)) & ~shedding & able
+            if not new.any():
+                break
+            sign[new] = np.where(now[new] < 0.0, -1.0, 1.0)
+            shedding |= new
+        for (k, j), value in zip(strip_index, shed):
+            sheets[k].shed[j] = value
+            sheets[k].tied[j] += value
+        return gamma
+
+    def _bound_velocity(self, targets, lattices, strengths, sheets, sheet_strengths):
+        """Velocity [m/s] at points on the surfaces (bound-segment midpoints, the leading edge) of every lattice
+        and sheet: the wings with the exact kernel (a segment induces nothing on its own midpoint; the TE row's
+        spanwise strength belongs to the wing part), their wakes and leading-edge sheets with the wake's core."""
+        opt, mirror = self.options, self.options.symmetry
+        v = np.zeros_like(targets)
+        for lat, (_, g_s, g_c) in zip(lattices, strengths):
+            n_wing = (lat.nc + 1) * lat.n_cols
+            v += lattice_velocity_exact(targets, *lat.rows(0, lat.nc + 1), g_s[:n_wing], g_c[:n_wing], lat.n_cols,
+                                        mirror)
+            if lat.tied:
+                g_s_wake = g_s[lat.nc * lat.n_cols:].copy()
+                g_s_wake[:lat.n_cols] = 0.0
+                v += _wake_velocity(targets, lat.rows(lat.nc), g_s_wake, g_c[lat.nc * lat.n_cols:], lat.n_cols, opt,
+                                    lat.age[lat.nc:])
+        for sheet, g in zip(sheets, sheet_strengths):
+            if g is not None:
+                v += self._sheet_velocity(targets, sheet, g)
+        return v
+
+    def _sheet_velocity(self, targets, sheet, g):
+        """Velocity [m/s] of a leading-edge sheet with segment strengths ``g`` at points on or near the surfaces: its
+        segments on the bound row with the exact kernel (bound vorticity), the rest with the wake's core."""
+        bound = sheet.bound_row
+        g_free = g[0].copy()
+        g_free[bound] = 0.0
+        return (_wake_velocity(targets, (sheet.x, sheet.y, sheet.z), g_free, g[1], sheet.n_cols, self.options,
+                               sheet.age)
+                + lattice_velocity_exact(targets, sheet.x[bound], sheet.y[bound], sheet.z[bound], g[0][bound],
+                                         np.zeros(sheet.n_cols), sheet.n_cols, self.options.symmetry))
+
+    def _leading_edge_suction(self, x, suction, pf, dp, area, vf):
+        """The leading-edge suction of the strips that shed, ``suction`` (ns,) per unit span [N/m] (thin-airfoil
+        theory's with the held LESP; cfd.panel_loads), at a surface's leading edge (vertices ``x``) along its first
+        panels' forward chordwise direction: added in place to the first panel row's forces and pressure jumps and to
+        the leading-edge vertices' loads. Returns its (force, moment), the mirror image included with symmetry."""
+        opt = self.options
+        mid = 0.5 * (x[0, :-1] + x[0, 1:])
+        span = x[0, 1:] - x[0, :-1]
+        normal = area[0] / np.linalg.norm(area[0], axis=-1)[:, None]
+        forward = 0.5 * (x[0, :-1] + x[0, 1:] - x[1, :-1] - x[1, 1:])
+        forward -= np.einsum("ij,ij->i", forward, normal)[:, None] * normal
+        forward /= np.linalg.norm(forward, axis=-1)[:, None]
+        width = np.linalg.norm(span - np.einsum("ij,ij->i", span, forward)[:, None] * forward, axis=-1)
+        f = (suction * width)[:, None] * forward
+        pf[0] += f
+        dp[0] += np.einsum("ij,ij->i", f, area[0]) / np.einsum("ij,ij->i", area[0], area[0])
+        vf[0, :-1] += 0.5 * f
+        vf[0, 1:] += 0.5 * f
+        ref = np.asarray(opt.moment_reference, dtype=float)
+        force, moment = f.sum(axis=0), np.cross(mid - ref, f).sum(axis=0)
+        if opt.symmetry:
+            image = np.array([1.0, -1.0, 1.0])
+            force = force + image * f.sum(axis=0)
+            moment = moment + np.cross(image * mid - ref, image * f).sum(axis=0)
+        return force, moment
+
+    def _carried(self, rows, dt, lattices, strengths, sheets, sheet_strengths):
+        """Free vertex rows (a list of (r, c, 3) arrays) after the step dt: moved with the local velocity (free wake;
+        every segment through the core, since a rolled-up wake may pass close to the wing, eq. 13.121) or with the
+        freestream (prescribed)."""
+        vinf = np.asarray(self.options.freestream, dtype=float)
+        if self.options.wake != "free":
+            return [r + dt * vinf for r in rows]
+        v = self._free_velocity(np.concatenate([r.reshape(-1, 3) for r in rows]), lattices, strengths, sheets,
+                                sheet_strengths)
+        parts = np.split(v, np.cumsum([r.shape[0] * r.shape[1] for r in rows])[:-1])
+        return [r + dt * (p.reshape(r.shape) + vinf) for r, p in zip(rows, parts)]
+
+    def _free_velocity(self, targets, lattices, strengths, sheets, sheet_strengths):
+        """Velocity [m/s] induced at free points (m, 3) by every lattice and leading-edge sheet, all segments with the
+        wake's core."""
+        opt = self.options
+        v = np.zeros_like(targets)
+        if targets.shape[0] == 0:
+            return v
+        for lat, (_, g_s, g_c) in zip(lattices, strengths):
+            v += _wake_velocity(targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age)
+        for sheet, g in zip(sheets, sheet_strengths):
+            if g is not None:
+                v += _wake_velocity(targets, (sheet.x, sheet.y, sheet.z), *g, sheet.n_cols, opt, sheet.age)
+        return v
 
     def induced_velocity(self, points) -> np.ndarray:
         """Velocity [m/s] (m, 3) that the last :meth:`solve` (until :meth:`commit`) induces at ``points`` (m, 3):
         every surface's bound rings with the solved strengths and its wake (images included with symmetry), all
-        segments with the wake's core (points off the lattices: e.g. the downwash where a tail would be)."""
+        segments with the wake's core (points off the lattices: e.g. the downwash where a tail would be); the
+        leading-edge sheets too."""
         if self._pending is None:
             raise RuntimeError("induced_velocity() needs a solve() first (and no commit() since)")
-        opt = self.options
-        points = np.asarray(points, dtype=float).reshape(-1, 3)
-        v = np.zeros_like(points)
-        for lat, (_, g_s, g_c) in zip(self._pending.lattices, self._pending.strengths):
-            v += _wake_velocity(points, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age)
-        return v
+        p = self._pending
+        return self._free_velocity(np.asarray(points, dtype=float).reshape(-1, 3), p.lattices, p.strengths, p.sheets,
+                                   p.sheet_strengths)
 
     def commit(self) -> None:
         """Accept the last :meth:`solve`: its ring strengths enter the circulation history, the
@@ -369,28 +608,21 @@ class UVLMSolver:
         if pending is None:
             raise RuntimeError("commit() needs a solve() first")
         opt = self.options
-        vinf = np.asarray(opt.freestream, dtype=float)
-        dt, lattices, strengths, surfaces = pending
-        free = opt.wake == "free"
-        if free:
-            # Wake vertices see every segment through the core: a rolled-up wake may pass close to the wing.
-            wake_targets = np.concatenate([lat.points[lat.nc:].reshape(-1, 3) for lat in lattices])
-            v_wake = np.zeros_like(wake_targets)
-            for lat, (_, g_s, g_c) in zip(lattices, strengths):
-                v_wake += _wake_velocity(wake_targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age)
-        cursor = 0
-        for surf, lat, (g_bound, _, _), x_surface in zip(self.surfaces, lattices, strengths, surfaces):
+        dt, lattices, strengths, surfaces, sheets, sheet_strengths = pending
+        lesp_on = opt.lesp_critical is not None
+        # The leading-edge rows that move: the sheet's free rows and the leading edge, carried by the flow (the next
+        # step's shed row starts from where the leading edge's air goes: around it, where the flow separates).
+        sheet_rows = [(np.concatenate([sheet.points[:-1], x[:1]]) if sheet is not None else x[:1]) if lesp_on
+                      else x[:0] for sheet, x in zip(sheets, surfaces)]
+        # The leading-edge rows in a call of their own: the trailing-edge wake's call is the attached flow's.
+        wake_rows = [lat.points[lat.nc:] for lat in lattices]
+        moved_wake, moved_sheets = (self._carried(rows, dt, lattices, strengths, sheets, sheet_strengths)
+                                    for rows in (wake_rows, sheet_rows))
+        for surf, lat, (g_bound, _, _), x_surface, wp, new_points in zip(self.surfaces, lattices, strengths, surfaces,
+                                                                         wake_rows, moved_wake):
             surf.gamma_history.append(g_bound.copy())
             if len(surf.gamma_history) > 2:
                 del surf.gamma_history[0]
-            wp = lat.points[lat.nc:]
-            if free:
-                n_w = wp.shape[0] * wp.shape[1]
-                vel = v_wake[cursor:cursor + n_w].reshape(wp.shape) + vinf
-                cursor += n_w
-            else:
-                vel = vinf
-            new_points = wp + dt * vel
             new_gamma = np.concatenate([g_bound[-1:], surf.wake_gamma], axis=0) if lat.tied else surf.wake_gamma
             new_age = lat.age[lat.nc:] + dt  # of the trailing edge's row (now the newest wake row) and the wake
             if opt.max_wake_rows is not None and new_gamma.shape[0] > opt.max_wake_rows:
@@ -402,19 +634,37 @@ class UVLMSolver:
             surf.wake_age = new_age
             surf.wake_before = wp[:new_points.shape[0]].copy()  # row by row: where each row was before the step
             surf.vertices_before = x_surface.copy()
+        for surf, sheet, rows, moved in zip(self.surfaces, sheets, sheet_rows, moved_sheets):
+            if not lesp_on:
+                continue
+            if sheet is None:
+                gamma, age = np.zeros((0, surf.ns)), np.zeros(1)
+            else:
+                gamma, age = np.concatenate([sheet.known_gamma, sheet.tied[None, :]]), sheet.age
+            keep_rows, keep_rings = compact_sheet(gamma)
+            if opt.max_wake_rows is not None and keep_rings.shape[0] > opt.max_wake_rows:
+                keep_rings = keep_rings[-opt.max_wake_rows:]
+                keep_rows = keep_rows[-(opt.max_wake_rows + 1):]
+            surf.lev_points = moved[keep_rows]
+            surf.lev_gamma = gamma[keep_rings]
+            surf.lev_age = (age + dt)[keep_rows]
+            surf.lev_before = rows[keep_rows].copy()
         self._pending = None
         self.time += dt
         self.steps += 1
 
 
 class _Pending(NamedTuple):
-    """What commit() needs of the last solve: the step, the lattices, their segment strengths and the surfaces'
-    vertices."""
+    """What commit() needs of the last solve: the step, the lattices, their segment strengths, the surfaces'
+    vertices, and the leading-edge sheets (None where there is none) with their segment strengths (None where they
+    carry nothing)."""
 
     dt: float
     lattices: list
     strengths: list
     surfaces: list
+    sheets: list
+    sheet_strengths: list
 
 
 def _wake_velocity(points, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray) -> np.ndarray:

@@ -127,7 +127,8 @@ def uvlm_options(case, freestream_velocity, moment_reference) -> UVLMOptions:
                        core_radius=aero.vortex_core_radius, wake=aero.wake, symmetry=aero.symmetry,
                        max_wake_rows=max_rows, moment_reference=np.asarray(moment_reference, dtype=float),
                        shed_fraction=aero.shed_fraction, far_field_theta=aero.far_field_theta,
-                       suction_efficiency=aero.kept_suction, wake_clearance=aero.wake_clearance, **core_growth(case))
+                       suction_efficiency=aero.kept_suction, lesp_critical=aero.critical_lesp,
+                       wake_clearance=aero.wake_clearance, **core_growth(case))
 
 
 def core_growth(case) -> dict:

@@ -96,8 +96,9 @@ def case_table(found: list[CaseResults]) -> Table:
         row("speed of the aero/fsi runs [m/s]", lambda f: num(f.case.flight.velocity)),
         row("wing structure", lambda f: "rigid" if f.case.structure.model == "rigid"
             else f"{len(f.case.structure.rods)} Timoshenko rods ({f.case.coupling.scheme} coupling)"),
-        row("leading edge", lambda f: "attached (full suction)" if f.case.aero.leading_edge == "attached"
-            else f"suction efficiency eta_s = {num(f.case.aero.kept_suction)}"),
+        row("leading edge", lambda f: {"attached": "attached (full suction)",
+                                       "lesp": f"shedding above LESP {num(f.case.aero.critical_lesp)}"}.get(
+            f.case.aero.leading_edge, f"suction efficiency eta_s = {num(f.case.aero.kept_suction)}")),
         row("lattice panels per wing", lambda f: f"{f.case.wing.chordwise_panels} x {f.case.wing.spanwise_panels}"),
         row("steps per cycle", lambda f: str(f.case.aero.steps_per_cycle)),
         row("wake", lambda f: f.case.aero.wake),

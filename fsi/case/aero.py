@@ -6,6 +6,8 @@ from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
+from cfd.leading_edge import LESP_CRITICAL_DEFAULT
+
 from .base import Section
 
 
@@ -50,12 +52,20 @@ class Aero(Section):
                     "than 1e-4 of the force amplitude (benchmark case) and up to 2e-3 (bird-wing case), as much as a 0.1 % "
                     "change of the core radius does [-]",
     )
-    leading_edge: Literal["attached", "suction-efficiency"] = Field(
+    leading_edge: Literal["attached", "lesp", "suction-efficiency"] = Field(
         "attached",
-        description="leading-edge flow: 'attached' (the full leading-edge suction of potential flow) or "
+        description="leading-edge flow: 'attached' (the full leading-edge suction of potential flow), 'lesp' "
+                    "(leading-edge vortex shedding where a strip's leading-edge suction parameter exceeds "
+                    "lesp_critical, holding it there: Ramesh et al. 2014's LDVM criterion, cfd/leading_edge.py; "
+                    "give vortex_core_radius about a step's travel and a wake_clearance, docs/fidelity.md) or "
                     "'suction-efficiency' (only suction_efficiency of it kept, the rest turned normal to the surface: "
                     "DeLaurier 1993's efficiency with Polhamus's analogy, cfd/panel_loads.py; a quick, crude model of "
-                    "leading-edge separation; on every lifting surface, the [tail] too)")
+                    "leading-edge separation); on every lifting surface, the [tail] too")
+    lesp_critical: Optional[float] = Field(
+        None, gt=0.0, le=1.0,
+        description="critical leading-edge suction parameter with leading_edge = 'lesp'; default 0.18 (Ramesh et al. "
+                    "2014, SD7003 at Re = 3e4; 0.11 for a flat plate at Re = 1000): a property of the leading edge's "
+                    "shape and the Reynolds number [-]")
     suction_efficiency: Optional[float] = Field(
         None, ge=0.0, le=1.0,
         description="eta_s, the share of the leading-edge suction kept with leading_edge = 'suction-efficiency' "
@@ -69,6 +79,19 @@ class Aero(Section):
         if (self.leading_edge == "suction-efficiency") != (self.suction_efficiency is not None):
             raise ValueError("`suction_efficiency` goes with leading_edge = 'suction-efficiency' (and is needed there)")
         return self
+
+    @model_validator(mode="after")
+    def _lesp(self):
+        if self.lesp_critical is not None and self.leading_edge != "lesp":
+            raise ValueError("`lesp_critical` goes with leading_edge = 'lesp'")
+        return self
+
+    @property
+    def critical_lesp(self) -> float | None:
+        """The solver's critical LESP: None (no shedding) unless leading_edge = 'lesp'."""
+        if self.leading_edge != "lesp":
+            return None
+        return LESP_CRITICAL_DEFAULT if self.lesp_critical is None else float(self.lesp_critical)
 
     @property
     def kept_suction(self) -> float:

@@ -1,9 +1,13 @@
-"""[aero] leading_edge = "suction-efficiency" in the flapping runs (fsi.aero_runs -> cfd.panel_loads).
+"""[aero] leading_edge = "suction-efficiency" and "lesp" in the flapping runs (fsi.aero_runs -> cfd.panel_loads,
+cfd.leading_edge).
 
 A flapping wing's thrust is its leading-edge suction (Knoller-Betz; Garrick 1936): with the suction
 efficiency eta_s the cycle-mean thrust falls as eta_s does, and the lost suction reappears as normal
 force. The rigid tiny wing of tests/stability/test_trim_real.py at 8 m/s: the mean X (thrust minus the
-inviscid drag) with eta_s = 0.5 lies between the attached flow's and eta_s = 0's.
+inviscid drag) with eta_s = 0.5 lies between the attached flow's and eta_s = 0's. With leading-edge shedding
+(cfd.uvlm; the shedding model itself is verified in tests/cfd/test_lesp.py) the suction is held at the
+critical LESP's, so the bundled bird wing's thrust falls: on its rectangular variant at 4 m/s (free wake, 5 mm core,
+2 cycles) 0.18 N against the attached flow's 0.71 N when this test was written.
 """
 
 import sys
@@ -11,7 +15,13 @@ from pathlib import Path
 
 import pytest
 
-from fsi.aero_runs import run_aero
+import tomllib
+
+import numpy as np
+
+from casedata import CASES
+from cfd.leading_edge import LESP_CRITICAL_DEFAULT
+from fsi.aero_runs import run_aero, uvlm_options
 from fsi.case import CaseError, parse_case
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "stability"))
@@ -39,3 +49,28 @@ def test_lost_suction_lowers_the_flapping_thrust():
 def test_suction_efficiency_goes_with_its_model(aero):
     with pytest.raises(CaseError, match="`suction_efficiency` goes with leading_edge"):
         _case(**aero)
+
+
+def _rectangular_bird(**aero):
+    data = tomllib.loads((CASES / "bird-wing.toml").read_text())
+    data["wing"].update(planform="rectangle", spacing="uniform")
+    data["aero"].update(vortex_core_radius=5e-3, cycles=2, **aero)
+    return parse_case(data, CASES / "bird-wing.toml")
+
+
+def test_leading_edge_shedding_lowers_the_flapping_thrust():
+    attached = run_aero(_rectangular_bird())
+    shedding = run_aero(_rectangular_bird(leading_edge="lesp"))
+    assert np.all(np.isfinite(shedding.all_forces))
+    assert attached.thrust > 0.0 and shedding.thrust < 0.5 * attached.thrust
+    assert shedding.lift > 0.0
+
+
+def test_lesp_critical_goes_with_its_model_and_has_its_default():
+    with pytest.raises(CaseError, match="`lesp_critical` goes with leading_edge = 'lesp'"):
+        _case(lesp_critical=0.2)
+    assert uvlm_options(_case(leading_edge="lesp"), np.array([-8.0, 0, 0]), np.zeros(3)).lesp_critical == \
+        LESP_CRITICAL_DEFAULT
+    assert uvlm_options(_case(leading_edge="lesp", lesp_critical=0.11), np.array([-8.0, 0, 0]),
+                        np.zeros(3)).lesp_critical == 0.11
+    assert uvlm_options(_case(), np.array([-8.0, 0, 0]), np.zeros(3)).lesp_critical is None
