@@ -31,9 +31,8 @@ Katz & Plotkin, Low-Speed Aerodynamics (2nd ed.), ch. 13 (sections 13.9-13.12):
   LDVM's criterion): a strip whose leading-edge suction parameter (cfd.leading_edge) exceeds the
   critical value sheds vorticity from its leading edge, of the strength that holds it there, into a
   free sheet of rings per surface (:class:`_Sheet`), tied to the first bound row as the wake is to
-  the trailing edge; the newest shed row lies shed_fraction of the way from the leading edge to the
-  row shed one step earlier (the LDVM puts its newest vortex a third of the way), the first from
-  where the leading edge's air went in a step. A strip whose own shed vorticity cannot hold its
+  the trailing edge; the newest shed row lies at shed_fraction of the travel of the leading edge's
+  air in the step (:meth:`UVLMSolver._sheet`). A strip whose own shed vorticity cannot hold its
   LESP (less than MIN_SHED_AUTHORITY of it leaves the first panel's bound vorticity: the narrow tip
   strips of a tapered wing) keeps attached flow. Verified in the 2-D limit against the LDVM and the
   paper's CFD (tests/cfd/test_lesp.py); on a flapping 3-D wing the free sheet can still
@@ -436,16 +435,17 @@ class UVLMSolver:
 
     def _sheet(self, surf, x, r, vertices):
         """The surface's leading-edge sheet for this solve (:class:`_Sheet`), or None (attached flow, or the first
-        step: no leading edge shed from yet). ``x``: its vertices, ``r``: its ring lattice. The newest committed row
-        (where the leading edge's air went in the last step) is replaced by the row of this step's shed vorticity:
-        shed_fraction of the way from the leading edge to the row shed one step earlier (the LDVM's rule), or to that
-        newest row when it is the sheet's only one."""
+        step: no leading edge shed from yet). ``x``: its vertices, ``r``: its ring lattice. The newest committed row,
+        where the leading edge's air went in the last step, becomes the row of this step's shed vorticity, placed at
+        shed_fraction of that travel from the leading edge (as the trailing edge's newest wake row is behind it). The
+        LDVM's rule, a third of the way to the vortex shed one step earlier, does as well in 2-D (tests/cfd/
+        test_lesp.py) but puts the vorticity on the wrong side when the stroke reverses: on the flapping bird wing
+        it blew up 2 to 4 times sooner."""
         opt = self.options
         if opt.lesp_critical is None or surf.lev_points.shape[0] == 0:
             return None
         rows = surf.lev_points.copy()
-        seed = surf.lev_points[-2] if rows.shape[0] > 1 else surf.lev_points[-1]
-        rows[-1] = x[0] + opt.shed_fraction * (seed - x[0])
+        rows[-1] = x[0] + opt.shed_fraction * (surf.lev_points[-1] - x[0])
         if rows.shape[0] > 1 and surf.lev_before is not None:
             self._keep_off(rows[:-1], surf.lev_before[:-1], vertices, 0)
         return _Sheet(np.concatenate([rows, r[:1]]), surf.lev_gamma, np.r_[surf.lev_age, 0.0])

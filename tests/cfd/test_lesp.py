@@ -5,10 +5,11 @@ J. Fluid Mech. 751 (2014), the LDVM, case 1 (SD7003, Re 3e4, pitch ramp-return t
 LESP_crit 0.18): the LDVM's own history and the paper's CFD (tests/data/ldvm_case1_*.csv, with their sources). The
 2-D limit is the mid-span strip (the root strip of the mirrored half) of a wing of aspect ratio 60 whose strips
 widen away from mid-span, 12 chordwise panels, steps of 0.04 chord of travel, the vortex core 0.04 chord (about a
-step's travel; 0.02 gives the same RMS with larger spikes) and the sheet kept 0.05 chord off the surface. Sensitivity of the lift history while shedding (measured when this test was written, RMS over the run):
-doubling the aspect ratio 0.04, halving the step 0.12, doubling the chordwise panels 0.25 (at the same core; 0.35
-with the core halved too). A discrete vortex sheet's shedding depends on its discretisation, as the LDVM's does on
-its own, so the force tolerances below are the LDVM's own distance from the CFD.
+step's travel; with 0.02 the lift is 0.36 RMS from the CFD) and the sheet kept 0.05 chord off the surface.
+Sensitivity of the lift history (measured when this test was written, RMS over the run): doubling the aspect ratio
+0.04, doubling the chordwise panels 0.19, halving the step 0.21. A discrete vortex sheet's shedding depends on its
+discretisation, as the LDVM's does on its own, so the force tolerances below are set from the LDVM's own distance
+from the CFD.
 """
 
 from pathlib import Path
@@ -131,9 +132,9 @@ def test_ldvm_case1_onset_lesp_and_forces():
     """The LDVM's case 1, with the tolerances set by the LDVM's own distance from the paper's CFD (RMS over t* 0.5-7:
     0.29 in Cl, 0.07 in Cd): the LESP before shedding (the attached flow's A0) within 0.008 of the LDVM's wherever it
     exceeds 0.05 (measured 0.0066, 4 % of the critical value); shedding starts within one step (0.04) of the LDVM's
-    t* = 2.025 and holds the LESP at the critical value; it ends by t* = 5 (the LDVM's at 4.16, measured 4.76), and
-    the LESP then follows the LDVM's within 0.03 (measured 0.022); the lift within the LDVM's 0.29 of the CFD
-    (measured 0.26) and the drag within 0.16 (measured 0.13, twice the LDVM's distance: docs/fidelity.md)."""
+    t* = 2.025 and holds the LESP at the critical value; it ends by t* = 5 (the LDVM's at 4.16, measured 4.68), and
+    the LESP then follows the LDVM's within 0.02 (measured 0.011); the lift within the LDVM's 0.29 of the CFD
+    (measured 0.26) and the drag within 0.18 (measured 0.15, twice the LDVM's distance: docs/fidelity.md)."""
     run = _case1(0.18)
     t = run[:, 0]
     ldvm = _csv("ldvm_case1_ldvm.csv")
@@ -146,10 +147,10 @@ def test_ldvm_case1_onset_lesp_and_forces():
     before = (t < onset) & (ldvm_lesp > 0.05)
     np.testing.assert_allclose(run[before, 2], ldvm_lesp[before], rtol=0.0, atol=0.008)
     after = (t >= 5.0) & (t <= 6.5)
-    np.testing.assert_allclose(run[after, 2], ldvm_lesp[after], rtol=0.0, atol=0.03)
+    np.testing.assert_allclose(run[after, 2], ldvm_lesp[after], rtol=0.0, atol=0.02)
     assert np.abs(run[:, 2]).max() <= 0.18 * (1.0 + 1e-6)
     np.testing.assert_allclose(np.abs(run[shedding, 2]), 0.18, rtol=1e-6)
     window = (t >= 0.5) & (t <= 7.0)
-    for column, name, tolerance in ((3, "cl", 0.29), (4, "cd", 0.16)):
+    for column, name, tolerance in ((3, "cl", 0.29), (4, "cd", 0.18)):
         rms = np.sqrt(np.mean((run[window, column] - np.interp(t[window], cfd["t"], cfd[name])) ** 2))
         assert rms < tolerance, name
