@@ -106,7 +106,7 @@ def _time_case(nc, ns, theta, **kw):
     warm = time.perf_counter() - t0
     return {"panels": solver.n_panels, "wake_panels": solver.n_wake_panels, "warm_solve_s": warm,
             "time_per_step_s": warm / solver.steps, "mean_lift_N": lift, "mean_thrust_N": thrust,
-            "leading_edge_panels": sum(s.lev_gamma.size for s in solver.surfaces) * 2}
+            "leading_edge_panels": sum(s.lev_gamma.size for s in solver.surfaces) * (2 if solver.options.symmetry else 1)}
 
 
 def _profile(nc, ns, theta):
@@ -180,7 +180,9 @@ def main(argv=None):
     out["lesp"] = {"seconds": lesp_case["warm_solve_s"], "ratio": lesp_case["warm_solve_s"] / base["warm_solve_s"],
                    "ratio_target": 1.5, "lesp_critical": 0.01, "share_of_strip_steps_shedding": float(np.mean(share)),
                    "leading_edge_panels": lesp_case["leading_edge_panels"],
-                   "finite": bool(np.isfinite(lesp_case["mean_lift_N"]))}
+                   # a run that blew up would time nothing meaningful: its means beside the attached run's
+                   "mean_lift_N": lesp_case["mean_lift_N"], "mean_thrust_N": lesp_case["mean_thrust_N"],
+                   "attached_mean_lift_N": base["mean_lift_N"], "attached_mean_thrust_N": base["mean_thrust_N"]}
     out["cpu_steal_fraction"] = (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1])
     out["cases"] = cases
     out["kernel_evaluations_per_s"] = kernel_throughput()

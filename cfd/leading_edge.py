@@ -12,8 +12,8 @@ A0 from a lattice strip. Thin-airfoil theory's bound vorticity, with x = c (1 - 
 
 has the singular leading-edge term A0 alone near the leading edge: the first chordwise panel's circulation is
 proportional to A0 (to O(An theta1^3)). In the lattice it is the first panel's bound circulation Gamma_1: the first
-ring's strength (its leading segment is the panel's one bound spanwise vortex) less that of the leading-edge ring
-tied to the leading edge at this step (its segment on the leading edge is bound vorticity of the same panel, cfd.uvlm).
+ring's strength less that of the leading-edge ring tied to the surface at this step, the two sharing the panel's
+one bound spanwise vortex, the first ring's leading segment (cfd.uvlm).
 The factor between them is the lattice's own: a flat plate at incidence alpha has A0 = alpha exactly, so
 
     A0 = Gamma_1 / (U c g1),
@@ -23,8 +23,9 @@ penetration at its three-quarter chord: the lattice's rule) of a flat plate at u
 strip's own chordwise stations (:func:`first_panel_circulation`). The continuous integral of gamma over the panel,
 U c A0 (theta1 + sin theta1) with cos theta1 = 1 - 2 dx / c, is not the lattice's: a lumped vortex carries 0.898 (4
 uniform panels) to 0.887 (48) of it, tending to sqrt(pi)/2, so that integral would read A0 11 % low. U is the strip's
-airspeed: the magnitude of the air's velocity relative to the strip's leading-edge midpoint (the flight speed in the
-LDVM's pitch-about-the-leading-edge cases; the local flapping airspeed on a flapping wing); c the strip's chord.
+airspeed: the magnitude of the air's velocity relative to the strip's leading-edge midpoint, not below the flight
+speed (the flight speed in the LDVM's pitch-about-the-leading-edge cases; the local flapping airspeed on a flapping
+wing); c the strip's chord.
 Sign: that of the lattice's ring circulation (positive: a wing at positive incidence).
 
 Checked (tests/cfd/test_lesp.py): a flat plate of thin-airfoil theory has A0 = Cl / (2 pi); the mid-span
@@ -58,14 +59,17 @@ def strip_geometry(vertices: np.ndarray, vertex_velocities: np.ndarray, freestre
 
     c: leading- to trailing-edge distance at mid-strip; g1: :func:`first_panel_circulation` on the strip's
     chordwise stations (its vertices' projections on the chord line); U: |V_air - V_le| at the leading edge's
-    midpoint (module docstring).
+    midpoint, but not below the flight speed |V_air| (module docstring: where the flapping velocity cancels the
+    flight speed, near the hinge at stroke reversal, the local speed goes to 0 and A0 would grow without bound;
+    in hover, V_air = 0, nothing bounds it).
     """
     mid = 0.5 * (vertices[:, :-1] + vertices[:, 1:])  # (nc + 1, ns, 3)
     chord_line = mid[-1] - mid[0]
     chord = np.linalg.norm(chord_line, axis=-1)
     stations = np.einsum("ijk,jk->ji", mid - mid[0], chord_line) / (chord * chord)[:, None]
     v_le = 0.5 * (vertex_velocities[0, :-1] + vertex_velocities[0, 1:])
-    speed = np.linalg.norm(np.asarray(freestream, dtype=float)[None, :] - v_le, axis=-1)
+    air = np.asarray(freestream, dtype=float)
+    speed = np.maximum(np.linalg.norm(air[None, :] - v_le, axis=-1), np.linalg.norm(air))
     return chord, first_panel_circulation(stations), speed
 
 

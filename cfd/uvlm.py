@@ -135,6 +135,9 @@ class UVLMOptions:
             raise ValueError(f"the suction efficiency lies in [0, 1], got {self.suction_efficiency}")
         if self.lesp_critical is not None and not self.lesp_critical > 0.0:
             raise ValueError(f"the critical leading-edge suction parameter must be positive, got {self.lesp_critical}")
+        if self.lesp_critical is not None and self.wake != "free":
+            raise ValueError("leading-edge shedding (lesp_critical) needs a free wake: a prescribed one would carry "
+                             "the shed sheet through the wing")
         if self.lesp_critical is not None and self.suction_efficiency < 1.0:
             raise ValueError("leading-edge shedding (lesp_critical) and a suction efficiency below 1 are two models of "
                              "the same separation: choose one")
@@ -155,6 +158,8 @@ class StepResult:
     lesp: list = field(default_factory=list)  # [(ns,)] leading-edge suction parameter of every strip (cfd.leading_edge)
     # [(ns,)] circulation shed from the leading edge of every strip in this step (0: none; cfd.uvlm._Sheet) [m^2/s]
     leading_edge_shed: list = field(default_factory=list)
+    # [(ns,)] strips over the critical LESP that cannot shed (cfd.uvlm.MIN_SHED_AUTHORITY) and keep attached flow
+    leading_edge_unable: list = field(default_factory=list)
 
 
 def ring_lattice(vertices: np.ndarray) -> np.ndarray:
@@ -210,8 +215,8 @@ class _Surface:
         # the wake's rows and the surface's vertices at the last committed step (the wake clearance's "before")
         self.wake_before: np.ndarray | None = None
         self.vertices_before: np.ndarray | None = None
-        # The leading-edge sheet (options.lesp_critical): vertex rows oldest first, the last one the first bound row
-        # of the last committed step (convected since); ring strengths between them; row ages; the rows before the step.
+        # The leading-edge sheet (options.lesp_critical): vertex rows oldest first, the last one the leading edge of
+        # the last committed step (convected since); ring strengths between them; row ages; the rows before the step.
         self.lev_points = np.zeros((0, ns + 1, 3))
         self.lev_gamma = np.zeros((0, ns))
         self.lev_age = np.zeros(0)
@@ -238,6 +243,7 @@ class _Sheet:
         # the tied rings' strengths: the last shed ring's until a strip sheds
         self.tied = known_gamma[-1].copy() if known_gamma.shape[0] else np.zeros(known_gamma.shape[1])
         self.shed = np.zeros(known_gamma.shape[1])  # the circulation shed in this step [m^2/s]
+        self.unable = np.zeros(known_gamma.shape[1], dtype=bool)  # over the critical LESP, yet unable to shed
 
     def strengths(self):
         """(g_span, g_chord) of the whole sheet with the tied rings' present strengths."""
@@ -374,7 +380,8 @@ class UVLMSolver:
         v_ind = self._bound_velocity(np.concatenate(targets), lattices, strengths, sheets, sheet_strengths)
 
         # Loads per panel (cfd.panel_loads).
-        result_forces, result_dp, result_gamma, result_vertex, result_lesp, result_shed = [], [], [], [], [], []
+        result_forces, result_dp, result_gamma, result_vertex, result_lesp, result_shed, result_unable = \
+            [], [], [], [], [], [], []
         total_f = np.zeros(3)
         total_m = np.zeros(3)
         ref = np.asarray(opt.moment_reference, dtype=float)
@@ -419,10 +426,11 @@ class UVLMSolver:
             result_vertex.append(vf)
             result_lesp.append(strip_lesp)
             result_shed.append(shed.copy())
+            result_unable.append(sheet.unable.copy() if sheet is not None else np.zeros(ns, dtype=bool))
 
         self._pending = _Pending(dt, lattices, strengths, vertices, sheets, sheet_strengths)
         return StepResult(self.time, total_f, total_m, result_forces, result_dp, result_gamma, centroids, result_vertex,
-                          result_lesp, result_shed)
+                          result_lesp, result_shed, result_unable)
 
     def _keep_off(self, points, before, vertices, first_row):
         """Free-wake vertex rows ``points`` kept off every surface as it is now (cfd.wake_wing; a tail in the wing's
@@ -452,58 +460,58 @@ class UVLMSolver:
 
     def _shed_leading_edge(self, gamma0, aic, pts, nrm, sheets, scales):
         """Ring strengths with vorticity shed from the leading edge of the strips whose |LESP| exceeds the critical
-        value, of the strength that holds it there (cfd.leading_edge.shed_strengths); sets the sheets' tied and shed
-        strengths. ``gamma0``: the strengths solved with no vorticity shed in this step (every tied ring at its
-        sheet's last strength). The strips shedding are found again with the shed vorticity in place until no other
-        one exceeds the value."""
+        value, of the strength that holds it there (cfd.leading_edge.shed_strengths); sets the sheets' tied, shed and
+        unable strengths. ``gamma0``: the strengths solved with no vorticity shed in this step (every tied ring at its
+        sheet's last strength). The shedding strips are a complementarity problem, solved by active sets: a strip
+        over the value joins (with its LESP's sign), a strip that would have to shed against its sign to stay at the
+        value (its neighbours' shedding took it below) leaves, until neither happens."""
         opt = self.options
         crit = float(opt.lesp_critical)
-        columns, strip_index, strip_first, strip_scale, strip_tied = [], [], [], [], []
+        strips = [(k, j) for k, sheet in enumerate(sheets) if sheet is not None for j in range(self.surfaces[k].ns)]
+        if not strips:
+            return gamma0
+        first = np.array([self.offsets[k] + j for k, j in strips])
+        scale = np.array([scales[k][j] for k, j in strips])
+        tied0 = np.array([sheets[k].tied[j] for k, j in strips])
+        now = lesp(gamma0[first] - tied0, scale)
+        if not np.any(np.abs(now) > crit):
+            return gamma0
+        columns = []
         for k, sheet in enumerate(sheets):
             if sheet is None:
                 continue
             # The tied rings as a lattice of the bound row, then the newest shed row: the bound segments take the
             # exact kernel, the rest the wake's core. That order turns the rings round, hence the minus sign.
             bound_first = np.ascontiguousarray(sheet.points[[-1, -2]].reshape(-1, 3).T)
-            tied = -lattice_ring_influence(pts, nrm, *bound_first, sheet.n_cols, 1, 0.0, opt.core_radius, False,
-                                           opt.symmetry)
-            for j in range(self.surfaces[k].ns):
-                columns.append(tied[:, j])
-                strip_index.append((k, j))
-                strip_first.append(self.offsets[k] + j)
-                strip_scale.append(scales[k][j])
-                strip_tied.append(sheet.tied[j])
-        if not columns:
-            return gamma0
-        strip_first, strip_scale, strip_tied = np.asarray(strip_first), np.asarray(strip_scale), np.asarray(strip_tied)
-        now = lesp(gamma0[strip_first] - strip_tied, strip_scale)
-        over = np.abs(now) > crit
-        if not over.any():
-            return gamma0
-        sign = np.where(now < 0.0, -1.0, 1.0)
-        response = dense_solve_columns(aic, np.ascontiguousarray(np.stack(columns, axis=1)))  # A^-1 B, every strip
+            columns.append(-lattice_ring_influence(pts, nrm, *bound_first, sheet.n_cols, 1, 0.0, opt.core_radius,
+                                                   False, opt.symmetry))
+        response = dense_solve_columns(aic, np.ascontiguousarray(np.concatenate(columns, axis=1)))  # A^-1 B
         # A strip sheds only where its shed vorticity can hold its LESP: where at least half of it leaves the
         # first panel's bound vorticity (1 + G_ss >= 1/2; about 0.9 on a 2-D strip, down to 0 and below at the narrow
         # tip strips of a tapered wing, whose leading-edge vortex is the tip vortex's).
-        able = 1.0 + response[strip_first, np.arange(len(columns))] >= MIN_SHED_AUTHORITY
-        shedding = over & able
-        if not shedding.any():
-            return gamma0
-        for _ in range(len(columns)):
+        able = 1.0 + response[first, np.arange(len(strips))] >= MIN_SHED_AUTHORITY
+        sign = np.where(now < 0.0, -1.0, 1.0)
+        shedding = (np.abs(now) > crit) & able
+        shed = np.zeros(len(strips))
+        gamma = gamma0
+        for _ in range(2 * len(strips) + 1):
             s = np.flatnonzero(shedding)
-            shed = np.zeros(len(columns))
-            shed[s] = shed_strengths(gamma0[strip_first[s]] - strip_tied[s], response[strip_first[s]][:, s],
-                                     sign[s] * crit * strip_scale[s])
+            shed = np.zeros(len(strips))
+            if s.size:
+                shed[s] = shed_strengths(gamma0[first[s]] - tied0[s], response[first[s]][:, s],
+                                         sign[s] * crit * scale[s])
             gamma = gamma0 - response @ shed
-            now = lesp(gamma[strip_first] - strip_tied - shed, strip_scale)
-            new = (np.abs(now) > crit * (1.0 + 1e-9)) & ~shedding & able
-            if not new.any():
+            now = lesp(gamma[first] - tied0 - shed, scale)
+            join = (np.abs(now) > crit * (1.0 + 1e-9)) & ~shedding & able
+            leave = shedding & (shed * sign < 0.0)
+            if not (join.any() or leave.any()):
                 break
-            sign[new] = np.where(now[new] < 0.0, -1.0, 1.0)
-            shedding |= new
-        for (k, j), value in zip(strip_index, shed):
+            sign[join] = np.where(now[join] < 0.0, -1.0, 1.0)
+            shedding = (shedding | join) & ~leave
+        for (k, j), value, over, can in zip(strips, shed, np.abs(now) > crit * (1.0 + 1e-9), able):
             sheets[k].shed[j] = value
             sheets[k].tied[j] += value
+            sheets[k].unable[j] = over and not can
         return gamma
 
     def _bound_velocity(self, targets, lattices, strengths, sheets, sheet_strengths):
@@ -603,7 +611,8 @@ class UVLMSolver:
     def commit(self) -> None:
         """Accept the last :meth:`solve`: its ring strengths enter the circulation history, the
         trailing-edge strength is shed and the wake convected by the step's dt (free: with the
-        local velocity; prescribed: with the freestream), and the time advances."""
+        local velocity; prescribed: with the freestream), the leading-edge sheets (their tied rings
+        now free) and the leading edges with it, and the time advances."""
         pending = self._pending
         if pending is None:
             raise RuntimeError("commit() needs a solve() first")
@@ -616,8 +625,8 @@ class UVLMSolver:
                       else x[:0] for sheet, x in zip(sheets, surfaces)]
         # The leading-edge rows in a call of their own: the trailing-edge wake's call is the attached flow's.
         wake_rows = [lat.points[lat.nc:] for lat in lattices]
-        moved_wake, moved_sheets = (self._carried(rows, dt, lattices, strengths, sheets, sheet_strengths)
-                                    for rows in (wake_rows, sheet_rows))
+        moved_wake = self._carried(wake_rows, dt, lattices, strengths, sheets, sheet_strengths)
+        moved_sheets = self._carried(sheet_rows, dt, lattices, strengths, sheets, sheet_strengths)
         for surf, lat, (g_bound, _, _), x_surface, wp, new_points in zip(self.surfaces, lattices, strengths, surfaces,
                                                                          wake_rows, moved_wake):
             surf.gamma_history.append(g_bound.copy())

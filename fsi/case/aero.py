@@ -84,6 +84,9 @@ class Aero(Section):
     def _lesp(self):
         if self.lesp_critical is not None and self.leading_edge != "lesp":
             raise ValueError("`lesp_critical` goes with leading_edge = 'lesp'")
+        if self.leading_edge == "lesp" and self.wake != "free":
+            raise ValueError("leading_edge = 'lesp' needs wake = 'free' (a prescribed wake would carry the shed "
+                             "sheet through the wing)")
         return self
 
     @property

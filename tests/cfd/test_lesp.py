@@ -9,7 +9,7 @@ step's travel; with 0.02 the lift is 0.36 RMS from the CFD) and the sheet kept 0
 Sensitivity of the lift history (measured when this test was written, RMS over the run): doubling the aspect ratio
 0.04, doubling the chordwise panels 0.19, halving the step 0.21. A discrete vortex sheet's shedding depends on its
 discretisation, as the LDVM's does on its own, so the force tolerances below are set from the LDVM's own distance
-from the CFD.
+from the CFD (the lift's; the drag's at about twice it).
 """
 
 from pathlib import Path
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cfd.leading_edge import first_panel_circulation
+from cfd.leading_edge import compact_sheet, first_panel_circulation
 from cfd.uvlm import UVLMOptions, UVLMSolver
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -64,8 +64,9 @@ def _pitching_plate(alpha, alpha_rate, xi, camber, y):
     return v, vd
 
 
-def _case1(lesp_critical, t_end=7.0, dt=0.04, nc=12):
-    """The LDVM's case 1 on the mid-span strip: rows (t, alpha [deg], LESP, Cl, Cd, shed strength)."""
+def _case1(lesp_critical, t_end=7.0, dt=0.04, nc=12, results=None):
+    """The LDVM's case 1 on the mid-span strip: rows (t, alpha [deg], LESP, Cl, Cd, shed strength); every step's
+    StepResult appended to ``results`` when given."""
     profile = _csv("sd7003_camber.csv")
     xi = np.linspace(0.0, 1.0, nc + 1)
     camber = np.interp(xi, profile["x"], profile["z"])
@@ -80,6 +81,8 @@ def _case1(lesp_critical, t_end=7.0, dt=0.04, nc=12):
         rate = (_ramp_return(t + 1e-6) - _ramp_return(t - 1e-6)) / 2e-6
         v, vd = _pitching_plate(_ramp_return(t), rate, xi, camber, y)
         r = solver.step([v], [vd], dt)
+        if results is not None:
+            results.append(r)
         f = r.panel_forces[0][:, 0].sum(axis=0) / (0.5 * widths[0])  # per unit span, q c = 1/2
         rows.append((t, np.degrees(_ramp_return(t)), r.lesp[0][0], -f[2], -f[0], r.leading_edge_shed[0][0]))
         assert np.all(np.isfinite(r.force))
@@ -100,8 +103,8 @@ def test_first_panel_factor_tends_to_root_pi_over_two():
 
 def test_steady_flat_plate_lesp_is_cl_over_two_pi():
     """Thin-airfoil theory: a flat plate at incidence has A0 = Cl / (2 pi). The mid-span strip of the aspect-ratio-60
-    plate at 5 deg after 10 chords of travel: within 1 % (the strip's residual unsteadiness and downwash variation);
-    its lift 7 % below 2 pi alpha (the finite wake and aspect ratio)."""
+    plate at 5 deg after 10 chords of travel: within 1 % (measured 0.1 %: the strip's residual unsteadiness and
+    downwash variation); its lift below 2 pi alpha by under 10 % (measured 6.6 %: the finite wake and aspect ratio)."""
     nc = 8
     xi = np.linspace(0.0, 1.0, nc + 1)
     widths = _strip_widths()
@@ -112,20 +115,39 @@ def test_steady_flat_plate_lesp_is_cl_over_two_pi():
     v, vd = _pitching_plate(np.radians(5.0), 0.0, xi, 0.0 * xi, y)
     for _ in range(100):
         r = solver.step([v], [vd], 0.1)
-    f = r.panel_forces[0][:, 0].sum(axis=0) / (0.5 * widths[0])
-    cl = -f[2] * np.cos(np.radians(5.0)) + f[0] * np.sin(np.radians(5.0))  # normal force ~ lift of thin theory
-    assert r.lesp[0][0] == pytest.approx(-f[2] / (2.0 * np.pi), rel=0.01)
-    assert 0.9 * 2 * np.pi * np.radians(5.0) < cl < 2 * np.pi * np.radians(5.0)
+    cl = -r.panel_forces[0][:, 0, 2].sum() / (0.5 * widths[0])  # lift per unit span / (q c), q c = 1/2
+    assert r.lesp[0][0] == pytest.approx(cl / (2.0 * np.pi), rel=0.01)
+    assert 0.9 < cl / (2.0 * np.pi * np.radians(5.0)) < 1.0
 
 
 def test_below_critical_nothing_changes():
-    """Where no strip exceeds the critical LESP the shedding model is the attached solver, bit for bit: case 1's
-    motion up to t* = 1.6, where its LESP reaches 0.11."""
-    attached = _case1(None, t_end=1.6)
-    lesp = _case1(0.18, t_end=1.6)
-    assert np.abs(lesp[:, 2]).max() < 0.12
-    np.testing.assert_array_equal(attached[:, :5], lesp[:, :5])
-    assert not lesp[:, 5].any()
+    """Where no strip exceeds the critical LESP the shedding model adds nothing, bit for bit: case 1's motion up to
+    t* = 1.6 (its LESP reaches 0.11), every step's total force and moment, ring strengths and vertex loads with the
+    model on (critical LESP 0.18) and off. (That the attached solver itself is unchanged is what its own
+    verification tests check: Wagner, Theodorsen, Garrick, Yeo 2011.)"""
+    attached, shedding = [], []
+    _case1(None, t_end=1.6, results=attached)
+    lesp = _case1(0.18, t_end=1.6, results=shedding)
+    assert 0.1 < np.abs(lesp[:, 2]).max() < 0.18 and not lesp[:, 5].any()
+    for a, b in zip(attached, shedding):
+        np.testing.assert_array_equal(a.force, b.force)
+        np.testing.assert_array_equal(a.moment, b.moment)
+        np.testing.assert_array_equal(a.gamma[0], b.gamma[0])
+        np.testing.assert_array_equal(a.vertex_forces[0], b.vertex_forces[0])
+
+
+def test_sheet_compaction_keeps_what_carries_vorticity():
+    """cfd.leading_edge.compact_sheet: leading all-zero rings go with their rows, two equal newest rings become one
+    (the row between them carries no vorticity), anything else stays; nothing shed: the newest row only."""
+    rows, rings = compact_sheet(np.array([[0.0, 0.0], [1.0, 2.0], [3.0, 2.0], [3.0, 2.0]]))
+    np.testing.assert_array_equal(rows, [1, 2, 4])
+    np.testing.assert_array_equal(rings, [1, 2])
+    rows, rings = compact_sheet(np.array([[1.0, 0.0], [2.0, 0.0]]))
+    np.testing.assert_array_equal(rows, [0, 1, 2])
+    np.testing.assert_array_equal(rings, [0, 1])
+    rows, rings = compact_sheet(np.zeros((3, 2)))
+    np.testing.assert_array_equal(rows, [3])
+    assert rings.size == 0
 
 
 def test_ldvm_case1_onset_lesp_and_forces():

@@ -68,8 +68,10 @@ def test_leading_edge_shedding_lowers_the_flapping_thrust():
 def test_lesp_critical_goes_with_its_model_and_has_its_default():
     with pytest.raises(CaseError, match="`lesp_critical` goes with leading_edge = 'lesp'"):
         _case(lesp_critical=0.2)
-    assert uvlm_options(_case(leading_edge="lesp"), np.array([-8.0, 0, 0]), np.zeros(3)).lesp_critical == \
-        LESP_CRITICAL_DEFAULT
-    assert uvlm_options(_case(leading_edge="lesp", lesp_critical=0.11), np.array([-8.0, 0, 0]),
+    with pytest.raises(CaseError, match="leading_edge = 'lesp' needs wake = 'free'"):
+        _case(leading_edge="lesp")  # the tiny case's wake is prescribed
+    assert uvlm_options(_case(leading_edge="lesp", wake="free"), np.array([-8.0, 0, 0]),
+                        np.zeros(3)).lesp_critical == LESP_CRITICAL_DEFAULT
+    assert uvlm_options(_case(leading_edge="lesp", lesp_critical=0.11, wake="free"), np.array([-8.0, 0, 0]),
                         np.zeros(3)).lesp_critical == 0.11
     assert uvlm_options(_case(), np.array([-8.0, 0, 0]), np.zeros(3)).lesp_critical is None
