@@ -158,7 +158,8 @@ class StepResult:
     lesp: list = field(default_factory=list)  # [(ns,)] leading-edge suction parameter of every strip (cfd.leading_edge)
     # [(ns,)] circulation shed from the leading edge of every strip in this step (0: none; cfd.uvlm._Sheet) [m^2/s]
     leading_edge_shed: list = field(default_factory=list)
-    # [(ns,)] strips over the critical LESP that cannot shed (cfd.uvlm.MIN_SHED_AUTHORITY) and keep attached flow
+    # [(ns,)] strips over the critical LESP that cannot shed (cfd.uvlm.MIN_SHED_AUTHORITY) and keep attached flow;
+    # all False at the first step, which sheds nothing (no leading edge shed from yet)
     leading_edge_unable: list = field(default_factory=list)
 
 
@@ -474,7 +475,11 @@ class UVLMSolver:
         scale = np.array([scales[k][j] for k, j in strips])
         tied0 = np.array([sheets[k].tied[j] for k, j in strips])
         now = lesp(gamma0[first] - tied0, scale)
-        if not np.any(np.abs(now) > crit):
+
+        def over(values):  # beyond the critical value (a strip held at it is not)
+            return np.abs(values) > crit * (1.0 + 1e-9)
+
+        if not over(now).any():
             return gamma0
         columns = []
         for k, sheet in enumerate(sheets):
@@ -491,10 +496,13 @@ class UVLMSolver:
         # tip strips of a tapered wing, whose leading-edge vortex is the tip vortex's).
         able = 1.0 + response[first, np.arange(len(strips))] >= MIN_SHED_AUTHORITY
         sign = np.where(now < 0.0, -1.0, 1.0)
-        shedding = (np.abs(now) > crit) & able
+        shedding = over(now) & able
         shed = np.zeros(len(strips))
         gamma = gamma0
-        for _ in range(2 * len(strips) + 1):
+        # All joins and leaves at once, then (should that cycle, as it can for strongly coupled strips) the first
+        # violated strip alone per pass (Murty's least-index rule, finite for P-matrices); the state after the last
+        # pass is kept either way.
+        for n_pass in range(4 * len(strips) + 2):
             s = np.flatnonzero(shedding)
             shed = np.zeros(len(strips))
             if s.size:
@@ -502,16 +510,20 @@ class UVLMSolver:
                                          sign[s] * crit * scale[s])
             gamma = gamma0 - response @ shed
             now = lesp(gamma[first] - tied0 - shed, scale)
-            join = (np.abs(now) > crit * (1.0 + 1e-9)) & ~shedding & able
-            leave = shedding & (shed * sign < 0.0)
-            if not (join.any() or leave.any()):
+            violation = np.where(over(now) & ~shedding & able, np.abs(now) - crit, 0.0)  # should join
+            violation = np.where(shedding & (shed * sign < 0.0), np.abs(shed) / scale, violation)  # should leave
+            if not violation.any():
                 break
+            change = violation > 0.0
+            if n_pass >= 2 * len(strips):
+                change = np.arange(len(strips)) == np.argmax(change)  # the first violated strip
+            join = change & ~shedding
             sign[join] = np.where(now[join] < 0.0, -1.0, 1.0)
-            shedding = (shedding | join) & ~leave
-        for (k, j), value, over, can in zip(strips, shed, np.abs(now) > crit * (1.0 + 1e-9), able):
+            shedding = shedding ^ change
+        for (k, j), value, high, can in zip(strips, shed, over(now), able):
             sheets[k].shed[j] = value
             sheets[k].tied[j] += value
-            sheets[k].unable[j] = over and not can
+            sheets[k].unable[j] = high and not can
         return gamma
 
     def _bound_velocity(self, targets, lattices, strengths, sheets, sheet_strengths):

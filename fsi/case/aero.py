@@ -57,7 +57,7 @@ class Aero(Section):
         description="leading-edge flow: 'attached' (the full leading-edge suction of potential flow), 'lesp' "
                     "(leading-edge vortex shedding where a strip's leading-edge suction parameter exceeds "
                     "lesp_critical, holding it there: Ramesh et al. 2014's LDVM criterion, cfd/leading_edge.py; "
-                    "give vortex_core_radius about a step's travel and a wake_clearance, docs/fidelity.md) or "
+                    "experimental: give vortex_core_radius about a step's travel, docs/fidelity.md) or "
                     "'suction-efficiency' (only suction_efficiency of it kept, the rest turned normal to the surface: "
                     "DeLaurier 1993's efficiency with Polhamus's analogy, cfd/panel_loads.py; a quick, crude model of "
                     "leading-edge separation); on every lifting surface, the [tail] too")

@@ -9,7 +9,7 @@ step's travel; with 0.02 the lift is 0.36 RMS from the CFD) and the sheet kept 0
 Sensitivity of the lift history (measured when this test was written, RMS over the run): doubling the aspect ratio
 0.04, doubling the chordwise panels 0.19, halving the step 0.21. A discrete vortex sheet's shedding depends on its
 discretisation, as the LDVM's does on its own, so the force tolerances below are set from the LDVM's own distance
-from the CFD (the lift's; the drag's at about twice it).
+from the CFD (the lift's; the drag's at about 2.5 times it).
 """
 
 from pathlib import Path
@@ -156,7 +156,7 @@ def test_ldvm_case1_onset_lesp_and_forces():
     exceeds 0.05 (measured 0.0066, 4 % of the critical value); shedding starts within one step (0.04) of the LDVM's
     t* = 2.025 and holds the LESP at the critical value; it ends by t* = 5 (the LDVM's at 4.16, measured 4.68), and
     the LESP then follows the LDVM's within 0.02 (measured 0.011); the lift within the LDVM's 0.29 of the CFD
-    (measured 0.26) and the drag within 0.18 (measured 0.15, twice the LDVM's distance: docs/fidelity.md)."""
+    (measured 0.26) and the drag within 0.18 (measured 0.15, about 2.5 times the LDVM's distance: docs/fidelity.md)."""
     run = _case1(0.18)
     t = run[:, 0]
     ldvm = _csv("ldvm_case1_ldvm.csv")

@@ -7,7 +7,8 @@ force. The rigid tiny wing of tests/stability/test_trim_real.py at 8 m/s: the me
 inviscid drag) with eta_s = 0.5 lies between the attached flow's and eta_s = 0's. With leading-edge shedding
 (cfd.uvlm; the shedding model itself is verified in tests/cfd/test_lesp.py) the suction is held at the
 critical LESP's, so the bundled bird wing's thrust falls: on its rectangular variant at 4 m/s (free wake, 5 mm core,
-2 cycles) 0.19 N against the attached flow's 0.71 N when this test was written.
+2 cycles) 0.19 N against the attached flow's 0.71 N when this test was written. Its lift is not asserted: the
+shedding runs are not periodic and their lift scatters with the core (docs/fidelity.md).
 """
 
 import sys
