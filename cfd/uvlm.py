@@ -227,12 +227,12 @@ class _Surface:
 class _Sheet:
     """One surface's leading-edge sheet at a step: its committed rows (the newest one, where this step's shed vorticity
     goes, placed by :meth:`UVLMSolver._sheet`), then the surface's first bound vortex row (the ring lattice's row 0, a
-    quarter panel behind the leading edge). The ring
-    between the last two rows is tied to the surface, as the newest wake ring is to the trailing edge: it shares the
-    first bound segments, whose net strength is the first ring's less the tied ring's, and carries the sheet's last
-    strength (no vorticity leaves the leading edge) unless the strip sheds, when it takes the strength that holds the
-    LESP (cfd.leading_edge). Its far segment is then the vorticity shed in the step. The segments on the bound row
-    are bound vorticity (the exact kernel, as the wing's); all others are free, with the wake's core."""
+    quarter panel behind the leading edge). The ring between the last two rows is tied to the surface, as the newest
+    wake ring is to the trailing edge: it shares the first bound segments, whose net strength is the first ring's
+    less the tied ring's, and carries the sheet's last strength (no vorticity leaves the leading edge) unless the
+    strip sheds, when it takes the strength that holds the LESP (cfd.leading_edge). Its far segment is then the
+    vorticity shed in the step. The segments on the bound row are bound vorticity (the exact kernel, as the wing's);
+    all others are free, with the wake's core."""
 
     def __init__(self, points: np.ndarray, known_gamma: np.ndarray, age: np.ndarray):
         self.points = points
