@@ -37,12 +37,6 @@ from __future__ import annotations
 
 import numpy as np
 
-LESP_CRITICAL_DEFAULT = 0.18
-"""Default critical LESP: Ramesh et al. (2014), their case 1 (SD7003 aerofoil, Re = 3e4), the Reynolds number and
-thin rounded leading edge closest to a small ornithopter's wing among their cases (0.11 for a flat plate at Re = 1000,
-0.14 for the SD7003 at Re = 1000, 0.21 for the SD7003 at Re = 1e4 in their table). An empirical property of the
-leading edge and the Reynolds number: set [aero] lesp_critical for another wing."""
-
 
 def first_panel_circulation(stations: np.ndarray) -> np.ndarray:
     """g1 (...,): the first panel's circulation of the 2-D lumped-vortex flat plate at unit incidence (U = c = 1)

@@ -416,7 +416,7 @@ class UVLMSolver:
             if np.any(shed != 0.0):
                 chord, _, speed = strips[k]
                 suction = np.where(shed != 0.0, np.pi * opt.density * speed ** 2 * chord * strip_lesp ** 2, 0.0)
-                le_force, le_moment = self._leading_edge_suction(vertices[k], suction, pf, dp, areas[k], vf)
+                le_force, le_moment = self._leading_edge_suction(vertices[k], suction, pf, areas[k], vf)
                 force = force + le_force
                 mom = mom + le_moment
             total_f += force
@@ -557,11 +557,11 @@ class UVLMSolver:
                 + lattice_velocity_exact(targets, sheet.x[bound], sheet.y[bound], sheet.z[bound], g[0][bound],
                                          np.zeros(sheet.n_cols), sheet.n_cols, self.options.symmetry))
 
-    def _leading_edge_suction(self, x, suction, pf, dp, area, vf):
+    def _leading_edge_suction(self, x, suction, pf, area, vf):
         """The leading-edge suction of the strips that shed, ``suction`` (ns,) per unit span [N/m] (thin-airfoil
         theory's with the held LESP; cfd.panel_loads), at a surface's leading edge (vertices ``x``) along its first
-        panels' forward chordwise direction: added in place to the first panel row's forces and pressure jumps and to
-        the leading-edge vertices' loads. Returns its (force, moment), the mirror image included with symmetry."""
+        panels' forward chordwise direction: added in place to the first panel row's forces and to the leading-edge
+        vertices' loads. Returns its (force, moment), the mirror image included with symmetry."""
         opt = self.options
         mid = 0.5 * (x[0, :-1] + x[0, 1:])
         span = x[0, 1:] - x[0, :-1]
@@ -571,8 +571,7 @@ class UVLMSolver:
         forward /= np.linalg.norm(forward, axis=-1)[:, None]
         width = np.linalg.norm(span - np.einsum("ij,ij->i", span, forward)[:, None] * forward, axis=-1)
         f = (suction * width)[:, None] * forward
-        pf[0] += f
-        dp[0] += np.einsum("ij,ij->i", f, area[0]) / np.einsum("ij,ij->i", area[0], area[0])
+        pf[0] += f  # in the panel's plane: no pressure jump (dp)
         vf[0, :-1] += 0.5 * f
         vf[0, 1:] += 0.5 * f
         ref = np.asarray(opt.moment_reference, dtype=float)
@@ -630,15 +629,8 @@ class UVLMSolver:
             raise RuntimeError("commit() needs a solve() first")
         opt = self.options
         dt, lattices, strengths, surfaces, sheets, sheet_strengths = pending
-        lesp_on = opt.lesp_critical is not None
-        # The leading-edge rows that move: the sheet's free rows and the leading edge, carried by the flow (the next
-        # step's shed row starts from where the leading edge's air goes: around it, where the flow separates).
-        sheet_rows = [(np.concatenate([sheet.points[:-1], x[:1]]) if sheet is not None else x[:1]) if lesp_on
-                      else x[:0] for sheet, x in zip(sheets, surfaces)]
-        # The leading-edge rows in a call of their own: the trailing-edge wake's call is the attached flow's.
         wake_rows = [lat.points[lat.nc:] for lat in lattices]
         moved_wake = self._carried(wake_rows, dt, lattices, strengths, sheets, sheet_strengths)
-        moved_sheets = self._carried(sheet_rows, dt, lattices, strengths, sheets, sheet_strengths)
         for surf, lat, (g_bound, _, _), x_surface, wp, new_points in zip(self.surfaces, lattices, strengths, surfaces,
                                                                          wake_rows, moved_wake):
             surf.gamma_history.append(g_bound.copy())
@@ -655,9 +647,22 @@ class UVLMSolver:
             surf.wake_age = new_age
             surf.wake_before = wp[:new_points.shape[0]].copy()  # row by row: where each row was before the step
             surf.vertices_before = x_surface.copy()
+        if opt.lesp_critical is not None:
+            self._commit_sheets(dt, surfaces, lattices, strengths, sheets, sheet_strengths)
+        self._pending = None
+        self.time += dt
+        self.steps += 1
+
+    def _commit_sheets(self, dt, surfaces, lattices, strengths, sheets, sheet_strengths):
+        """The leading-edge sheets after the step (commit()): their free rows and the leading edge carried by the
+        flow (the next step's shed row starts from where the leading edge's air goes: around it, where the flow
+        separates), in a call of their own (the trailing-edge wake's call is the attached flow's); the tied rings
+        become free; rings that carry nothing are compacted away (cfd.leading_edge.compact_sheet)."""
+        opt = self.options
+        sheet_rows = [np.concatenate([sheet.points[:-1], x[:1]]) if sheet is not None else x[:1]
+                      for sheet, x in zip(sheets, surfaces)]
+        moved_sheets = self._carried(sheet_rows, dt, lattices, strengths, sheets, sheet_strengths)
         for surf, sheet, rows, moved in zip(self.surfaces, sheets, sheet_rows, moved_sheets):
-            if not lesp_on:
-                continue
             if sheet is None:
                 gamma, age = np.zeros((0, surf.ns)), np.zeros(1)
             else:
@@ -670,9 +675,6 @@ class UVLMSolver:
             surf.lev_gamma = gamma[keep_rings]
             surf.lev_age = (age + dt)[keep_rows]
             surf.lev_before = rows[keep_rows].copy()
-        self._pending = None
-        self.time += dt
-        self.steps += 1
 
 
 class _Pending(NamedTuple):

@@ -6,9 +6,14 @@ from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
-from cfd.leading_edge import LESP_CRITICAL_DEFAULT
-
 from .base import Section
+
+LESP_CRITICAL_DEFAULT = 0.18
+"""Default critical LESP: Ramesh et al. (2014), their case 1 (SD7003 aerofoil, Re = 3e4), the Reynolds number and
+thin rounded leading edge closest to a small ornithopter's wing among their cases (0.11 for a flat plate at Re = 1000,
+0.14 for the SD7003 at Re = 1000, 0.21 for the SD7003 at Re = 1e4 in their table). An empirical property of the
+leading edge and the Reynolds number: set lesp_critical for another wing. The solver has no default (cfd.uvlm.UVLMOptions)."""
+
 
 
 class Aero(Section):

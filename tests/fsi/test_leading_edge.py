@@ -21,9 +21,9 @@ import tomllib
 import numpy as np
 
 from casedata import CASES
-from cfd.leading_edge import LESP_CRITICAL_DEFAULT
 from fsi.aero_runs import run_aero, uvlm_options
 from fsi.case import CaseError, parse_case
+from fsi.case.aero import LESP_CRITICAL_DEFAULT
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "stability"))
 from test_trim_real import tiny_case_dict  # noqa: E402
