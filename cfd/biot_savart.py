@@ -351,7 +351,6 @@ def lattice_velocity_exact(points, x, y, z, g_span, g_chord, n_cols, mirror):
     return out
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True, error_model="numpy")
 def lattice_ring_influence(points, normals, x, y, z, n_cols, n_bound_rows, bound_core, wake_core, tied, mirror):
     """Influence matrix (m, nc ns) of the wing's ring strengths on the normal velocity at ``points`` [1/m].
 
@@ -361,10 +360,17 @@ def lattice_ring_influence(points, normals, x, y, z, n_cols, n_bound_rows, bound
     at point i per unit strength of ring r (ring (i, j) = r / ns, r % ns). Cores per
     :func:`lattice_regularisation` (the tied ring's segments are wake segments). Parallel over points.
     """
+    eps_s, eps_c = lattice_regularisation(x, y, z, n_cols, n_bound_rows, bound_core, wake_core)
+    return regularised_ring_influence(points, normals, x, y, z, eps_s, eps_c, n_cols, tied, mirror)
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True, error_model="numpy")
+def regularised_ring_influence(points, normals, x, y, z, eps_s, eps_c, n_cols, tied, mirror):
+    """:func:`lattice_ring_influence` with the segments' regularisations given (the tied ring's cores grown with
+    their age, cfd.uvlm)."""
     nv = x.shape[0]
     ns = n_cols - 1
     nc = nv // n_cols - 1 - (1 if tied else 0)
-    eps_s, eps_c = lattice_regularisation(x, y, z, n_cols, n_bound_rows, bound_core, wake_core)
     m = points.shape[0]
     out = np.zeros((m, nc * ns))
     for chunk in prange((m + CHUNK - 1) // CHUNK):

@@ -68,7 +68,8 @@ import numpy as np
 from numba import parallel_chunksize
 
 from .biot_savart import (aged_regularisation, lattice_regularisation, lattice_ring_influence, lattice_strengths,
-                          lattice_velocity_exact, regularised_velocity, regularised_velocity_serial)
+                          lattice_velocity_exact, regularised_ring_influence, regularised_velocity,
+                          regularised_velocity_serial)
 from .geometry import panel_area_vectors, panel_centroids
 from .leading_edge import compact_sheet, lesp, shed_strengths, strip_geometry, suction_scale
 from .linalg import solve as dense_solve
@@ -216,9 +217,14 @@ class _Lattice:
         self.x, self.y, self.z = (np.ascontiguousarray(flat[:, k]) for k in range(3))
         self.tied = wake_points.shape[0] > 0  # a newest wake ring tied to the trailing edge (Kutta)
         self.age = np.concatenate([np.zeros(rings.shape[0]), wake_age])
-        # the spanwise segments' strengths that grow their cores where a reconnected leading-edge sheet's rungs share
-        # them (_Sheet.reconnect: those of the stored rings); None: their own
+        # The spanwise segments' strengths that grow their cores (cfd.biot_savart.aged_regularisation) in every sum of
+        # the step, None: their own. Set by the solve where they differ: the newest wake row's, whose net strength
+        # (the vorticity the trailing edge sheds in the step) the solve finds, so that the Kutta-tied ring's part (in
+        # the influence matrix) and the known wake's part (in the right-hand side) grow one core (newest_row_strength);
+        # and with a reconnected leading-edge sheet those of the stored rings, which its rungs share (_Sheet.reconnect).
         self.core_span: np.ndarray | None = None
+        # the same for the known wake alone (vertex rows nc + 1..), set with a wake
+        self.known_core_span: np.ndarray | None = None
 
     def rows(self, start: int, stop: int | None = None):
         """(x, y, z) of vertex rows [start, stop)."""
@@ -271,7 +277,6 @@ class _Sheet:
         self.first_young = 0
         self.offset = np.zeros(known_gamma.shape[1])
         self.rungs: tuple | None = None
-        self.wake_core_span: np.ndarray | None = None  # the stored wake's spanwise strengths, with rungs (their cores)
         self._view()
 
     def _view(self):
@@ -279,7 +284,8 @@ class _Sheet:
         self.x, self.y, self.z = (np.ascontiguousarray(flat[:, k]) for k in range(3))
         self.field_age = self.age[self.first_young:]
 
-    def reconnect(self, wake_points: np.ndarray, wake_gamma: np.ndarray, wake_age: np.ndarray, age: float | None):
+    def reconnect(self, wake_points: np.ndarray, wake_gamma: np.ndarray, wake_age: np.ndarray, age: float | None,
+                  wake_core_span: np.ndarray):
         """Close the vortex lines of the sheet's vorticity older than ``age`` [s] through the wake's vorticity of the
         same age, no longer back through the wing; returns the wake's ring strengths for this step.
 
@@ -303,7 +309,8 @@ class _Sheet:
         stored strength less the old generations older than it. The rings stored between steps keep their
         strengths without the offset (:meth:`natural`; the wing's too): ring strengths are potential jumps, and the
         unsteady load takes their change with the same loops held in place. The newest committed row is never old.
-        None, or no row that old: nothing changes."""
+        None, or no row that old: nothing changes. ``wake_core_span``: the strengths that grow the wake's spanwise
+        cores in the step (_Lattice.known_core_span), which the rungs on its rows share."""
         if age is None or wake_gamma.shape[0] == 0:
             return wake_gamma
         old = np.flatnonzero(self.age[:-2] >= age)  # the committed rows but the newest
@@ -331,9 +338,8 @@ class _Sheet:
         ages[1::2] = self.age[:last + 1]
         # A rung's segment on a wake row and the wake's own there are one vortex: both grow the core of the stored
         # (whole) segment's strength (cfd.biot_savart.aged_regularisation); on a sheet row the rung's is the whole.
-        self.wake_core_span = lattice_strengths(wake_gamma, self.n_cols)[0]
         core = lattice_strengths(rung_rings, self.n_cols)[0].reshape(-1, self.n_cols)
-        core[0::2] = self.wake_core_span.reshape(-1, self.n_cols)[wake_row]
+        core[0::2] = wake_core_span.reshape(-1, self.n_cols)[wake_row]
         self.rungs = (points, rung_rings, ages, core.ravel())
         return wake_gamma - taken
 
@@ -440,11 +446,16 @@ class UVLMSolver:
                 wake_points = wake_points.copy()
                 wake_points[0] = x[-1] + opt.shed_fraction * (surf.wake_points[0] - r[-1])
                 self._keep_off(wake_points, surf.wake_before, vertices, WAKE_TIED_ROWS)
-            lattices.append(_Lattice(r, wake_points, surf.wake_age))
+            lat = _Lattice(r, wake_points, surf.wake_age)
+            if lat.tied:
+                lat.known_core_span = lattice_strengths(surf.wake_gamma, lat.n_cols)[0]
+                lat.known_core_span[:lat.n_cols - 1] = newest_row_strength(surf.wake_gamma)
+            lattices.append(lat)
             sheet = self._sheet(surf, x, r, vertices)
             sheets.append(sheet)
             wake_gammas.append(surf.wake_gamma if sheet is None else
-                               sheet.reconnect(wake_points, surf.wake_gamma, surf.wake_age, self._reconnection_age(x)))
+                               sheet.reconnect(wake_points, surf.wake_gamma, surf.wake_age, self._reconnection_age(x),
+                                               lat.known_core_span))
 
         pts = np.concatenate([c.reshape(-1, 3) for c in colloc])
         nrm = np.concatenate([a.reshape(-1, 3) for a in areas])
@@ -456,14 +467,11 @@ class UVLMSolver:
         aic = np.empty((pts.shape[0], int(self.offsets[-1])))
         rhs = -np.einsum("ij,ij->i", vinf[None, :] - vbody, nrm)
         for k, (lat, sheet, wake_gamma) in enumerate(zip(lattices, sheets, wake_gammas)):
-            aic[:, self.offsets[k]:self.offsets[k + 1]] = lattice_ring_influence(
-                pts, nrm, *lat.rows(0, lat.nc + 1 + lat.tied), lat.n_cols, lat.nc + 1, 0.0, opt.core_radius,
-                lat.tied, mirror)
+            aic[:, self.offsets[k]:self.offsets[k + 1]] = self._ring_influence(pts, nrm, lat)
             if wake_gamma.shape[0]:
                 g_s, g_c = lattice_strengths(wake_gamma, lat.n_cols)
-                core = None if sheet is None else sheet.wake_core_span
                 rhs -= np.einsum("ij,ij->i", _wake_velocity(pts, lat.rows(lat.nc + 1), g_s, g_c, lat.n_cols, opt,
-                                                             lat.age[lat.nc + 1:], core), nrm)
+                                                             lat.age[lat.nc + 1:], lat.known_core_span), nrm)
             if sheet is not None and sheet.active:  # the leading-edge sheet, no vorticity shed in this step yet
                 rhs -= np.einsum("ij,ij->i", self._sheet_velocity(pts, sheet, sheet.strengths()), nrm)
         gamma = dense_solve(aic, rhs)
@@ -479,10 +487,14 @@ class UVLMSolver:
             g_ring = np.concatenate([g_bound] + [g_bound[-1:], wake_gamma] * lat.tied, axis=0)
             strengths.append((g_bound,) + lattice_strengths(g_ring, lat.n_cols))
             sheet = sheets[k]
-            if sheet is not None and sheet.rungs is not None:
-                stored_wing = sheet.stored_wing(g_bound)
-                stored = np.concatenate([stored_wing, stored_wing[-1:], surf.wake_gamma])
-                lat.core_span = lattice_strengths(stored, lat.n_cols)[0]
+            if lat.tied:  # the wing's spanwise rows are 0 s old and grow no core: only the wake's strengths count
+                n_wing = (lat.nc + 1) * lat.n_cols
+                if sheet is not None and sheet.rungs is not None:
+                    stored_wing = sheet.stored_wing(g_bound)
+                    wing_core = lattice_strengths(np.concatenate([stored_wing, stored_wing[-1:]]), lat.n_cols)[0]
+                else:
+                    wing_core = strengths[-1][1]
+                lat.core_span = np.concatenate([wing_core[:n_wing], lat.known_core_span])
         sheet_strengths = [sheet.strengths() if sheet is not None and sheet.active else None for sheet in sheets]
 
         # Velocities at the bound segment midpoints (loads).
@@ -548,6 +560,22 @@ class UVLMSolver:
         self._pending = _Pending(dt, lattices, strengths, vertices, sheets, sheet_strengths)
         return StepResult(self.time, total_f, total_m, result_forces, result_dp, result_gamma, centroids, result_vertex,
                           result_lesp, result_shed, result_unable)
+
+    def _ring_influence(self, pts, nrm, lat):
+        """Influence matrix of a surface's rings on the normal velocity at ``pts`` (cfd.biot_savart.
+        lattice_ring_influence): the Kutta-tied ring's segments with the wake's core, its far (spanwise) segment's
+        grown as the known wake's part of that segment grows in the right-hand side (_Lattice.known_core_span)."""
+        opt = self.options
+        rows = lat.rows(0, lat.nc + 1 + lat.tied)
+        if not (lat.tied and _grows_cores(opt)):
+            return lattice_ring_influence(pts, nrm, *rows, lat.n_cols, lat.nc + 1, 0.0, opt.core_radius, lat.tied,
+                                          opt.symmetry)
+        eps_s, eps_c = lattice_regularisation(*rows, lat.n_cols, lat.nc + 1, 0.0, opt.core_radius)
+        newest = lat.rows(lat.nc + 1, lat.nc + 2)
+        eps_s[(lat.nc + 1) * lat.n_cols:] = aged_regularisation(
+            *newest, lat.n_cols, opt.core_radius, lat.age[lat.nc + 1:lat.nc + 2], lat.known_core_span[:lat.n_cols],
+            np.zeros(lat.n_cols), opt.core_viscosity, opt.core_eddy_coefficient)[0]
+        return regularised_ring_influence(pts, nrm, *rows, eps_s, eps_c, lat.n_cols, lat.tied, opt.symmetry)
 
     def _reconnection_age(self, x) -> float | None:
         """The age [s] at which a leading-edge sheet row of the surface with vertices ``x`` reconnects (options.
@@ -839,6 +867,24 @@ class _Pending(NamedTuple):
     sheet_strengths: list
 
 
+def newest_row_strength(wake_gamma: np.ndarray) -> np.ndarray:
+    """The strength (ns,) [m^2/s] that grows the cores of the newest wake row's spanwise segments in a solve, from the
+    wake rings ``wake_gamma`` (nw, ns) before it (newest first).
+
+    That segment's net strength is w0 - g_TE, the vorticity the trailing edge sheds in the step, with g_TE the
+    trailing-edge ring that the solve finds: its part g_TE is the Kutta-tied ring's far segment (the influence matrix),
+    its part w0 the known wake's (the right-hand side). One vortex takes one core (Lamb-Oseen with Squire's eddy
+    viscosity grows it with |Gamma|), known before the solve: that of g_TE extrapolated from the last two steps,
+    2 w0 - w1, so w1 - w0, the vorticity shed in the step before; 0 with one ring (the start)."""
+    if wake_gamma.shape[0] < 2:
+        return np.zeros(wake_gamma.shape[1])
+    return wake_gamma[1] - wake_gamma[0]
+
+
+def _grows_cores(opt: UVLMOptions) -> bool:
+    return opt.core_viscosity > 0.0 or opt.core_eddy_coefficient > 0.0
+
+
 def _wake_velocity(points, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray,
                    core_span: np.ndarray | None = None) -> np.ndarray:
     """Velocity of a lattice with the wake's core on every segment (grown with the rows' ``age`` and, by Squire's
@@ -846,7 +892,7 @@ def _wake_velocity(points, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: 
     so): the treecode when ``opt.far_field_theta`` > 0 and the call is large (TREE_MIN_PAIRS), else the direct sum,
     in one thread for small calls (PARALLEL_MIN_PAIRS)."""
     mirror, theta = opt.symmetry, opt.far_field_theta
-    if opt.core_viscosity > 0.0 or opt.core_eddy_coefficient > 0.0:
+    if _grows_cores(opt):
         eps = aged_regularisation(*xyz, n_cols, opt.core_radius, age, g_span if core_span is None else core_span,
                                   g_chord, opt.core_viscosity, opt.core_eddy_coefficient)
     else:
