@@ -217,14 +217,19 @@ class _Lattice:
         self.x, self.y, self.z = (np.ascontiguousarray(flat[:, k]) for k in range(3))
         self.tied = wake_points.shape[0] > 0  # a newest wake ring tied to the trailing edge (Kutta)
         self.age = np.concatenate([np.zeros(rings.shape[0]), wake_age])
-        # The spanwise segments' strengths that grow their cores (cfd.biot_savart.aged_regularisation) in every sum of
-        # the step, None: their own. Set by the solve where they differ: the newest wake row's, whose net strength
-        # (the vorticity the trailing edge sheds in the step) the solve finds, so that the Kutta-tied ring's part (in
-        # the influence matrix) and the known wake's part (in the right-hand side) grow one core (newest_row_strength);
-        # and with a reconnected leading-edge sheet those of the stored rings, which its rungs share (_Sheet.reconnect).
+        # The strengths that grow the segments' cores (cfd.biot_savart.aged_regularisation) in every sum of the step
+        # (spanwise, chordwise; None: their own), set by the solve once there is a wake. They differ from the segments'
+        # own where the solve finds the strength: the Kutta-tied ring's segments, whose cores must be known before it
+        # (the tied ring's chordwise segments; the newest wake row's spanwise one, split between the tied ring's far
+        # segment in the influence matrix and the known wake's part in the right-hand side), take those of the tied
+        # ring extrapolated from the last two steps (tied_ring_estimate), in the solve and in the step's loads and
+        # convection alike: one vortex, one core. With a reconnected leading-edge sheet the spanwise ones are the stored
+        # rings', which its rungs share (_Sheet.reconnect).
         self.core_span: np.ndarray | None = None
-        # the same for the known wake alone (vertex rows nc + 1..), set with a wake
+        self.core_chord: np.ndarray | None = None
+        # the spanwise ones for the known wake alone (vertex rows nc + 1..), and the tied ring's chordwise ones (n_cols,)
         self.known_core_span: np.ndarray | None = None
+        self.tied_core_chord: np.ndarray | None = None
 
     def rows(self, start: int, stop: int | None = None):
         """(x, y, z) of vertex rows [start, stop)."""
@@ -277,6 +282,8 @@ class _Sheet:
         self.first_young = 0
         self.offset = np.zeros(known_gamma.shape[1])
         self.rungs: tuple | None = None
+        self.core_span: np.ndarray | None = None  # the young rows' strengths that grow their cores (estimate_cores)
+        self.core_chord: np.ndarray | None = None
         self._view()
 
     def _view(self):
@@ -342,6 +349,23 @@ class _Sheet:
         core[0::2] = wake_core_span.reshape(-1, self.n_cols)[wake_row]
         self.rungs = (points, rung_rings, ages, core.ravel())
         return wake_gamma - taken
+
+    def estimate_cores(self) -> None:
+        """The strengths that grow the cores of the young rows' segments in every sum of the step (core_span,
+        core_chord: cfd.biot_savart.aged_regularisation): the segments' own, but for the tied ring's, whose strength
+        the solve finds (the shed row's spanwise segment: the vorticity shed in the step, split between the no-shed
+        strength in the right-hand side and the shed increment's columns; the tied ring's chordwise segments), which
+        take the tied ring estimated before the solve: the last one plus the vorticity shed in the step before (0 at
+        the first). One vortex, one core (as the trailing edge's, _Lattice.core_span). Call after :meth:`reconnect`."""
+        known = self.known_gamma
+        shed = known[-1] - (known[-2] if known.shape[0] > 1 else 0.0) if known.shape[0] else np.zeros(self.n_cols - 1)
+        core_span, core_chord = self.strengths()
+        shed_row = (self.x.shape[0] // self.n_cols - 2) * self.n_cols
+        core_span, core_chord = core_span.copy(), core_chord.copy()
+        core_span[shed_row:shed_row + self.n_cols - 1] = shed
+        core_chord[shed_row:shed_row + self.n_cols] = lattice_strengths((self.tied + shed)[None, :], self.n_cols)[1][
+            :self.n_cols]
+        self.core_span, self.core_chord = core_span, core_chord
 
     def stored_wing(self, g_bound: np.ndarray) -> np.ndarray:
         """The surface's solved rings ``g_bound`` as stored between steps: with the reconnection's offset added back."""
@@ -447,15 +471,23 @@ class UVLMSolver:
                 wake_points[0] = x[-1] + opt.shed_fraction * (surf.wake_points[0] - r[-1])
                 self._keep_off(wake_points, surf.wake_before, vertices, WAKE_TIED_ROWS)
             lat = _Lattice(r, wake_points, surf.wake_age)
-            if lat.tied:
+            tied = None
+            if lat.tied:  # the tied ring's cores (_Lattice.core_span): the trailing-edge rings stored, newest first
+                tied = tied_ring_estimate(np.array([g[-1] for g in surf.gamma_history[::-1]]))
+                w0 = surf.wake_gamma[0] if surf.wake_gamma.shape[0] else 0.0  # the start: the tied ring's far segment
                 lat.known_core_span = lattice_strengths(surf.wake_gamma, lat.n_cols)[0]
-                lat.known_core_span[:lat.n_cols - 1] = newest_row_strength(surf.wake_gamma)
+                lat.known_core_span[:lat.n_cols - 1] = w0 - tied
             lattices.append(lat)
             sheet = self._sheet(surf, x, r, vertices)
             sheets.append(sheet)
             wake_gammas.append(surf.wake_gamma if sheet is None else
                                sheet.reconnect(wake_points, surf.wake_gamma, surf.wake_age, self._reconnection_age(x),
                                                lat.known_core_span))
+            if sheet is not None:
+                sheet.estimate_cores()
+            if lat.tied:  # the chordwise lines' own strengths: a reconnected sheet's rungs take the offset's
+                offset = 0.0 if sheet is None else sheet.offset
+                lat.tied_core_chord = lattice_strengths((tied - offset)[None, :], lat.n_cols)[1][:lat.n_cols]
 
         pts = np.concatenate([c.reshape(-1, 3) for c in colloc])
         nrm = np.concatenate([a.reshape(-1, 3) for a in areas])
@@ -495,6 +527,8 @@ class UVLMSolver:
                 else:
                     wing_core = strengths[-1][1]
                 lat.core_span = np.concatenate([wing_core[:n_wing], lat.known_core_span])
+                lat.core_chord = strengths[-1][2].copy()
+                lat.core_chord[lat.nc * lat.n_cols:n_wing] = lat.tied_core_chord
         sheet_strengths = [sheet.strengths() if sheet is not None and sheet.active else None for sheet in sheets]
 
         # Velocities at the bound segment midpoints (loads).
@@ -563,19 +597,23 @@ class UVLMSolver:
 
     def _ring_influence(self, pts, nrm, lat):
         """Influence matrix of a surface's rings on the normal velocity at ``pts`` (cfd.biot_savart.
-        lattice_ring_influence): the Kutta-tied ring's segments with the wake's core, its far (spanwise) segment's
-        grown as the known wake's part of that segment grows in the right-hand side (_Lattice.known_core_span)."""
+        lattice_ring_influence): the Kutta-tied ring's segments with the wake's core, grown as in the step's other sums
+        of them (_Lattice.core_span, core_chord)."""
         opt = self.options
         rows = lat.rows(0, lat.nc + 1 + lat.tied)
         if not (lat.tied and _grows_cores(opt)):
             return lattice_ring_influence(pts, nrm, *rows, lat.n_cols, lat.nc + 1, 0.0, opt.core_radius, lat.tied,
                                           opt.symmetry)
-        eps_s, eps_c = lattice_regularisation(*rows, lat.n_cols, lat.nc + 1, 0.0, opt.core_radius)
-        newest = lat.rows(lat.nc + 1, lat.nc + 2)
-        eps_s[(lat.nc + 1) * lat.n_cols:] = aged_regularisation(
-            *newest, lat.n_cols, opt.core_radius, lat.age[lat.nc + 1:lat.nc + 2], lat.known_core_span[:lat.n_cols],
-            np.zeros(lat.n_cols), opt.core_viscosity, opt.core_eddy_coefficient)[0]
-        return regularised_ring_influence(pts, nrm, *rows, eps_s, eps_c, lat.n_cols, lat.tied, opt.symmetry)
+        n_cols, nc = lat.n_cols, lat.nc
+        eps_s, eps_c = lattice_regularisation(*rows, n_cols, nc + 1, 0.0, opt.core_radius)
+        # the tied ring's rows, the trailing edge's and the newest wake row: its chordwise segments and far segment
+        tied_s, tied_c = aged_regularisation(
+            *lat.rows(nc, nc + 2), n_cols, opt.core_radius, lat.age[nc:nc + 2],
+            np.concatenate([np.zeros(n_cols), lat.known_core_span[:n_cols]]),
+            np.concatenate([lat.tied_core_chord, np.zeros(n_cols)]), opt.core_viscosity, opt.core_eddy_coefficient)
+        eps_s[(nc + 1) * n_cols:] = tied_s[n_cols:]
+        eps_c[nc * n_cols:(nc + 1) * n_cols] = tied_c[:n_cols]
+        return regularised_ring_influence(pts, nrm, *rows, eps_s, eps_c, n_cols, lat.tied, opt.symmetry)
 
     def _reconnection_age(self, x) -> float | None:
         """The age [s] at which a leading-edge sheet row of the surface with vertices ``x`` reconnects (options.
@@ -641,8 +679,15 @@ class UVLMSolver:
             # The tied rings as a lattice of the bound row, then the newest shed row: the bound segments take the
             # exact kernel, the rest the wake's core. That order turns the rings round, hence the minus sign.
             bound_first = np.ascontiguousarray(sheet.points[[-1, -2]].reshape(-1, 3).T)
-            columns.append(-lattice_ring_influence(pts, nrm, *bound_first, sheet.n_cols, 1, 0.0, opt.core_radius,
-                                                   False, opt.symmetry))
+            eps_s, eps_c = lattice_regularisation(*bound_first, sheet.n_cols, 1, 0.0, opt.core_radius)
+            if _grows_cores(opt):  # the shed row's and the tied ring's chordwise cores as in the step's other sums
+                n = sheet.n_cols
+                shed_row = slice(sheet.x.shape[0] - 2 * n, sheet.x.shape[0] - n)
+                eps_s[n:], eps_c[:n] = (e[shed_row] for e in aged_regularisation(
+                    sheet.x, sheet.y, sheet.z, n, opt.core_radius, sheet.field_age, sheet.core_span, sheet.core_chord,
+                    opt.core_viscosity, opt.core_eddy_coefficient))
+            columns.append(-regularised_ring_influence(pts, nrm, *bound_first, eps_s, eps_c, sheet.n_cols, False,
+                                                       opt.symmetry))
         response = dense_solve_columns(aic, np.ascontiguousarray(np.concatenate(columns, axis=1)))  # A^-1 B
         # A strip sheds only where its shed vorticity can hold its LESP: where at least half of it leaves the
         # first panel's bound vorticity (1 + G_ss >= 1/2; about 0.9 on a 2-D strip, down to 0 and below at the narrow
@@ -692,9 +737,9 @@ class UVLMSolver:
             if lat.tied:
                 g_s_wake = g_s[lat.nc * lat.n_cols:].copy()
                 g_s_wake[:lat.n_cols] = 0.0
-                core = None if lat.core_span is None else lat.core_span[lat.nc * lat.n_cols:]
-                v += _wake_velocity(targets, lat.rows(lat.nc), g_s_wake, g_c[lat.nc * lat.n_cols:], lat.n_cols, opt,
-                                    lat.age[lat.nc:], core)
+                first = lat.nc * lat.n_cols
+                v += _wake_velocity(targets, lat.rows(lat.nc), g_s_wake, g_c[first:], lat.n_cols, opt,
+                                    lat.age[lat.nc:], lat.core_span[first:], lat.core_chord[first:])
         for sheet, g in zip(sheets, sheet_strengths):
             if g is not None:
                 v += self._sheet_velocity(targets, sheet, g)
@@ -707,7 +752,7 @@ class UVLMSolver:
         g_free = g[0].copy()
         g_free[bound] = 0.0
         return (_wake_velocity(targets, (sheet.x, sheet.y, sheet.z), g_free, g[1], sheet.n_cols, self.options,
-                               sheet.field_age)
+                               sheet.field_age, sheet.core_span, sheet.core_chord)
                 + lattice_velocity_exact(targets, sheet.x[bound], sheet.y[bound], sheet.z[bound], g[0][bound],
                                          np.zeros(sheet.n_cols), sheet.n_cols, self.options.symmetry)
                 + self._rung_velocity(targets, sheet))
@@ -768,10 +813,11 @@ class UVLMSolver:
         if targets.shape[0] == 0:
             return v
         for lat, (_, g_s, g_c) in zip(lattices, strengths):
-            v += _wake_velocity(targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age, lat.core_span)
+            v += _wake_velocity(targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age, lat.core_span, lat.core_chord)
         for sheet, g in zip(sheets, sheet_strengths):
             if g is not None:
-                v += _wake_velocity(targets, (sheet.x, sheet.y, sheet.z), *g, sheet.n_cols, opt, sheet.field_age)
+                v += _wake_velocity(targets, (sheet.x, sheet.y, sheet.z), *g, sheet.n_cols, opt, sheet.field_age,
+                                    sheet.core_span, sheet.core_chord)
                 v += self._rung_velocity(targets, sheet)
         return v
 
@@ -867,18 +913,19 @@ class _Pending(NamedTuple):
     sheet_strengths: list
 
 
-def newest_row_strength(wake_gamma: np.ndarray) -> np.ndarray:
-    """The strength (ns,) [m^2/s] that grows the cores of the newest wake row's spanwise segments in a solve, from the
-    wake rings ``wake_gamma`` (nw, ns) before it (newest first).
+def tied_ring_estimate(trailing_edge: np.ndarray) -> np.ndarray:
+    """The Kutta-tied ring's strengths (ns,) [m^2/s] estimated before a solve from the trailing-edge rings of the last
+    steps ``trailing_edge`` (k >= 1, ns), newest first (the known wake's rings w0, w1: they were shed from there): the
+    trailing-edge ring g_TE extrapolated from the last two steps, 2 w0 - w1 (w0 after the first step).
 
-    That segment's net strength is w0 - g_TE, the vorticity the trailing edge sheds in the step, with g_TE the
-    trailing-edge ring that the solve finds: its part g_TE is the Kutta-tied ring's far segment (the influence matrix),
-    its part w0 the known wake's (the right-hand side). One vortex takes one core (Lamb-Oseen with Squire's eddy
-    viscosity grows it with |Gamma|), known before the solve: that of g_TE extrapolated from the last two steps,
-    2 w0 - w1, so w1 - w0, the vorticity shed in the step before; 0 with one ring (the start)."""
-    if wake_gamma.shape[0] < 2:
-        return np.zeros(wake_gamma.shape[1])
-    return wake_gamma[1] - wake_gamma[0]
+    For the cores of the tied ring's segments, which Lamb-Oseen with Squire's eddy viscosity grows with |Gamma|: they
+    must be known before the solve finds g_TE, and the newest wake row's spanwise segment, of net strength w0 - g_TE
+    (the vorticity the trailing edge sheds in the step; with the estimate w1 - w0, that shed in the step before), is
+    split between the tied ring's far segment (influence matrix) and the known wake's part (right-hand side): one
+    vortex, one core (_Lattice.core_span)."""
+    if trailing_edge.shape[0] < 2:
+        return trailing_edge[0].copy()
+    return 2.0 * trailing_edge[0] - trailing_edge[1]
 
 
 def _grows_cores(opt: UVLMOptions) -> bool:
@@ -886,15 +933,16 @@ def _grows_cores(opt: UVLMOptions) -> bool:
 
 
 def _wake_velocity(points, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray,
-                   core_span: np.ndarray | None = None) -> np.ndarray:
+                   core_span: np.ndarray | None = None, core_chord: np.ndarray | None = None) -> np.ndarray:
     """Velocity of a lattice with the wake's core on every segment (grown with the rows' ``age`` and, by Squire's
-    eddy viscosity, with the spanwise segments' ``core_span`` strengths, ``g_span`` if None, when the options say
-    so): the treecode when ``opt.far_field_theta`` > 0 and the call is large (TREE_MIN_PAIRS), else the direct sum,
-    in one thread for small calls (PARALLEL_MIN_PAIRS)."""
+    eddy viscosity, with the segments' ``core_span`` and ``core_chord`` strengths, ``g_span`` and ``g_chord`` if None,
+    when the options say so): the treecode when ``opt.far_field_theta`` > 0 and the call is large (TREE_MIN_PAIRS),
+    else the direct sum, in one thread for small calls (PARALLEL_MIN_PAIRS)."""
     mirror, theta = opt.symmetry, opt.far_field_theta
     if _grows_cores(opt):
         eps = aged_regularisation(*xyz, n_cols, opt.core_radius, age, g_span if core_span is None else core_span,
-                                  g_chord, opt.core_viscosity, opt.core_eddy_coefficient)
+                                  g_chord if core_chord is None else core_chord, opt.core_viscosity,
+                                  opt.core_eddy_coefficient)
     else:
         eps = lattice_regularisation(*xyz, n_cols, 0, opt.core_radius, opt.core_radius)
     pairs = points.shape[0] * xyz[0].shape[0] * (2 if mirror else 1)

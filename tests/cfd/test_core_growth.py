@@ -1,91 +1,175 @@
-"""Vortex cores that grow with the wake's age (cfd.biot_savart.aged_regularisation) in the solver (cfd/uvlm.py).
+"""Vortex cores that grow with the wake's age (cfd.biot_savart.aged_regularisation) in the solver (cfd/uvlm.py):
+one vortex, one core.
 
-The newest wake row's spanwise segment is one vortex of net strength w0 - g_TE (the vorticity the trailing edge sheds
-in the step) split between two sums: the Kutta-tied ring's far segment (the influence matrix, with the unknown g_TE)
-and the known wake's first segment (the right-hand side, w0). Both parts must grow one core, that of the strength
-cfd.uvlm.newest_row_strength estimates before the solve; and the wake's convection in the same step must use it too.
+Lamb-Oseen growth with Squire's eddy viscosity grows a segment's core with |Gamma|, so the cores of the Kutta-tied
+ring's segments, whose strength the solve finds, must be known before it: they take the tied ring's strength
+extrapolated from the last two steps, 2 w0 - w1 (w: the known wake's rings, newest first). The newest wake row's
+spanwise segment, of net strength w0 - g_TE, is split in the solve between the tied ring's far segment (influence
+matrix) and the known wake's first segment (right-hand side, w0); both parts must take that one core, and the step's
+loads and convection the same cores as the solve.
 """
 
 import numpy as np
+import pytest
 
-from cfd.biot_savart import (aged_regularisation, lattice_regularisation, lattice_velocity_exact,
-                             regularised_velocity)
-from cfd.geometry import build_wing_lattice, panel_area_vectors
+from cfd.biot_savart import aged_regularisation, lattice_strengths, lattice_velocity_exact, regularised_velocity
+from cfd.geometry import build_tail_lattice, build_wing_lattice, panel_area_vectors
 from cfd.kinematics import WingKinematics, freestream
-from cfd.uvlm import UVLMOptions, UVLMSolver, collocation, newest_row_strength
+from cfd.uvlm import UVLMOptions, UVLMSolver, collocation
 
 CORE = 0.002
 GROWTH = dict(core_viscosity=1.5e-5, core_eddy_coefficient=6.5e-5)  # air; Bhagwat & Leishman's a1 (case default)
 
 
-def _solved_flapping_rectangle(steps=30):
+def _solved(tail: bool, steps: int = 30, **shedding):
     """The benchmark-like flapping rectangle (4 x 8 panels, 5 m/s, 4 deg, 10 Hz, 30 deg), growing cores, direct
-    sums: ``steps`` committed steps, then one solved and not committed. Returns (solver, vertices, velocities)."""
-    wing = build_wing_lattice("rectangle", 0.15, 0.08, 4, 8, "uniform", "uniform")
+    sums; with ``tail`` a fixed 3 x 4 tail 0.2 m behind and no symmetry (both halves of the wing as one lattice);
+    ``shedding``: the leading-edge options. ``steps`` committed steps, then one solved and not committed. Returns the
+    solver, the vertices and velocities per surface, and the known wakes' and sheets' rings before the solve."""
+    semi = 0.15
+    wing = build_wing_lattice("rectangle", semi, 0.08, 4, 8, "uniform", "uniform")
+    surfaces = [(4, 8)]
+    if tail:  # the whole wing, -semi..semi, flapping as one plate about the root chord
+        wing = np.concatenate([wing[:, :0:-1] * np.array([1.0, -1.0, 1.0]), wing], axis=1)
+        tail_x = build_tail_lattice(0.08, 0.05, 0.05, 0.0, 3, 4) + np.array([-0.2, 0.0, 0.0])
+        tail_x = np.concatenate([tail_x[:, :0:-1] * np.array([1.0, -1.0, 1.0]), tail_x], axis=1)
+        surfaces = [(4, 16), (3, 8)]
     motion = WingKinematics.sinusoid(10.0, np.radians(30.0))
-    solver = UVLMSolver([(4, 8)], UVLMOptions(
-        freestream=freestream(5.0, np.radians(4.0)), density=1.225, core_radius=CORE, wake="free", symmetry=True,
-        far_field_theta=0.0, shed_fraction=0.25, **GROWTH))
+    solver = UVLMSolver(surfaces, UVLMOptions(
+        freestream=freestream(5.0, np.radians(4.0)), density=1.225, core_radius=CORE, wake="free", symmetry=not tail,
+        far_field_theta=0.0, shed_fraction=0.25, **GROWTH, **shedding))
     dt = motion.period / 40
     for k in range(steps + 1):
         x, v = motion.right_wing_state(wing, k * dt)
-        solver.solve([x], [v], dt)
+        xs, vs = ([x, tail_x], [v, np.zeros_like(tail_x)]) if tail else ([x], [v])
+        known = [s.wake_gamma.copy() for s in solver.surfaces]
+        sheets = [s.lev_gamma.copy() for s in solver.surfaces]
+        solver.solve(xs, vs, dt)
         if k < steps:
             solver.commit()
-    return solver, x, v
+    return solver, xs, vs, known, sheets
 
 
-def _free_eps(lattice, g_span, g_chord, newest):
-    """Independent regularisations of a solve's lattice from vertex row nc on (the Kutta-tied ring, the wake): every
-    segment's core grown with its age and its net strength, the newest wake row's with ``newest``; the tied ring's
-    chordwise segments with the fixed core (its rows are 0 and one step old, and the influence matrix takes them so)."""
+def _grown_eps(lattice, g_s, g_c, w, offset, newest_from_w0=False):
+    """Independent regularisations of a solve's whole lattice: every segment's core grown with its row age and its
+    net strength, the wake's spanwise ones with the known wake's stored rings ``w`` (the strengths a reconnected
+    sheet's rungs share: without the reconnection's ``offset``), the tied ring's with the tied ring 2 w0 - w1
+    extrapolated from them (or, with ``newest_from_w0``, the newest row's from |w0| alone, as the old right-hand side
+    did)."""
     nc, n_cols = lattice.nc, lattice.n_cols
-    xyz = lattice.rows(nc)
-    core_span = np.concatenate([np.zeros(n_cols), newest, [0.0], g_span[(nc + 2) * n_cols:]])
-    eps_s, eps_c = aged_regularisation(*xyz, n_cols, CORE, lattice.age[nc:], core_span, g_chord[nc * n_cols:],
-                                       *GROWTH.values())
-    eps_c[:n_cols] = lattice_regularisation(*xyz, n_cols, 0, CORE, CORE)[1][:n_cols]
-    return xyz, eps_s, eps_c
+    tied = 2.0 * w[0] - w[1]
+    span, chord = g_s.copy(), g_c.copy()
+    span[(nc + 1) * n_cols:] = lattice_strengths(w, n_cols)[0]
+    span[(nc + 1) * n_cols:(nc + 2) * n_cols - 1] = w[0] if newest_from_w0 else w[0] - tied
+    chord[nc * n_cols:(nc + 1) * n_cols] = lattice_strengths((tied - offset)[None, :], n_cols)[1][:n_cols]
+    return aged_regularisation(lattice.x, lattice.y, lattice.z, n_cols, CORE, lattice.age, span, chord,
+                               *GROWTH.values())
 
 
-def test_the_newest_wake_rows_split_segment_grows_one_core():
-    """With growing cores, the solved rings meet the no-penetration condition at every collocation point to round-off
-    when the induced velocity is summed independently over the net segments with one core each (the newest wake row's
-    from newest_row_strength), and not when that row's known part keeps the core of its own strength w0 (the split
-    the solver had before: 7 % too large a core squared there, Squire's eddy viscosity taking |w0| for the shed
-    vorticity); the velocity it induces at free points (the wake's convection) takes the same cores."""
-    solver, x, v = _solved_flapping_rectangle()
-    lattice = solver._pending.lattices[0]
-    _, g_s, g_c = solver._pending.strengths[0]
-    wake_gamma = solver.surfaces[0].wake_gamma  # the known wake, as stored before the solve
-    assert wake_gamma.shape[0] > 20
-    newest = newest_row_strength(wake_gamma)
-    np.testing.assert_array_equal(newest, wake_gamma[1] - wake_gamma[0])
-    nc, n_cols = lattice.nc, lattice.n_cols
-    n_wing = (nc + 1) * n_cols
+def _surface_sums(solver, targets, known, eps_of, wake_from_row, exact_wing):
+    """Velocity at ``targets`` of every surface: its wing rows 0..nc with the exact kernel (``exact_wing``) and its
+    lattice from vertex row ``wake_from_row(lattice)`` on with the cores ``eps_of``; the spanwise segments of the
+    trailing-edge row belong to the wing part (they carry nothing once a wake is tied)."""
+    p, mirror = solver._pending, solver.options.symmetry
+    total = np.zeros_like(targets)
+    for lattice, (_, g_s, g_c), w, sheet in zip(p.lattices, p.strengths, known, p.sheets):
+        nc, n_cols = lattice.nc, lattice.n_cols
+        n_wing = (nc + 1) * n_cols
+        if exact_wing:
+            total += lattice_velocity_exact(targets, *lattice.rows(0, nc + 1), g_s[:n_wing], g_c[:n_wing], n_cols,
+                                            mirror)
+        first = wake_from_row(lattice) * n_cols
+        eps_s, eps_c = eps_of(lattice, g_s, g_c, w, 0.0 if sheet is None else sheet.offset)
+        span = g_s[first:].copy()
+        if exact_wing:
+            span[:n_cols] = 0.0
+        total += regularised_velocity(targets, lattice.x[first:], lattice.y[first:], lattice.z[first:], span,
+                                      g_c[first:], eps_s[first:], eps_c[first:], n_cols, mirror)
+    return total
 
-    pts = collocation(x).reshape(-1, 3)
-    nrm = panel_area_vectors(x).reshape(-1, 3)
-    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
-    v_body = collocation(v).reshape(-1, 3)
+
+def _sheet_sums(solver, targets, sheets_before, exact_bound):
+    """Velocity at ``targets`` of every leading-edge sheet after the step's shedding (its young rows, the segments on
+    the wing's first bound row with the exact kernel (``exact_bound``) or the wake's core, the rest with the wake's
+    core grown with their own strengths but for the tied ring's: those of the tied ring before the step's shedding
+    plus the vorticity shed in the step before, estimated from the sheet's rings ``sheets_before``) and of its
+    reconnection rungs (with the cores they share with the wake, tests/cfd/test_lesp.py)."""
+    p, mirror = solver._pending, solver.options.symmetry
+    total = np.zeros_like(targets)
+    for sheet, g, known in zip(p.sheets, p.sheet_strengths, sheets_before):
+        if sheet is None or g is None:
+            continue
+        n = sheet.n_cols
+        g_s, g_c = g
+        shed_before = known[-1] - (known[-2] if known.shape[0] > 1 else 0.0)
+        tied_before = sheet.tied - sheet.shed  # the tied rings with no vorticity shed in this step
+        span, chord = g_s.copy(), g_c.copy()
+        row = slice(sheet.x.shape[0] - 2 * n, sheet.x.shape[0] - n)  # the shed row (then the bound row)
+        span[row][:n - 1] = shed_before
+        chord[row] = lattice_strengths((tied_before + shed_before)[None, :], n)[1][:n]
+        eps_s, eps_c = aged_regularisation(sheet.x, sheet.y, sheet.z, n, CORE, sheet.field_age, span, chord,
+                                           *GROWTH.values())
+        free_s = g_s.copy()
+        if exact_bound:
+            bound = slice(sheet.x.shape[0] - n, None)
+            free_s[bound] = 0.0
+            total += lattice_velocity_exact(targets, sheet.x[bound], sheet.y[bound], sheet.z[bound], g_s[bound],
+                                            np.zeros(n), n, mirror)
+        total += regularised_velocity(targets, sheet.x, sheet.y, sheet.z, free_s, g_c, eps_s, eps_c, n, mirror)
+        if sheet.rungs is not None:
+            points, rings, ages, core = sheet.rungs
+            flat = points.reshape(-1, 3)
+            xyz = tuple(np.ascontiguousarray(flat[:, i]) for i in range(3))
+            r_s, r_c = lattice_strengths(rings, n)
+            eps = aged_regularisation(*xyz, n, CORE, ages, core, r_c, *GROWTH.values())
+            total += regularised_velocity(targets, *xyz, r_s, r_c, *eps, n, mirror)
+    return total
+
+
+CASES = {"wing-mirrored": dict(tail=False), "wing-and-tail": dict(tail=True),
+         "wing-shedding": dict(tail=False, steps=38, lesp_critical=0.1, lesp_reconnection_chords=0.5)}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_kutta_tied_rings_segments_take_one_core_in_every_sum_of_the_step(case):
+    """The solved rings meet the no-penetration condition at every collocation point to round-off when the induced
+    velocity is summed independently over the net segments, one core each (the trailing edge's tied ring grown from
+    2 w0 - w1, a leading-edge sheet's from its last ring plus the vorticity shed the step before), and miss it when
+    the newest wake row's core is grown from |w0| (the old right-hand side's); the loads' velocity at the
+    bound-segment midpoints and the convection's at free points take the same cores to round-off. With leading-edge
+    shedding (a critical LESP of 0.1, every strip's sheet reconnecting after half a chord) the step sheds and has
+    rungs."""
+    solver, xs, vs, known, sheets = _solved(**CASES[case])
+    assert all(w.shape[0] > 20 for w in known)
+    p = solver._pending
+    if case == "wing-shedding":
+        assert np.abs(p.sheets[0].shed).max() > 1e-3 and p.sheets[0].rungs is not None
     vinf = np.asarray(solver.options.freestream)
-    bound = lattice_velocity_exact(pts, *lattice.rows(0, nc + 1), g_s[:n_wing], g_c[:n_wing], n_cols, True)
+    pts = np.concatenate([collocation(x).reshape(-1, 3) for x in xs])
+    nrm = np.concatenate([panel_area_vectors(x).reshape(-1, 3) for x in xs])
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    v_body = np.concatenate([collocation(v).reshape(-1, 3) for v in vs])
 
-    def residual(newest_strength):
-        xyz, eps_s, eps_c = _free_eps(lattice, g_s, g_c, newest_strength)
-        free = regularised_velocity(pts, *xyz, g_s[nc * n_cols:], g_c[nc * n_cols:], eps_s, eps_c, n_cols, True)
-        return np.abs(np.einsum("ij,ij->i", vinf - v_body + bound + free, nrm)).max() / np.linalg.norm(vinf)
+    def residual(**kw):
+        v = _surface_sums(solver, pts, known, lambda *a: _grown_eps(*a, **kw), lambda lat: lat.nc, True)
+        v += _sheet_sums(solver, pts, sheets, True)
+        return np.abs(np.einsum("ij,ij->i", vinf - v_body + v, nrm)).max() / np.linalg.norm(vinf)
 
-    assert residual(newest) < 1e-11
-    assert residual(wake_gamma[0]) > 1e-7  # the known part's own strength: another core, the condition broken
+    assert residual() < 1e-11
+    assert residual(newest_from_w0=True) > 1e-5
 
-    # the convection's sum in the same step: the same cores (every segment its net strength's, the newest row's
-    # newest_row_strength; the wing's rows are 0 s old and grow nothing)
-    targets = lattice.points[nc + 2:nc + 20:2].reshape(-1, 3)
-    core_span = g_s.copy()
-    core_span[(nc + 1) * n_cols:(nc + 2) * n_cols - 1] = newest
-    eps = aged_regularisation(lattice.x, lattice.y, lattice.z, n_cols, CORE, lattice.age, core_span, g_c,
-                              *GROWTH.values())
-    direct = regularised_velocity(targets, lattice.x, lattice.y, lattice.z, g_s, g_c, *eps, n_cols, True)
+    # the loads: the velocity at the bound segments' midpoints (cfd.panel_loads takes it from _bound_velocity)
+    mids = np.concatenate([np.concatenate([(0.5 * (r[:, :-1] + r[:, 1:])).reshape(-1, 3),
+                                           (0.5 * (r[:-1] + r[1:])).reshape(-1, 3)])
+                           for r in (lat.points[:lat.nc + 1] for lat in p.lattices)])
+    loads = solver._bound_velocity(mids, p.lattices, p.strengths, p.sheets, p.sheet_strengths)
+    expected = (_surface_sums(solver, mids, known, _grown_eps, lambda lat: lat.nc, True)
+                + _sheet_sums(solver, mids, sheets, True))
+    assert np.abs(loads - expected).max() < 1e-12 * np.abs(expected).max()
+
+    # the convection: every segment with the wake's core, at free points
+    targets = np.concatenate([lat.points[lat.nc + 2:lat.nc + 20:2].reshape(-1, 3) for lat in p.lattices])
+    expected = (_surface_sums(solver, targets, known, _grown_eps, lambda lat: 0, False)
+                + _sheet_sums(solver, targets, sheets, False))
     induced = solver.induced_velocity(targets)
-    assert np.abs(induced - direct).max() < 1e-12 * np.abs(induced).max()
+    assert np.abs(induced - expected).max() < 1e-12 * np.abs(induced).max()

@@ -363,12 +363,15 @@ def test_a_rung_and_the_wake_segment_it_shares_grow_one_core():
                               sheet.points[:-1].reshape(-1, 3)])
 
     def direct(shared):
+        # the Kutta-tied rings' cores (the trailing edge's and the sheet's) as tests/cfd/test_core_growth.py checks
+        # them; the rungs' shared or their own
         total = np.zeros_like(targets)
-        for xyz, age, (span, chord), core_span in (
-                ((lattice.x, lattice.y, lattice.z), lattice.age, (g_s, g_c), lattice.core_span if shared else g_s),
-                ((sheet.x, sheet.y, sheet.z), sheet.field_age, sheet_g, sheet_g[0]),
-                (rung_xyz, ages, rung_g, core if shared else rung_g[0])):
-            eps = aged_regularisation(*xyz, 9, 0.002, age, core_span, chord, *growth.values())
+        for xyz, age, (span, chord), cores in (
+                ((lattice.x, lattice.y, lattice.z), lattice.age, (g_s, g_c),
+                 (lattice.core_span if shared else g_s, lattice.core_chord)),
+                ((sheet.x, sheet.y, sheet.z), sheet.field_age, sheet_g, (sheet.core_span, sheet.core_chord)),
+                (rung_xyz, ages, rung_g, (core if shared else rung_g[0], rung_g[1]))):
+            eps = aged_regularisation(*xyz, 9, 0.002, age, *cores, *growth.values())
             total += regularised_velocity(targets, *xyz, span, chord, *eps, 9, True)
         return total
 

@@ -1,12 +1,12 @@
 """Slow flight and high incidence with the free wake (issue 11): the bundled bird wing, whose wake cores grow
 with their age ([aero] vortex_core_growth = "lamb-oseen"), runs at 2 m/s (4 and 25 degrees) and at 1 m/s, where
 the fixed 1 mm core of the earlier case blew up in the first cycle, and ends with finite loads, reporting whether
-it became periodic. At 2 m/s the cycle means scatter from cycle to cycle by 1.5e-3 to 7e-3 of their amplitude from
+it became periodic. At 2 m/s the cycle means scatter from cycle to cycle by 1.3e-3 to 1e-2 of their amplitude from
 the third cycle on, at both incidences (the same with the direct wake sum, a shorter wake, 80 steps per cycle or a
 larger core: the near wake's own scatter at a Strouhal number of 1.4, docs/fidelity.md), so whether one cycle falls
-below the 2e-3 tolerance within 10 cycles is luck: the 4-degree run, once asserted periodic (its third cycle's
-change was 1.3e-3), is not since the newest wake row grows one core (its third cycle's change 3.7e-3, the first
-below 2e-3 the eleventh). At 1 m/s (measured: not within 10 cycles, changes of 9e-3 to 4e-2); with the wake kept
+below the 2e-3 tolerance within 10 cycles is luck: the 4-degree run was asserted periodic (its third cycle's change
+was 1.3e-3) until the Kutta-tied ring's cores were made one per vortex, which moved its lucky cycle (measured: the
+twelfth, then the fifth). At 1 m/s (measured: not within 10 cycles, changes of 9e-3 to 4e-2); with the wake kept
 2 mm off the wing ([aero] wake_clearance, cfd/wake_wing.py) it ends finite too (measured: not periodic either,
 change 3.8e-2: the clearance does not make slow flight periodic, docs/fidelity.md)."""
 
