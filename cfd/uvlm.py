@@ -682,10 +682,10 @@ class UVLMSolver:
             eps_s, eps_c = lattice_regularisation(*bound_first, sheet.n_cols, 1, 0.0, opt.core_radius)
             if _grows_cores(opt):  # the shed row's and the tied ring's chordwise cores as in the step's other sums
                 n = sheet.n_cols
-                shed_row = slice(sheet.x.shape[0] - 2 * n, sheet.x.shape[0] - n)
-                eps_s[n:], eps_c[:n] = (e[shed_row] for e in aged_regularisation(
-                    sheet.x, sheet.y, sheet.z, n, opt.core_radius, sheet.field_age, sheet.core_span, sheet.core_chord,
-                    opt.core_viscosity, opt.core_eddy_coefficient))
+                tied = slice(sheet.x.shape[0] - 2 * n, None)  # the tied ring's rows: the shed row, the bound row
+                eps_s[n:], eps_c[:n] = (e[:n] for e in aged_regularisation(
+                    sheet.x[tied], sheet.y[tied], sheet.z[tied], n, opt.core_radius, sheet.field_age[-2:],
+                    sheet.core_span[tied], sheet.core_chord[tied], opt.core_viscosity, opt.core_eddy_coefficient))
             columns.append(-regularised_ring_influence(pts, nrm, *bound_first, eps_s, eps_c, sheet.n_cols, False,
                                                        opt.symmetry))
         response = dense_solve_columns(aic, np.ascontiguousarray(np.concatenate(columns, axis=1)))  # A^-1 B
