@@ -256,6 +256,7 @@ class _Surface:
         self.lev_gamma = np.zeros((0, ns))
         self.lev_age = np.zeros(0)
         self.lev_before: np.ndarray | None = None
+        self.lev_shed = np.zeros(ns)  # the circulation each strip shed in the last committed step [m^2/s]
 
 
 class _Sheet:
@@ -269,7 +270,7 @@ class _Sheet:
     all others are free, with the wake's core. The old vorticity's vortex lines may be reconnected with the wake's
     (:meth:`reconnect`); ``x``, ``y``, ``z``, ``field_age`` and :meth:`strengths` are then those of the young rows."""
 
-    def __init__(self, points: np.ndarray, known_gamma: np.ndarray, age: np.ndarray):
+    def __init__(self, points: np.ndarray, known_gamma: np.ndarray, age: np.ndarray, last_shed: np.ndarray):
         self.points = points
         self.n_cols = points.shape[1]
         self.known_gamma = known_gamma  # the committed rings, as stored (without the reconnection's offset)
@@ -277,6 +278,7 @@ class _Sheet:
         # the tied rings' strengths: the last shed ring's until a strip sheds
         self.tied = known_gamma[-1].copy() if known_gamma.shape[0] else np.zeros(known_gamma.shape[1])
         self.shed = np.zeros(known_gamma.shape[1])  # the circulation shed in this step [m^2/s]
+        self.last_shed = last_shed  # and in the step before
         self.unable = np.zeros(known_gamma.shape[1], dtype=bool)  # over the critical LESP, yet unable to shed
         # reconnection (reconnect): the first young row, the strength taken off the young rings, the rungs
         self.first_young = 0
@@ -355,10 +357,9 @@ class _Sheet:
         core_chord: cfd.biot_savart.aged_regularisation): the segments' own, but for the tied ring's, whose strength
         the solve finds (the shed row's spanwise segment: the vorticity shed in the step, split between the no-shed
         strength in the right-hand side and the shed increment's columns; the tied ring's chordwise segments), which
-        take the tied ring estimated before the solve: the last one plus the vorticity shed in the step before (0 at
-        the first). One vortex, one core (as the trailing edge's, _Lattice.core_span). Call after :meth:`reconnect`."""
-        known = self.known_gamma
-        shed = known[-1] - (known[-2] if known.shape[0] > 1 else 0.0) if known.shape[0] else np.zeros(self.n_cols - 1)
+        take the tied ring estimated before the solve: the last one plus the vorticity shed in the step before.
+        One vortex, one core (as the trailing edge's, _Lattice.core_span). Call after :meth:`reconnect`."""
+        shed = self.last_shed
         core_span, core_chord = self.strengths()
         shed_row = (self.x.shape[0] // self.n_cols - 2) * self.n_cols
         core_span, core_chord = core_span.copy(), core_chord.copy()
@@ -648,7 +649,7 @@ class UVLMSolver:
         rows[-1] = x[0] + opt.shed_fraction * (surf.lev_points[-1] - x[0])
         if rows.shape[0] > 1 and surf.lev_before is not None:
             self._keep_off(rows[:-1], surf.lev_before[:-1], vertices, 0)
-        return _Sheet(np.concatenate([rows, r[:1]]), surf.lev_gamma, np.r_[surf.lev_age, 0.0])
+        return _Sheet(np.concatenate([rows, r[:1]]), surf.lev_gamma, np.r_[surf.lev_age, 0.0], surf.lev_shed)
 
     def _shed_leading_edge(self, gamma0, aic, pts, nrm, sheets, scales):
         """Ring strengths with vorticity shed from the leading edge of the strips whose |LESP| exceeds the critical
@@ -895,6 +896,7 @@ class UVLMSolver:
             surf.lev_gamma = gamma[keep_rings] - dropped
             surf.lev_age = (age + dt)[keep_rows]
             surf.lev_before = rows[keep_rows].copy()
+            surf.lev_shed = np.zeros(surf.ns) if sheet is None else sheet.shed.copy()
             if np.any(dropped != 0.0):
                 surf.wake_gamma = surf.wake_gamma - dropped
                 surf.gamma_history = [g - dropped for g in surf.gamma_history]

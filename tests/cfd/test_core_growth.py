@@ -25,7 +25,8 @@ def _solved(tail: bool, steps: int = 30, **shedding):
     """The benchmark-like flapping rectangle (4 x 8 panels, 5 m/s, 4 deg, 10 Hz, 30 deg), growing cores, direct
     sums; with ``tail`` a fixed 3 x 4 tail 0.2 m behind and no symmetry (both halves of the wing as one lattice);
     ``shedding``: the leading-edge options. ``steps`` committed steps, then one solved and not committed. Returns the
-    solver, the vertices and velocities per surface, and the known wakes' and sheets' rings before the solve."""
+    solver, the vertices and velocities per surface, the known wakes' rings before the solve and the circulation
+    each strip shed in the step before it (as the solver reported it)."""
     semi = 0.15
     wing = build_wing_lattice("rectangle", semi, 0.08, 4, 8, "uniform", "uniform")
     surfaces = [(4, 8)]
@@ -39,15 +40,16 @@ def _solved(tail: bool, steps: int = 30, **shedding):
         freestream=freestream(5.0, np.radians(4.0)), density=1.225, core_radius=CORE, wake="free", symmetry=not tail,
         far_field_theta=0.0, shed_fraction=0.25, **GROWTH, **shedding))
     dt = motion.period / 40
+    shed = None
     for k in range(steps + 1):
         x, v = motion.right_wing_state(wing, k * dt)
         xs, vs = ([x, tail_x], [v, np.zeros_like(tail_x)]) if tail else ([x], [v])
         known = [s.wake_gamma.copy() for s in solver.surfaces]
-        sheets = [s.lev_gamma.copy() for s in solver.surfaces]
-        solver.solve(xs, vs, dt)
+        shed_before = shed
+        shed = solver.solve(xs, vs, dt).leading_edge_shed
         if k < steps:
             solver.commit()
-    return solver, xs, vs, known, sheets
+    return solver, xs, vs, known, shed_before
 
 
 def _grown_eps(lattice, g_s, g_c, w, offset, newest_from_w0=False):
@@ -59,8 +61,9 @@ def _grown_eps(lattice, g_s, g_c, w, offset, newest_from_w0=False):
     nc, n_cols = lattice.nc, lattice.n_cols
     tied = 2.0 * w[0] - w[1]
     span, chord = g_s.copy(), g_c.copy()
-    span[(nc + 1) * n_cols:] = lattice_strengths(w, n_cols)[0]
-    span[(nc + 1) * n_cols:(nc + 2) * n_cols - 1] = w[0] if newest_from_w0 else w[0] - tied
+    span[(nc + 1) * n_cols:] = _known_span(lattice, w)
+    if newest_from_w0:
+        span[(nc + 1) * n_cols:(nc + 2) * n_cols - 1] = w[0]
     chord[nc * n_cols:(nc + 1) * n_cols] = lattice_strengths((tied - offset)[None, :], n_cols)[1][:n_cols]
     return aged_regularisation(lattice.x, lattice.y, lattice.z, n_cols, CORE, lattice.age, span, chord,
                                *GROWTH.values())
@@ -88,25 +91,32 @@ def _surface_sums(solver, targets, known, eps_of, wake_from_row, exact_wing):
     return total
 
 
-def _sheet_sums(solver, targets, sheets_before, exact_bound):
+def _known_span(lattice, w):
+    """The spanwise strengths that grow the known wake's cores (vertex rows nc + 1..): its stored rings' ``w``, the
+    newest row's w0 - (2 w0 - w1)."""
+    span = lattice_strengths(w, lattice.n_cols)[0]
+    span[:lattice.n_cols - 1] = w[0] - (2.0 * w[0] - w[1])
+    return span
+
+
+def _sheet_sums(solver, targets, known, shed_before, exact_bound):
     """Velocity at ``targets`` of every leading-edge sheet after the step's shedding (its young rows, the segments on
     the wing's first bound row with the exact kernel (``exact_bound``) or the wake's core, the rest with the wake's
     core grown with their own strengths but for the tied ring's: those of the tied ring before the step's shedding
-    plus the vorticity shed in the step before, estimated from the sheet's rings ``sheets_before``) and of its
-    reconnection rungs (with the cores they share with the wake, tests/cfd/test_lesp.py)."""
+    plus the vorticity ``shed_before`` in the step before) and of its reconnection rungs (their segments on a wake row
+    with the core of the wake's segment there, grown from the known wake's stored rings ``known``)."""
     p, mirror = solver._pending, solver.options.symmetry
     total = np.zeros_like(targets)
-    for sheet, g, known in zip(p.sheets, p.sheet_strengths, sheets_before):
+    for sheet, g, lattice, w, shed in zip(p.sheets, p.sheet_strengths, p.lattices, known, shed_before):
         if sheet is None or g is None:
             continue
         n = sheet.n_cols
         g_s, g_c = g
-        shed_before = known[-1] - (known[-2] if known.shape[0] > 1 else 0.0)
         tied_before = sheet.tied - sheet.shed  # the tied rings with no vorticity shed in this step
         span, chord = g_s.copy(), g_c.copy()
         row = slice(sheet.x.shape[0] - 2 * n, sheet.x.shape[0] - n)  # the shed row (then the bound row)
-        span[row][:n - 1] = shed_before
-        chord[row] = lattice_strengths((tied_before + shed_before)[None, :], n)[1][:n]
+        span[row][:n - 1] = shed
+        chord[row] = lattice_strengths((tied_before + shed)[None, :], n)[1][:n]
         eps_s, eps_c = aged_regularisation(sheet.x, sheet.y, sheet.z, n, CORE, sheet.field_age, span, chord,
                                            *GROWTH.values())
         free_s = g_s.copy()
@@ -117,17 +127,24 @@ def _sheet_sums(solver, targets, sheets_before, exact_bound):
                                             np.zeros(n), n, mirror)
         total += regularised_velocity(targets, sheet.x, sheet.y, sheet.z, free_s, g_c, eps_s, eps_c, n, mirror)
         if sheet.rungs is not None:
-            points, rings, ages, core = sheet.rungs
+            points, rings, ages, _ = sheet.rungs
             flat = points.reshape(-1, 3)
             xyz = tuple(np.ascontiguousarray(flat[:, i]) for i in range(3))
             r_s, r_c = lattice_strengths(rings, n)
-            eps = aged_regularisation(*xyz, n, CORE, ages, core, r_c, *GROWTH.values())
+            # each rung's first row lies on a wake row (found by its points), whose segments it shares
+            wake_rows = lattice.points[lattice.nc + 1:]
+            on = [int(np.flatnonzero(np.all(wake_rows == row, axis=(1, 2)))[0]) for row in points[0::2]]
+            core = r_s.reshape(-1, n).copy()
+            core[0::2] = _known_span(lattice, w).reshape(-1, n)[on]
+            eps = aged_regularisation(*xyz, n, CORE, ages, core.ravel(), r_c, *GROWTH.values())
             total += regularised_velocity(targets, *xyz, r_s, r_c, *eps, n, mirror)
     return total
 
 
 CASES = {"wing-mirrored": dict(tail=False), "wing-and-tail": dict(tail=True),
-         "wing-shedding": dict(tail=False, steps=38, lesp_critical=0.1, lesp_reconnection_chords=0.5)}
+         "wing-shedding": dict(tail=False, steps=38, lesp_critical=0.1, lesp_reconnection_chords=0.5),
+         # the first step that sheds after steps that shed nothing (the sheet's newest rings merged)
+         "wing-resuming": dict(tail=False, steps=34, lesp_critical=0.1, lesp_reconnection_chords=0.5)}
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -138,12 +155,13 @@ def test_the_kutta_tied_rings_segments_take_one_core_in_every_sum_of_the_step(ca
     the newest wake row's core is grown from |w0| (the old right-hand side's); the loads' velocity at the
     bound-segment midpoints and the convection's at free points take the same cores to round-off. With leading-edge
     shedding (a critical LESP of 0.1, every strip's sheet reconnecting after half a chord) the step sheds and has
-    rungs."""
-    solver, xs, vs, known, sheets = _solved(**CASES[case])
+    rungs, after a step that shed too or after steps that shed nothing."""
+    solver, xs, vs, known, shed_before = _solved(**CASES[case])
     assert all(w.shape[0] > 20 for w in known)
     p = solver._pending
-    if case == "wing-shedding":
+    if case in ("wing-shedding", "wing-resuming"):
         assert np.abs(p.sheets[0].shed).max() > 1e-3 and p.sheets[0].rungs is not None
+        assert (np.abs(shed_before[0]).max() > 1e-3) == (case == "wing-shedding")
     vinf = np.asarray(solver.options.freestream)
     pts = np.concatenate([collocation(x).reshape(-1, 3) for x in xs])
     nrm = np.concatenate([panel_area_vectors(x).reshape(-1, 3) for x in xs])
@@ -152,7 +170,7 @@ def test_the_kutta_tied_rings_segments_take_one_core_in_every_sum_of_the_step(ca
 
     def residual(**kw):
         v = _surface_sums(solver, pts, known, lambda *a: _grown_eps(*a, **kw), lambda lat: lat.nc, True)
-        v += _sheet_sums(solver, pts, sheets, True)
+        v += _sheet_sums(solver, pts, known, shed_before, True)
         return np.abs(np.einsum("ij,ij->i", vinf - v_body + v, nrm)).max() / np.linalg.norm(vinf)
 
     assert residual() < 1e-11
@@ -164,12 +182,13 @@ def test_the_kutta_tied_rings_segments_take_one_core_in_every_sum_of_the_step(ca
                            for r in (lat.points[:lat.nc + 1] for lat in p.lattices)])
     loads = solver._bound_velocity(mids, p.lattices, p.strengths, p.sheets, p.sheet_strengths)
     expected = (_surface_sums(solver, mids, known, _grown_eps, lambda lat: lat.nc, True)
-                + _sheet_sums(solver, mids, sheets, True))
+                + _sheet_sums(solver, mids, known, shed_before, True))
     assert np.abs(loads - expected).max() < 1e-12 * np.abs(expected).max()
 
-    # the convection: every segment with the wake's core, at free points
-    targets = np.concatenate([lat.points[lat.nc + 2:lat.nc + 20:2].reshape(-1, 3) for lat in p.lattices])
+    # the convection: every segment with the wake's core, at free points (the wakes' and the sheets' own)
+    targets = np.concatenate([lat.points[lat.nc + 2:lat.nc + 20:2].reshape(-1, 3) for lat in p.lattices]
+                             + [sheet.points[:-1].reshape(-1, 3) for sheet in p.sheets if sheet is not None])
     expected = (_surface_sums(solver, targets, known, _grown_eps, lambda lat: 0, False)
-                + _sheet_sums(solver, targets, sheets, False))
+                + _sheet_sums(solver, targets, known, shed_before, False))
     induced = solver.induced_velocity(targets)
     assert np.abs(induced - expected).max() < 1e-12 * np.abs(induced).max()
