@@ -360,9 +360,8 @@ class _Sheet:
         take the tied ring estimated before the solve: the last one plus the vorticity shed in the step before.
         One vortex, one core (as the trailing edge's, _Lattice.core_span). Call after :meth:`reconnect`."""
         shed = self.last_shed
-        core_span, core_chord = self.strengths()
+        core_span, core_chord = self.strengths()  # fresh arrays
         shed_row = (self.x.shape[0] // self.n_cols - 2) * self.n_cols
-        core_span, core_chord = core_span.copy(), core_chord.copy()
         core_span[shed_row:shed_row + self.n_cols - 1] = shed
         core_chord[shed_row:shed_row + self.n_cols] = lattice_strengths((self.tied + shed)[None, :], self.n_cols)[1][
             :self.n_cols]
