@@ -36,6 +36,7 @@ follows the LDVM's within 0.007.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def first_panel_circulation(stations: np.ndarray) -> np.ndarray:
@@ -55,16 +56,50 @@ def strip_geometry(vertices: np.ndarray, vertex_velocities: np.ndarray, freestre
     chordwise stations (its vertices' projections on the chord line); U: |V_air - V_le| at the leading edge's
     midpoint, but not below the flight speed |V_air| (module docstring: where the flapping velocity cancels the
     flight speed, near the hinge at stroke reversal, the local speed goes to 0 and A0 would grow without bound;
-    in hover, V_air = 0, nothing bounds it).
+    in hover, V_air = 0, nothing bounds it). Every solve computes it (the LESP is reported in attached flow too),
+    so it is one compiled loop over the strips (tests/cfd/test_lesp.py checks it against the numpy definition).
     """
-    mid = 0.5 * (vertices[:, :-1] + vertices[:, 1:])  # (nc + 1, ns, 3)
-    chord_line = mid[-1] - mid[0]
-    chord = np.linalg.norm(chord_line, axis=-1)
-    stations = np.einsum("ijk,jk->ji", mid - mid[0], chord_line) / (chord * chord)[:, None]
-    v_le = 0.5 * (vertex_velocities[0, :-1] + vertex_velocities[0, 1:])
-    air = np.asarray(freestream, dtype=float)
-    speed = np.maximum(np.linalg.norm(air[None, :] - v_le, axis=-1), np.linalg.norm(air))
-    return chord, first_panel_circulation(stations), speed
+    return _strip_geometry(np.ascontiguousarray(vertices, dtype=np.float64),
+                           np.ascontiguousarray(vertex_velocities, dtype=np.float64),
+                           np.ascontiguousarray(freestream, dtype=np.float64))
+
+
+@njit(cache=True)
+def _strip_geometry(vertices, vertex_velocities, freestream):
+    n_rows, n_cols = vertices.shape[0], vertices.shape[1]
+    nc, ns = n_rows - 1, n_cols - 1
+    chord = np.empty(ns)
+    g1 = np.empty(ns)
+    speed = np.empty(ns)
+    mid = np.empty((n_rows, 3))
+    stations = np.empty(n_rows)
+    influence = np.empty((nc, nc))
+    rhs = np.empty(nc)
+    flight = np.sqrt(freestream[0] ** 2 + freestream[1] ** 2 + freestream[2] ** 2)
+    for j in range(ns):
+        for i in range(n_rows):
+            for k in range(3):
+                mid[i, k] = 0.5 * (vertices[i, j, k] + vertices[i, j + 1, k])
+        line = mid[nc] - mid[0]
+        c2 = line[0] ** 2 + line[1] ** 2 + line[2] ** 2
+        chord[j] = np.sqrt(c2)
+        for i in range(n_rows):
+            stations[i] = ((mid[i, 0] - mid[0, 0]) * line[0] + (mid[i, 1] - mid[0, 1]) * line[1]
+                           + (mid[i, 2] - mid[0, 2]) * line[2]) / c2
+        # the lumped-vortex plate at unit incidence on these stations (first_panel_circulation)
+        for r in range(nc):
+            colloc = stations[r] + 0.75 * (stations[r + 1] - stations[r])
+            for q in range(nc):
+                vortex = stations[q] + 0.25 * (stations[q + 1] - stations[q])
+                influence[r, q] = 1.0 / (2.0 * np.pi * (colloc - vortex))
+            rhs[r] = 1.0
+        g1[j] = np.linalg.solve(influence, rhs)[0]
+        air = 0.0
+        for k in range(3):
+            d = freestream[k] - 0.5 * (vertex_velocities[0, j, k] + vertex_velocities[0, j + 1, k])
+            air += d * d
+        speed[j] = max(np.sqrt(air), flight)
+    return chord, g1, speed
 
 
 def suction_scale(chord: np.ndarray, g1: np.ndarray, speed: np.ndarray) -> np.ndarray:

@@ -23,8 +23,8 @@ step): 3.8 with the load extrapolation, 4.1 with the quadratic extrapolation of 
 displacements themselves, 4.9 with the Taylor guess above. The structure's step filters
 what an extrapolation of its response would amplify: Newmark's average acceleration a_n
 carries the undamped oscillation of the stiff modes (omega dt >> 1), which the loads do not.
-The step costs one substitution: a step's moving-frame factorisation is made once and kept
-for its repeats (structure.newmark).
+The step costs one substitution: a step's moving-frame factorisation and its load-independent
+right-hand side are made once and kept for its repeats (structure.newmark).
 """
 
 from __future__ import annotations
@@ -39,51 +39,75 @@ from .transfer import Transfer
 
 
 class BeamStructure:
-    """Newmark integrator + transfer (module docstring); the nodal histories are kept for output."""
+    """Newmark integrator + transfer (module docstring); the nodal histories are kept for output.
+
+    A trial step works on the free DOFs alone: the interface loads go to them through the free columns of
+    the transfer, the integrator steps its free-DOF state (``Newmark.step_free``: one substitution per
+    repeat of a step) and the interface displacement comes back through the same columns; the full nodal
+    arrays (``nodal``, ``last_loads``) are formed when asked for.
+    """
 
     def __init__(self, integrator: Newmark, transfer: Transfer):
         if integrator.model is None:
             raise ValueError("BeamStructure needs an integrator of a beam model (Newmark.for_model)")
         self.integrator = integrator
         self.transfer = transfer
+        free = integrator.model.free
+        self._T_free = np.ascontiguousarray(transfer.operator[:, free])  # (3m, nf): clamped DOFs do not move
         self._nodal = None
+        self._saved = None
         self._start = None
-        self.last_loads = np.zeros((integrator.model.n_nodes, 6))  # nodal loads of the last advance [N, N m]
-        self._loads: deque = deque(maxlen=3)  # nodal loads accepted at the last snapshots
+        self._interface_loads = np.zeros((transfer.points.shape[0], 3))  # of the last advance [N]
+        self._last_loads = np.zeros((integrator.model.n_nodes, 6))
+        self._loads: deque = deque(maxlen=3)  # free-DOF loads accepted at the last snapshots
+        self._last_free = None  # free-DOF loads of the last advance
         self._stepped = False
-        self._update_nodal()
 
-    def _update_nodal(self) -> None:
-        m = self.integrator.model
-        self._nodal = tuple(m.expand(v) for v in (self.integrator.u, self.integrator.v, self.integrator.a))
+    def _x(self, q: np.ndarray) -> np.ndarray:
+        """Interface values (m, 3) of free-DOF values q (nf,)."""
+        return (self._T_free @ q).reshape(-1, 3)
 
     @property
     def nodal(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Nodal displacements, velocities, accelerations (n, 6) of the present state, wing frame."""
+        if self._nodal is None:
+            m, it = self.integrator.model, self.integrator
+            self._nodal = (m.expand(it.u), m.expand(it.v), m.expand(it.a))
         return self._nodal
 
+    @property
+    def last_loads(self) -> np.ndarray:
+        """Nodal loads (n, 6) [N, N m] of the last advance (the clamped nodes' included), wing frame."""
+        if self._last_loads is None:
+            self._last_loads = self.transfer.loads(self._interface_loads)
+        return self._last_loads
+
     def snapshot(self):
-        state = self.integrator.snapshot()
-        self._start = tuple(self.transfer.displacements(q) for q in self._nodal)
+        it = self.integrator
+        state = it.snapshot()
+        self._saved = state
+        self._start = (self._x(it.u), self._x(it.v), self._x(it.a))
         if self._stepped:  # the last advance was the accepted step's (the start at rest had no loads)
-            self._loads.append(self.last_loads)
+            self._loads.append(self._last_free)
         return state
 
     def restore(self, state) -> None:
         self.integrator.restore(state)
-        self._update_nodal()
+        self._nodal = None
 
     def advance(self, loads: np.ndarray) -> np.ndarray:
         """One time step under interface loads (m, 3) [N]; returns the new interface displacement (m, 3)."""
-        self.last_loads = self.transfer.loads(np.asarray(loads, dtype=float).reshape(-1, 3))
-        u, v, a = self.integrator.step(self.last_loads)
-        self._nodal = (u, v, a)
+        self._interface_loads = np.asarray(loads, dtype=float).reshape(-1, 3)
+        self._last_loads = None
+        self._last_free = self._interface_loads.reshape(-1) @ self._T_free
+        self.integrator.step_free(self._last_free)
+        self._nodal = None
         self._stepped = True
-        return self.transfer.displacements(u)
+        return self._x(self.integrator.u)
 
     def interface(self) -> tuple[np.ndarray, np.ndarray]:
         """(x, x') of the present state at the aerodynamic points."""
-        return self.transfer.displacements(self._nodal[0]), self.transfer.displacements(self._nodal[1])
+        return self._x(self.integrator.u), self._x(self.integrator.v)
 
     def velocity(self, x: np.ndarray) -> np.ndarray:
         """The end-of-step interface velocity of a trial displacement x (module docstring), from the state
@@ -101,10 +125,10 @@ class BeamStructure:
         (module docstring)."""
         if len(self._loads) == 3:
             f2, f1, f0 = self._loads
-            state = self.integrator.snapshot()
-            u, _, _ = self.integrator.step(3.0 * f0 - 3.0 * f1 + f2)
-            self.restore(state)
-            return self.transfer.displacements(u)
+            self.integrator.step_free(3.0 * f0 - 3.0 * f1 + f2)
+            x = self._x(self.integrator.u)
+            self.restore(self._saved)
+            return x
         dt = self.integrator.dt
         x_n, v_n, a_n = self._start
         return x_n + dt * v_n + 0.5 * dt * dt * a_n

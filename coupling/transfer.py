@@ -94,6 +94,11 @@ class Transfer:
         return T.reshape(3 * len(self.points), 6 * len(self.nodes))
 
     @property
+    def operator(self) -> np.ndarray:
+        """T (3m, 6n): flattened point displacements = T @ flattened nodal [u, theta] (module docstring)."""
+        return self._T
+
+    @property
     def H(self) -> np.ndarray:
         """The interpolation weights (m, n) of every aerodynamic point (zero rows at the fixed points)."""
         return self._H[self._inverse]

@@ -138,7 +138,8 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     g = case.flight.gravity
     alpha = setup.angle_of_attack
     frame = PrescribedFrame(setup.kinematics.pose, gravity=(-g * np.sin(alpha), 0.0, g * np.cos(alpha)))
-    integrator = Newmark.for_model(model, setup.dt, damping=damping, motion=frame)
+    # the flapping frame repeats every cycle: its step matrices are made in the first and reused
+    integrator = Newmark.for_model(model, setup.dt, damping=damping, motion=frame, period_steps=setup.steps_per_cycle)
     transfer = build_transfer(case, model, setup.lattice)
     structure = BeamStructure(integrator, transfer)
     solver = setup.solver()

@@ -64,8 +64,8 @@ class BandedPattern:
         np.add.at(band, self._flat(rows, indices), data)
         return band
 
-    def factorize(self, data: np.ndarray) -> None:
-        """LU of S + D, D given by its data on the pattern (CSR order)."""
+    def factorize(self, data: np.ndarray):
+        """LU of S + D, D given by its data on the pattern (CSR order); returns it (for :meth:`use`)."""
         band = self._S.copy()
         band[self._positions] += data
         lu, piv, info = lapack.dgbtrf(band.reshape((self._ldab, self.n), order="F"), self.kl, self.ku,
@@ -73,6 +73,11 @@ class BandedPattern:
         if info != 0:
             raise np.linalg.LinAlgError(f"singular moving-frame step matrix (LAPACK dgbtrf info {info})")
         self._lu, self._piv = lu, piv
+        return lu, piv
+
+    def use(self, factors) -> None:
+        """Make an earlier :meth:`factorize`'s result (what it returned) the one :meth:`solve` uses."""
+        self._lu, self._piv = factors
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """x of (S + D) x = b with the last factorisation."""

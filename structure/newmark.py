@@ -24,7 +24,10 @@ The unknown is a_{n+1}; the effective matrix S = (1 - a_m) M + (1 - a_f)
 vary in time; they are kept implicit: S + D(t) is factorised once per step
 (banded LU after a bandwidth-reducing ordering, :mod:`structure.banded`), and a
 step made again from a restored state (the sub-iterations of a strong
-fluid-structure coupling) reuses that factorisation, one substitution each.
+fluid-structure coupling) reuses that factorisation and the part of its
+right-hand side that does not depend on the load, one substitution each. A
+periodic frame motion (``period_steps``: the flapping cycle) has its
+factorisations made in the first period and reused, phase by phase, in the next.
 The step is exact for any frame rate (a fixed-point iteration on the constant
 factorisation of S, used before, contracted by about omega_frame dt per sweep and
 needed 9 sweeps, 0.14 ms, on the flexible bird wing against 0.14 ms for the
@@ -76,7 +79,10 @@ class Newmark:
     infinity.  frame_ops + motion (t -> FrameState) add the moving-frame
     terms.  model: when given, step() takes and returns full nodal arrays
     (n, 6); otherwise free-DOF vectors.  u0, v0: initial state (same layout
-    as step's output); t0 [s]; f0: external load at t0.
+    as step's output); t0 [s]; f0: external load at t0. period_steps: the frame motion repeats every this
+    many steps (a flapping cycle): the moving-frame terms and the factorisation of S + D of each phase are
+    made in the first period and reused in the next ones (the same matrices to round-off: a factorisation
+    costs about eight substitutions).
     """
 
     def __init__(
@@ -93,6 +99,7 @@ class Newmark:
         u0=None,
         v0=None,
         f0=None,
+        period_steps: int | None = None,
     ):
         if dt <= 0:
             raise ValueError("time step must be positive")
@@ -123,6 +130,13 @@ class Newmark:
         self._buf = np.empty(self.n)
         self._free = None if model is None else model.free.astype(np.int64)
         self._frame_cache = None
+        # a periodic frame motion's step matrices, per phase: {phase: ((load, dK, dC), factorisation)}
+        self.period_steps = None if period_steps is None else int(period_steps)
+        if self.period_steps is not None and (self.period_steps < 1 or motion is None):
+            raise ValueError("period_steps is a positive whole number of steps of a frame motion")
+        self._phases = {}
+        self._origin = None  # the snapshot whose state the integrator is in (None after a step or set_state)
+        self._base = None  # (origin, _step_base of a step from it)
         self.t = float(t0)
         self.u = self._restrict(u0)
         self.v = self._restrict(v0)
@@ -170,18 +184,22 @@ class Newmark:
                 dK, dC = self.frame_ops.step_data(self.motion(self.t))
                 f = f + self._P.dot(self.u, data=dK) + self._P.dot(self.v, data=dC)
         self.f = np.asarray(f, float).copy()
+        self._origin = None
 
     def snapshot(self) -> "NewmarkState":
         """The integrator's state (a copy): restore() returns to it, so a step can be tried, dropped and tried
         again with other loads (strong fluid-structure coupling): a step made again from a restored state
         gives the same bits as the first time."""
-        return NewmarkState(self.t, self.u.copy(), self.v.copy(), self.a.copy(), self.f.copy())
+        state = NewmarkState(self.t, self.u.copy(), self.v.copy(), self.a.copy(), self.f.copy())
+        self._origin = state
+        return state
 
     def restore(self, state: "NewmarkState") -> None:
         """Return to a state from snapshot() (the state stays usable for further restores)."""
         self.t = state.t
         self.u, self.v, self.a = state.u.copy(), state.v.copy(), state.a.copy()
         self.f = state.f.copy()
+        self._origin = state
 
     def _frame_terms(self, t1: float):
         """(frame load, dK data, dC data) of the moving frame for the step ending at t1 (the matrices at
@@ -191,15 +209,33 @@ class Newmark:
         cached = self._frame_cache
         if cached is not None and cached[0] == t1:
             return cached[1]
-        state = self.motion(t1)
-        load = self.frame_ops.load(state)
-        if self.alpha_f:
-            state = self.motion(t1 - self.alpha_f * self.dt)
-        dK, dC = self.frame_ops.step_data(state)
-        self._banded.factorize(self.cu * dK + self.cv * dC)
-        terms = (load, dK, dC)
+        phase = self._phase(t1)
+        if phase is not None and phase in self._phases:
+            terms, factors = self._phases[phase]
+            self._banded.use(factors)
+        else:
+            state = self.motion(t1)
+            load = self.frame_ops.load(state)
+            if self.alpha_f:
+                state = self.motion(t1 - self.alpha_f * self.dt)
+            dK, dC = self.frame_ops.step_data(state)
+            factors = self._banded.factorize(self.cu * dK + self.cv * dC)
+            terms = (load, dK, dC)
+            if phase is not None:
+                self._phases[phase] = (terms, factors)
         self._frame_cache = (t1, terms)
         return terms
+
+    def _phase(self, t1: float) -> int | None:
+        """The step's phase in the frame motion's period (``period_steps``), None without one or off the
+        step grid."""
+        if self.period_steps is None:
+            return None
+        k = t1 / self.dt
+        n = round(k)
+        if abs(k - n) > 1e-6 * max(1.0, abs(k)):
+            return None
+        return n % self.period_steps
 
     def _restrict(self, x) -> np.ndarray:
         if x is None:
@@ -216,40 +252,7 @@ class Newmark:
         """Advance one step; external_nodal_loads: loads at t_{n+1} ((n, 6) forces and moments in the
         wing frame, N and N m, or free-DOF vector without a model; None = no load).
         Returns (displacements, velocities, accelerations) at t_{n+1}, relative to the wing frame."""
-        dt = self.dt
-        am, af, beta, gamma = self.alpha_m, self.alpha_f, self.beta, self.gamma
-        u, v, a = self.u, self.v, self.a
-        t1 = self.t + dt
-        f1 = self._restrict(external_nodal_loads)
-        frame = self._frame_terms(t1) if self.motion is not None else None
-        if frame is not None:
-            f1 = f1 + frame[0]
-        u_pred = u + dt * v + (0.5 - beta) * dt * dt * a
-        v_pred = v + (1.0 - gamma) * dt * a
-        if af:
-            u_p = (1.0 - af) * u_pred + af * u
-            v_p = (1.0 - af) * v_pred + af * v
-            rhs = (1.0 - af) * f1 + af * self.f
-        else:
-            u_p, v_p, rhs = u_pred, v_pred, f1.copy()
-        buf = self._buf
-        rhs -= self._K.dot(u_p, out=buf)
-        if am:
-            rhs -= am * self._M.dot(a, out=buf)
-        if self._C is not None:
-            rhs -= self._C.dot(v_p, out=buf)
-        if frame is None:
-            a1 = self._lu.solve(rhs)
-        else:
-            _, dK, dC = frame
-            rhs -= self._P.dot(u_p, out=buf, data=dK)
-            rhs -= self._P.dot(v_p, out=buf, data=dC)
-            a1 = self._banded.solve(rhs)
-        self.u = u_pred + beta * dt * dt * a1
-        self.v = v_pred + gamma * dt * a1
-        self.a = a1
-        self.f = f1
-        self.t = t1
+        self.step_free(self._restrict(external_nodal_loads))
         if self.model is None:
             return self.u.copy(), self.v.copy(), self.a.copy()
         # one scatter for the three fields (fresh arrays: callers may keep them)
@@ -257,6 +260,65 @@ class Newmark:
         scatter3(self._free, self.u, self.v, self.a, full)
         shape = (self.model.n_nodes, 6)
         return full[0].reshape(shape), full[1].reshape(shape), full[2].reshape(shape)
+
+    def step_free(self, f_external: np.ndarray) -> None:
+        """Advance one step under the external load at t_{n+1} given on the free DOFs (nf,); the new state is
+        in ``u``, ``v``, ``a`` (free DOFs). A step made again from a restored snapshot reuses the part of the
+        step that does not depend on the load (:meth:`_step_base`): one substitution per repeat."""
+        dt, af, beta, gamma = self.dt, self.alpha_f, self.beta, self.gamma
+        t1, u_pred, v_pred, frame_load, rhs0, solve = self._step_base()
+        # rhs = (1 - a_f) f_n+1 + a_f f_n - K u_p - a_m M a_n - C v_p - D(u_p, v_p), f_n+1 = external + frame
+        a1 = solve(rhs0 + (1.0 - af) * f_external)
+        self.u = u_pred + beta * dt * dt * a1
+        self.v = v_pred + gamma * dt * a1
+        self.a = a1
+        self.f = f_external + frame_load
+        self.t = t1
+        self._origin = None
+
+    def _step_base(self):
+        """(t_n+1, u_pred, v_pred, frame load, the right-hand side without the external load, the solve of
+        the step's matrix) of a step from the present state; kept while the state is that of a snapshot, so
+        the repeats of a coupled step from their restored snapshot compute it once."""
+        cached = self._base
+        if cached is not None and self._origin is not None and cached[0] is self._origin:
+            if self.motion is not None:
+                # the kept part is that of the last step made, so the factorisation is still its own; kept
+                # true cheaply should the cache ever hold more than one step
+                self._frame_terms(cached[1][0])
+            return cached[1]
+        dt = self.dt
+        am, af, beta, gamma = self.alpha_m, self.alpha_f, self.beta, self.gamma
+        u, v, a = self.u, self.v, self.a
+        t1 = self.t + dt
+        u_pred = u + dt * v + (0.5 - beta) * dt * dt * a
+        v_pred = v + (1.0 - gamma) * dt * a
+        if af:
+            u_p = (1.0 - af) * u_pred + af * u
+            v_p = (1.0 - af) * v_pred + af * v
+        else:
+            u_p, v_p = u_pred, v_pred
+        frame = self._frame_terms(t1) if self.motion is not None else None
+        frame_load = np.zeros(self.n) if frame is None else frame[0]
+        rhs = (1.0 - af) * frame_load
+        if af:
+            rhs += af * self.f
+        buf = self._buf
+        rhs -= self._K.dot(u_p, out=buf)
+        if am:
+            rhs -= am * self._M.dot(a, out=buf)
+        if self._C is not None:
+            rhs -= self._C.dot(v_p, out=buf)
+        if frame is None:
+            solve = self._lu.solve
+        else:
+            _, dK, dC = frame
+            rhs -= self._P.dot(u_p, out=buf, data=dK)
+            rhs -= self._P.dot(v_p, out=buf, data=dC)
+            solve = self._banded.solve
+        base = (t1, u_pred, v_pred, frame_load, rhs, solve)
+        self._base = (self._origin, base) if self._origin is not None else None
+        return base
 
     def energy(self) -> float:
         """Kinetic plus strain energy 1/2 v^T M v + 1/2 u^T K u [J] of the relative motion."""

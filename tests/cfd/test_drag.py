@@ -29,3 +29,30 @@ def test_body_drag_area():
     f = body_drag_force(np.array([-5.0, 0.0, -0.3]), 1.225, 2e-4)
     speed = np.hypot(5.0, 0.3)
     np.testing.assert_allclose(f, 0.5 * 1.225 * 2e-4 * speed * np.array([-5.0, 0.0, -0.3]))
+
+
+def test_friction_on_a_warped_moving_lattice_is_the_definition():
+    """wing_friction_forces (a compiled loop over the panels) against the module docstring's formula written with
+    numpy on a warped, tapered lattice with random vertex velocities: per panel the relative velocity of the corners'
+    mean, less its part along the panel's area vector (cfd.geometry), the strip's mean side chord in Re, both faces
+    wetted (round-off: 1e-14 of the largest force)."""
+    from cfd.geometry import panel_area_vectors, panel_centroids
+
+    rng = np.random.default_rng(5)
+    wing = build_wing_lattice("quarter-ellipse", 0.25, 0.12, 4, 6)
+    wing = wing + 2e-3 * rng.standard_normal(wing.shape)
+    vel = 4.0 * rng.standard_normal(wing.shape)
+    air, rho, nu = np.array([-9.0, 0.5, 1.0]), 1.2, 1.5e-5
+    area_vec = panel_area_vectors(wing)
+    area = np.linalg.norm(area_vec, axis=-1)
+    normal = area_vec / area[..., None]
+    rel = air - panel_centroids(vel)
+    v_t = rel - np.einsum("ijk,ijk->ij", rel, normal)[..., None] * normal
+    speed = np.linalg.norm(v_t, axis=-1)
+    side = np.linalg.norm(wing[-1] - wing[0], axis=-1)
+    chord = 0.5 * (side[:-1] + side[1:])
+    for model in ("laminar", "turbulent"):
+        cf = friction_coefficient(speed * chord / nu, model)
+        expected = (0.5 * rho * cf * 2.0 * area * speed)[..., None] * v_t
+        got = wing_friction_forces(wing, vel, air, rho, nu, model)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14 * np.abs(expected).max())

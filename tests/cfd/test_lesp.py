@@ -22,7 +22,7 @@ import pytest
 from cfd.biot_savart import aged_regularisation, lattice_strengths, lattice_velocity, regularised_velocity
 from cfd.geometry import build_wing_lattice
 from cfd.kinematics import WingKinematics, freestream
-from cfd.leading_edge import compact_sheet, first_panel_circulation
+from cfd.leading_edge import compact_sheet, first_panel_circulation, strip_geometry
 from cfd.uvlm import UVLMOptions, UVLMSolver
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -106,6 +106,34 @@ def test_first_panel_factor_tends_to_root_pi_over_two():
         assert lo < ratio < hi
     # total lift of the lumped-vortex plate is exact (pi alpha for U = c = 1): the same solve, all panels
     assert first_panel_circulation(np.linspace(0.0, 1.0, 2)) == pytest.approx(np.pi)
+
+
+def test_strip_geometry_is_its_definition():
+    """cfd.leading_edge.strip_geometry (a compiled loop) against its definition written with numpy on a cambered,
+    twisted, non-uniform lattice with random vertex velocities: the chord between the mid-strip leading and trailing
+    edges, g1 of first_panel_circulation on the mid-strip vertices projected on that chord line, and the airspeed at
+    the leading edge's midpoint held at least at the flight speed (round-off: 1e-14)."""
+    rng = np.random.default_rng(3)
+    nc, ns = 5, 7
+    xi = np.sort(np.concatenate([[0.0, 1.0], rng.random(nc - 1)]))
+    eta = np.linspace(0.0, 0.3, ns + 1)
+    chord = 0.1 * (1.0 - 0.5 * eta / 0.3)
+    x = np.zeros((nc + 1, ns + 1, 3))
+    x[..., 0] = -xi[:, None] * chord[None, :]
+    x[..., 1] = eta[None, :]
+    x[..., 2] = 0.02 * xi[:, None] * (1 - xi[:, None]) + 0.3 * x[..., 0] * eta[None, :] + 1e-3 * rng.random((nc + 1, ns + 1))
+    v = 5.0 * rng.standard_normal((nc + 1, ns + 1, 3))
+    air = np.array([-4.0, 0.0, 0.5])
+    got = strip_geometry(x, v, air)
+    mid = 0.5 * (x[:, :-1] + x[:, 1:])
+    line = mid[-1] - mid[0]
+    c = np.linalg.norm(line, axis=-1)
+    stations = np.einsum("ijk,jk->ji", mid - mid[0], line) / (c * c)[:, None]
+    v_le = 0.5 * (v[0, :-1] + v[0, 1:])
+    speed = np.maximum(np.linalg.norm(air - v_le, axis=-1), np.linalg.norm(air))
+    for value, expected in zip(got, (c, first_panel_circulation(stations), speed)):
+        np.testing.assert_allclose(value, expected, rtol=1e-14)
+    assert np.any(speed == np.linalg.norm(air)) and np.any(speed > np.linalg.norm(air))  # both branches
 
 
 def test_steady_flat_plate_lesp_is_cl_over_two_pi():

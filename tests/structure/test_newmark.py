@@ -187,3 +187,70 @@ def test_snapshot_restore_repeats_a_step_bit_for_bit():
         ub = b.step(loads)
         for x, y in zip(ua, ub):
             np.testing.assert_array_equal(x, y)
+
+
+def _flapping_rod():
+    from cfd.kinematics import WingKinematics
+    from structure.frame import PrescribedFrame
+
+    model = straight_rod(0.15, 6, circular(1e-3, 0.3), CARBON)
+    motion = PrescribedFrame(WingKinematics.sinusoid(10.0, 0.5).pose, gravity=(0.0, 0.0, 9.81))
+    loads = np.zeros((model.n_nodes, 6))
+    loads[-1, 2] = 1e-3
+    return model, motion, loads
+
+
+def test_a_step_repeated_after_steps_elsewhere_uses_its_own_matrices():
+    """A snapshot restored after later steps (which factorised their own moving-frame matrices) steps as it
+    did the first time, bit for bit: a step's kept load-independent part and the factorisation it is solved with
+    are those of its own time, not of the last step made."""
+    model, motion, loads = _flapping_rod()
+    integ = Newmark.for_model(model, 1e-3, motion=motion)
+    for _ in range(3):
+        integ.step(loads)
+    saved = integ.snapshot()
+    first = integ.step(2.0 * loads)
+    for k in range(5):
+        integ.step(loads * np.cos(k))
+    integ.restore(saved)
+    again = integ.step(2.0 * loads)
+    for x, y in zip(first, again):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_periodic_frame_motion_reuses_each_phase_matrices(monkeypatch):
+    """period_steps: the flapping frame (10 Hz, 20 steps per cycle) repeats every cycle, so the moving-frame
+    terms and factorisations of the first cycle serve the next ones: no factorisation after the first 20 steps,
+    also after going back in time (set_state, as the periodic coupling does), and the motion is that of the
+    integrator that makes every step's matrices afresh to round-off: the matrices of a later cycle differ from
+    the first's by the round-off of the flapping law's sin and cos, and the steps carry it on (measured 1.3e-12
+    of the response after 3 cycles; asserted 1e-10)."""
+    from structure.banded import BandedPattern
+
+    model, motion, loads = _flapping_rod()
+    dt, n = 0.1 / 20, 20
+    fresh = Newmark.for_model(model, dt, motion=motion, rho_inf=0.8)
+    kept = Newmark.for_model(model, dt, motion=motion, rho_inf=0.8, period_steps=n)
+    made = []
+    original = BandedPattern.factorize
+    monkeypatch.setattr(BandedPattern, "factorize", lambda self, data: made.append(1) or original(self, data))
+    for k in range(3 * n):
+        made.clear()
+        force = loads * (1.0 + np.sin(0.3 * k))
+        u_fresh = fresh.step(force)[0]
+        fresh_made = len(made)
+        u_kept = kept.step(force)[0]
+        assert len(made) - fresh_made == (1 if k < n else 0), k
+        np.testing.assert_allclose(u_kept, u_fresh, rtol=0, atol=1e-10 * np.abs(u_fresh).max())
+        if k == n + 3:
+            state = (kept.t, *(model.expand(x) for x in (kept.u, kept.v, kept.a)), kept.f.copy())
+    assert np.abs(u_fresh).max() > 1e-4  # the flapping bends the rod
+    kept.set_state(*state)
+    fresh.set_state(*state)
+    made.clear()
+    for k in range(5):
+        np.testing.assert_allclose(kept.step(loads)[0], fresh.step(loads)[0], rtol=0,
+                                   atol=1e-10 * np.abs(u_fresh).max())
+    assert len(made) == 5  # the fresh integrator's alone
+    with pytest.raises(ValueError, match="period_steps"):
+        Newmark.for_model(model, dt, period_steps=n)  # no frame motion
