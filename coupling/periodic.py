@@ -86,12 +86,102 @@ class PeriodicityTest:
         return bool(change < self.tolerance)
 
 
+DECAYING = 0.5
+"""Largest per-cycle factor of the cycle changes that :class:`CycleScatter` calls a decaying transient."""
+
+
+@dataclass(frozen=True)
+class CycleScatter:
+    """How the cycle means of a run that did not become periodic moved over its last cycles.
+
+    ``changes``: the test's change of every cycle from the second (``changes[i]`` between cycles i + 1
+    and i + 2, 1-based); the window is the last half of the cycles after the first, at least 3
+    (``first_cycle`` .. ``last_cycle``, 1-based); ``decay``: the factor by which the changes of the window
+    fall per cycle (a least-squares line through their logarithms): below ``DECAYING`` the run is a
+    transient still dying out, which more cycles would make periodic; near 1 or above the cycle means
+    scatter about a mean that more cycles leave where it is (a chaotic free wake: slow flight at a high
+    Strouhal number, a shedding leading edge). ``means``: each signal's mean over the window's cycles;
+    ``standard_errors``: their standard errors (the cycle means' standard deviation over the root of their
+    number: the uncertainty of ``means`` if the cycle means scatter independently); ``relative_error``:
+    the largest standard error over its group's amplitude, as the test measures a change.
+    """
+
+    first_cycle: int
+    last_cycle: int
+    changes: tuple
+    decay: float
+    means: tuple
+    standard_errors: tuple
+    relative_error: float
+
+    @property
+    def decaying(self) -> bool:
+        return self.decay < DECAYING
+
+    def cycles_to(self, tolerance: float) -> int | None:
+        """More cycles a decaying transient needs until its change is below ``tolerance`` (None if not decaying)."""
+        if not self.decaying or self.decay <= 0.0:
+            return None
+        last = self.changes[-1]
+        if last < tolerance:
+            return 0
+        return int(np.ceil(np.log(tolerance / last) / np.log(self.decay)))
+
+    def describe(self, tolerance: float, names: Sequence[str]) -> str:
+        """What the window shows and what to do, for a warning."""
+        window = self.changes[self.first_cycle - 2:]
+        span = f"cycles {self.first_cycle}-{self.last_cycle}"
+        moved = f"the cycle changes over {span} are {', '.join(f'{c:.2g}' for c in window)}"
+        if self.decaying:
+            more = self.cycles_to(tolerance)
+            return (f"{moved}: a transient falling by a factor {self.decay:.2g} per cycle, about {more} more "
+                    f"cycle(s) to the tolerance {tolerance:g} (raise aero.max_cycles)")
+        averages = ", ".join(f"{n} = {m:.4g} +- {e:.2g}" for n, m, e in zip(names, self.means, self.standard_errors))
+        return (f"{moved}: they do not die out (factor {self.decay:.2g} per cycle), the cycle means scatter about "
+                f"their average, which more cycles will not make periodic (a chaotic free wake, as in slow flight or "
+                f"with leading-edge shedding); averaged over {span}: {averages} (standard errors, "
+                f"{self.relative_error:.2g} of the amplitude)")
+
+    def summary(self, names: Sequence[str]) -> dict:
+        """The summary.json form: the window, the decay and the averages with their standard errors by name."""
+        return {"first_cycle": self.first_cycle, "last_cycle": self.last_cycle, "decay_per_cycle": self.decay,
+                "decaying": self.decaying, "mean": dict(zip(names, self.means)),
+                "standard_error": dict(zip(names, self.standard_errors)), "relative_error": self.relative_error}
+
+
+def cycle_scatter(cycles: Sequence[np.ndarray], test: PeriodicityTest) -> CycleScatter | None:
+    """The :class:`CycleScatter` of a run's cycles of samples (each (steps, signals), the first the start-up);
+    None with fewer than 4 cycles (a window of 3 after the first)."""
+    cycles = [np.asarray(c, dtype=float).reshape(len(c), -1) for c in cycles]
+    n = len(cycles)
+    if n < 4:
+        return None
+    changes = tuple(test.change(cycles[i - 1], cycles[i]) for i in range(1, n))
+    size = max(3, (n - 1) // 2)
+    window = np.array(cycles[n - size:])  # (size, steps, signals)
+    logs = np.log(np.maximum(np.array(changes[n - size - 1:]), 1e-300))  # the changes into and within the window
+    slope = np.polyfit(np.arange(logs.size), logs, 1)[0]
+    means = window.mean(axis=1)  # (size, signals): the cycle means
+    errors = means.std(axis=0, ddof=1) / np.sqrt(size)
+    groups = test.groups or tuple((j,) for j in range(means.shape[1]))
+    half_range = 0.5 * (window.max(axis=1) - window.min(axis=1)).max(axis=0)
+    relative = 0.0
+    for g, members in enumerate(groups):
+        members = list(members)
+        scale = max(float(half_range[members].max()), test.floor[min(g, len(test.floor) - 1)])
+        relative = max(relative, float(errors[members].max()) / scale)
+    return CycleScatter(n - size + 1, n, changes, float(np.exp(slope)), tuple(float(m) for m in means.mean(axis=0)),
+                        tuple(float(e) for e in errors), relative)
+
+
 class CycleOutcome(NamedTuple):
-    """What :func:`run_cycles` did: cycles run, the last cycle change (inf after one cycle), periodic."""
+    """What :func:`run_cycles` did: cycles run, the last cycle change (inf after one cycle), periodic, and for a
+    run that ended without being periodic how its last cycles scattered (:func:`cycle_scatter`)."""
 
     cycles: int
     change: float
     periodic: bool
+    scatter: Optional[CycleScatter] = None
 
 
 def run_cycles(step: Callable[[int], Sequence[float]], steps_per_cycle: int, max_cycles: int, test: PeriodicityTest,
@@ -101,7 +191,7 @@ def run_cycles(step: Callable[[int], Sequence[float]], steps_per_cycle: int, max
     reported). ``step`` returns the monitored signals of step k; ``cycle_end(cycle)`` is called after each
     cycle (0-based)."""
     limit = fixed_cycles if fixed_cycles is not None else max_cycles
-    previous = None
+    history = []
     change, periodic = np.inf, False
     cycles = 0
     for cycle in range(limit):
@@ -109,13 +199,14 @@ def run_cycles(step: Callable[[int], Sequence[float]], steps_per_cycle: int, max
         cycles = cycle + 1
         if cycle_end is not None:
             cycle_end(cycle)
-        if previous is not None:
-            change = test.change(previous, samples)
+        if history:
+            change = test.change(history[-1], samples)
             periodic = test.periodic(change)
             if fixed_cycles is None and periodic:
                 break
-        previous = samples
-    return CycleOutcome(cycles, float(change), bool(periodic))
+        history.append(samples)
+    scatter = None if periodic else cycle_scatter(history, test)
+    return CycleOutcome(cycles, float(change), bool(periodic), scatter)
 
 
 class PeriodicOutcome(NamedTuple):

@@ -65,13 +65,16 @@ from cfd.geometry import panel_centroids
 from cfd.kinematics import WingKinematics, body_pitch_state, freestream, mirror_state, rigid_state, wind_axes
 from cfd.uvlm import StepResult, UVLMOptions, UVLMSolver
 from cfd.vectors import cross
-from coupling.periodic import LOAD_GROUPS, PeriodicityTest, run_cycles
+from coupling.periodic import LOAD_GROUPS, CycleScatter, PeriodicityTest, run_cycles
 
 from .builders import tail_lattice, wing_kinematics, wing_lattice
 from .errors import StageError
 
 MIRROR = np.array([1.0, -1.0, 1.0])
 
+
+SIGNALS = ("X", "Z", "M")
+"""The monitored signals of the periodicity test (the body loads about the CG), in its order."""
 
 @dataclass
 class AeroRun:
@@ -102,6 +105,15 @@ class AeroRun:
     all_moments: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     frames: list = field(default_factory=list)  # last cycle (t, [(vertices, delta_p, wake points, wake gamma)] of the
     # right wing, then the tail's right half), with frames=True
+    scatter: Optional[CycleScatter] = None  # of the monitored X, Z, M over the last cycles, when not periodic
+
+    def unperiodic_message(self, tolerance: float) -> str:
+        """The warning of a run that ended without being periodic: the last change and what its last cycles show
+        (coupling.periodic.CycleScatter)."""
+        text = f"not periodic after {self.cycles} cycles (cycle change {self.cycle_change:.3g}, tolerance {tolerance:g})"
+        if self.scatter is not None:
+            text += "; " + self.scatter.describe(tolerance, SIGNALS)
+        return text
 
     def summary(self) -> dict:
         """The fixed summary keys of DESIGN.md §6 for aero and fsi (cycle_change None after a single cycle:
@@ -109,7 +121,8 @@ class AeroRun:
         return {"mean": self.mean, "lift": self.lift, "thrust": self.thrust, "periodic": self.periodic,
                 "cycle_change": self.cycle_change if np.isfinite(self.cycle_change) else None,
                 "cycles": self.cycles, "steps_per_cycle": self.steps_per_cycle, "panels": self.panels,
-                "wake_panels": self.wake_panels}
+                "wake_panels": self.wake_panels,
+                "cycle_scatter": None if self.scatter is None else self.scatter.summary(SIGNALS)}
 
 
 def cg_point(case, cg=None) -> np.ndarray:
@@ -370,7 +383,8 @@ class Recorder:
             delta_p=np.array(self.delta_p)[sl], flap_angle=np.array(self.flap)[sl], velocity=s.velocity,
             angle_of_attack=s.angle_of_attack, cg=[float(c) for c in s.cg], pitch_rate=s.pitch_rate,
             parasite_mean={"X": float(par[0]), "Z": float(par[2])}, all_t=np.array(self.t),
-            all_forces=np.array(self.forces), all_moments=np.array(self.moments), frames=self.frames)
+            all_forces=np.array(self.forces), all_moments=np.array(self.moments), frames=self.frames,
+            scatter=outcome.scatter)
 
 
 Advance = Callable[[int, float], tuple]

@@ -45,8 +45,7 @@ def run(ctx: StageContext) -> dict:
         bar.refresh()
         bar.close()
     if not result.periodic:
-        ctx.warn(f"not periodic after {result.cycles} cycles (cycle change {result.cycle_change:.3g}, "
-                 f"tolerance {case.aero.periodic_tolerance:g})")
+        ctx.warn(result.unperiodic_message(case.aero.periodic_tolerance))
     write_h5(ctx.dir / "history.h5", {
         "time": result.t, "phase": result.phase, "flap_angle": result.flap_angle,
         "forces": result.forces, "moments": result.moments, "delta_p": result.delta_p,

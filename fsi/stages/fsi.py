@@ -59,8 +59,7 @@ def run(ctx: StageContext) -> dict:
         bar.close()
     _write_iterations(ctx, result.iterations)
     if not result.periodic:
-        ctx.warn(f"not periodic after {result.cycles} cycles (cycle change {result.cycle_change:.3g}, "
-                 f"tolerance {case.aero.periodic_tolerance:g})")
+        ctx.warn(result.unperiodic_message(case.aero.periodic_tolerance))
     rigid = _rigid_cycle(ctx)
     _write_history(ctx, result)
     _plot_deflection(ctx, result)
