@@ -36,13 +36,6 @@ def friction_coefficient(reynolds: np.ndarray, model: str) -> np.ndarray:
     raise ValueError(f"unknown friction model {model!r}; expected one of {FRICTION_MODELS}")
 
 
-def strip_chords(vertices: np.ndarray) -> np.ndarray:
-    """Local chord (nc, ns) of each panel's strip: mean of the leading-to-trailing-edge lengths of its two sides [m]."""
-    side = np.linalg.norm(vertices[-1] - vertices[0], axis=-1)
-    chord = 0.5 * (side[:-1] + side[1:])
-    return np.broadcast_to(chord, (vertices.shape[0] - 1, vertices.shape[1] - 1))
-
-
 def wing_friction_forces(vertices, vertex_velocities, freestream, density, kinematic_viscosity, model):
     """Skin-friction force per panel (nc, ns, 3) [N] of one wing (see the module docstring).
 
@@ -57,12 +50,12 @@ def wing_friction_forces(vertices, vertex_velocities, freestream, density, kinem
     return (0.5 * density * cf * 2.0 * area * speed)[..., None] * v_t
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _panel_flow(x, xd, freestream):
     """Per panel (nc, ns): area [m^2] (|A|, A = (c - a) x (b - d) / 2 of cfd.geometry.panel_area_vectors), the air's
     velocity relative to the panel tangent to it (nc, ns, 3) [m/s] (the corners' mean velocity taken from the
-    freestream, less its part along A), that speed, and the local chord of each strip (ns,) [m]
-    (:func:`strip_chords`)."""
+    freestream, less its part along A), that speed, and the local chord of each strip (ns,) [m]: the mean of the
+    leading- to trailing-edge lengths of its two sides. A degenerate panel (no area) gives NaN, as numpy would."""
     nc, ns = x.shape[0] - 1, x.shape[1] - 1
     area = np.empty((nc, ns))
     v_t = np.empty((nc, ns, 3))

@@ -41,7 +41,8 @@ from numba import njit
 
 def first_panel_circulation(stations: np.ndarray) -> np.ndarray:
     """g1 (...,): the first panel's circulation of the 2-D lumped-vortex flat plate at unit incidence (U = c = 1)
-    on chordwise ``stations`` (..., nc + 1) from 0 (leading edge) to 1 (module docstring)."""
+    on chordwise ``stations`` (..., nc + 1) from 0 (leading edge) to 1 (module docstring). The definition, for any
+    stations; the solver's per-step use is the same system solved in :func:`strip_geometry`'s compiled loop."""
     dx = np.diff(stations, axis=-1)
     vortex = stations[..., :-1] + 0.25 * dx
     colloc = stations[..., :-1] + 0.75 * dx
@@ -64,7 +65,7 @@ def strip_geometry(vertices: np.ndarray, vertex_velocities: np.ndarray, freestre
                            np.ascontiguousarray(freestream, dtype=np.float64))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _strip_geometry(vertices, vertex_velocities, freestream):
     n_rows, n_cols = vertices.shape[0], vertices.shape[1]
     nc, ns = n_rows - 1, n_cols - 1

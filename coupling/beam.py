@@ -97,7 +97,7 @@ class BeamStructure:
 
     def advance(self, loads: np.ndarray) -> np.ndarray:
         """One time step under interface loads (m, 3) [N]; returns the new interface displacement (m, 3)."""
-        self._interface_loads = np.asarray(loads, dtype=float).reshape(-1, 3)
+        self._interface_loads = np.array(loads, dtype=float).reshape(-1, 3)  # a copy: last_loads is formed later
         self._last_loads = None
         self._last_free = self._interface_loads.reshape(-1) @ self._T_free
         self.integrator.step_free(self._last_free)
@@ -125,6 +125,7 @@ class BeamStructure:
         (module docstring)."""
         if len(self._loads) == 3:
             f2, f1, f0 = self._loads
+            self.restore(self._saved)
             self.integrator.step_free(3.0 * f0 - 3.0 * f1 + f2)
             x = self._x(self.integrator.u)
             self.restore(self._saved)

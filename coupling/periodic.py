@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
+from scipy import stats
 
 from .interfaces import CouplingError
 
@@ -86,8 +87,8 @@ class PeriodicityTest:
         return bool(change < self.tolerance)
 
 
-DECAYING = 0.5
-"""Largest per-cycle factor of the cycle changes that :class:`CycleScatter` calls a decaying transient."""
+TREND_CONFIDENCE = 0.95
+"""One-sided confidence at which :class:`CycleScatter` calls the cycle changes falling or growing."""
 
 
 @dataclass(frozen=True)
@@ -95,58 +96,65 @@ class CycleScatter:
     """How the cycle means of a run that did not become periodic moved over its last cycles.
 
     ``changes``: the test's change of every cycle from the second (``changes[i]`` between cycles i + 1
-    and i + 2, 1-based); the window is the last half of the cycles after the first, at least 3
-    (``first_cycle`` .. ``last_cycle``, 1-based); ``decay``: the factor by which the changes of the window
-    fall per cycle (a least-squares line through their logarithms): below ``DECAYING`` the run is a
-    transient still dying out, which more cycles would make periodic; near 1 or above the cycle means
-    scatter about a mean that more cycles leave where it is (a chaotic free wake: slow flight at a high
-    Strouhal number, a shedding leading edge). ``means``: each signal's mean over the window's cycles;
-    ``standard_errors``: their standard errors (the cycle means' standard deviation over the root of their
-    number: the uncertainty of ``means`` if the cycle means scatter independently); ``relative_error``:
-    the largest standard error over its group's amplitude, as the test measures a change.
+    and i + 2, 1-based). The window is the last half of the cycles after the first, at least 3
+    (``first_cycle`` .. ``last_cycle``, 1-based). ``decay``: the factor by which the changes into and
+    within the window fall per cycle (a least-squares line through their logarithms), and ``trend`` what
+    that line shows at ``TREND_CONFIDENCE`` (Student's t on its slope): "falling", a transient still dying
+    out, which more cycles make periodic; "growing", a run moving away from a periodic state; "none", the
+    changes neither fall nor grow: the cycle means scatter about a mean, which more cycles leave where it
+    is (a chaotic free wake: slow flight at a high Strouhal number, a shedding leading edge), or a
+    transient too slow to show over the window. ``means``: each signal's mean over the window's cycles
+    (meaningful when the trend is "none"); ``standard_errors``: their standard errors, the cycle means'
+    standard deviation over the root of their number, which is their uncertainty if the cycle means
+    scatter independently (a free wake's are correlated from cycle to cycle, and then it is larger);
+    ``relative_error``: the largest standard error over its group's amplitude, as the test measures a
+    change.
     """
 
     first_cycle: int
     last_cycle: int
     changes: tuple
     decay: float
+    trend: str
     means: tuple
     standard_errors: tuple
     relative_error: float
 
-    @property
-    def decaying(self) -> bool:
-        return self.decay < DECAYING
-
     def cycles_to(self, tolerance: float) -> int | None:
-        """More cycles a decaying transient needs until its change is below ``tolerance`` (None if not decaying)."""
-        if not self.decaying or self.decay <= 0.0:
+        """More cycles a falling transient needs until its change is below ``tolerance`` (None otherwise)."""
+        if self.trend != "falling":
             return None
         last = self.changes[-1]
         if last < tolerance:
             return 0
         return int(np.ceil(np.log(tolerance / last) / np.log(self.decay)))
 
-    def describe(self, tolerance: float, names: Sequence[str]) -> str:
-        """What the window shows and what to do, for a warning."""
+    def describe(self, tolerance: float, names: Sequence[str], cycles_key: str = "aero.max_cycles") -> str:
+        """What the window shows and what to do, for a warning (``cycles_key``: the setting of the cycle count)."""
         window = self.changes[self.first_cycle - 2:]
         span = f"cycles {self.first_cycle}-{self.last_cycle}"
-        moved = f"the cycle changes over {span} are {', '.join(f'{c:.2g}' for c in window)}"
-        if self.decaying:
-            more = self.cycles_to(tolerance)
-            return (f"{moved}: a transient falling by a factor {self.decay:.2g} per cycle, about {more} more "
-                    f"cycle(s) to the tolerance {tolerance:g} (raise aero.max_cycles)")
+        moved = f"the cycle changes into and over {span} are {', '.join(f'{c:.2g}' for c in window)}"
+        if self.trend == "falling":
+            return (f"{moved}: a transient, falling by a factor {self.decay:.2g} per cycle, about "
+                    f"{self.cycles_to(tolerance)} more cycle(s) to the tolerance {tolerance:g} (raise {cycles_key})")
+        if self.trend == "growing":
+            return (f"{moved}: they grow (factor {self.decay:.2g} per cycle), the run moves away from a periodic "
+                    f"state (an instability of the wake or of the coupling)")
         averages = ", ".join(f"{n} = {m:.4g} +- {e:.2g}" for n, m, e in zip(names, self.means, self.standard_errors))
-        return (f"{moved}: they do not die out (factor {self.decay:.2g} per cycle), the cycle means scatter about "
-                f"their average, which more cycles will not make periodic (a chaotic free wake, as in slow flight or "
-                f"with leading-edge shedding); averaged over {span}: {averages} (standard errors, "
-                f"{self.relative_error:.2g} of the amplitude)")
+        return (f"{moved}: they neither fall nor grow (factor {self.decay:.2g} per cycle, within the scatter), so the "
+                f"cycle means scatter about their average, which more cycles will not make periodic (a chaotic free "
+                f"wake, as in slow flight or with leading-edge shedding; or a transient too slow to show in "
+                f"{self.last_cycle - self.first_cycle + 1} cycles); averaged over {span}: {averages} (standard errors "
+                f"of independent cycles, {self.relative_error:.2g} of the amplitude)")
 
     def summary(self, names: Sequence[str]) -> dict:
-        """The summary.json form: the window, the decay and the averages with their standard errors by name."""
+        """The summary.json form: the window, the trend, and the averages with their standard errors by name (null
+        where the changes fall or grow: a trend has no average to give)."""
+        steady = self.trend == "none"
         return {"first_cycle": self.first_cycle, "last_cycle": self.last_cycle, "decay_per_cycle": self.decay,
-                "decaying": self.decaying, "mean": dict(zip(names, self.means)),
-                "standard_error": dict(zip(names, self.standard_errors)), "relative_error": self.relative_error}
+                "trend": self.trend, "mean": dict(zip(names, self.means)) if steady else None,
+                "standard_error": dict(zip(names, self.standard_errors)) if steady else None,
+                "relative_error": self.relative_error if steady else None}
 
 
 def cycle_scatter(cycles: Sequence[np.ndarray], test: PeriodicityTest) -> CycleScatter | None:
@@ -160,7 +168,12 @@ def cycle_scatter(cycles: Sequence[np.ndarray], test: PeriodicityTest) -> CycleS
     size = max(3, (n - 1) // 2)
     window = np.array(cycles[n - size:])  # (size, steps, signals)
     logs = np.log(np.maximum(np.array(changes[n - size - 1:]), 1e-300))  # the changes into and within the window
-    slope = np.polyfit(np.arange(logs.size), logs, 1)[0]
+    x = np.arange(logs.size, dtype=float) - 0.5 * (logs.size - 1)
+    slope = float(x @ logs / (x @ x))
+    residual = logs - logs.mean() - slope * x
+    se = float(np.sqrt(residual @ residual / (logs.size - 2) / (x @ x)))
+    margin = stats.t.ppf(TREND_CONFIDENCE, logs.size - 2) * se
+    trend = "falling" if slope + margin < 0.0 else ("growing" if slope - margin > 0.0 else "none")
     means = window.mean(axis=1)  # (size, signals): the cycle means
     errors = means.std(axis=0, ddof=1) / np.sqrt(size)
     groups = test.groups or tuple((j,) for j in range(means.shape[1]))
@@ -170,8 +183,8 @@ def cycle_scatter(cycles: Sequence[np.ndarray], test: PeriodicityTest) -> CycleS
         members = list(members)
         scale = max(float(half_range[members].max()), test.floor[min(g, len(test.floor) - 1)])
         relative = max(relative, float(errors[members].max()) / scale)
-    return CycleScatter(n - size + 1, n, changes, float(np.exp(slope)), tuple(float(m) for m in means.mean(axis=0)),
-                        tuple(float(e) for e in errors), relative)
+    return CycleScatter(n - size + 1, n, changes, float(np.exp(slope)), trend,
+                        tuple(float(m) for m in means.mean(axis=0)), tuple(float(e) for e in errors), relative)
 
 
 class CycleOutcome(NamedTuple):

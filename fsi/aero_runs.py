@@ -107,12 +107,14 @@ class AeroRun:
     # right wing, then the tail's right half), with frames=True
     scatter: Optional[CycleScatter] = None  # of the monitored X, Z, M over the last cycles, when not periodic
 
-    def unperiodic_message(self, tolerance: float) -> str:
-        """The warning of a run that ended without being periodic: the last change and what its last cycles show
-        (coupling.periodic.CycleScatter)."""
+    def unperiodic_message(self, aero) -> str:
+        """The warning of a run that ended without being periodic (``aero``: the case's [aero]): the last change and
+        what its last cycles show (coupling.periodic.CycleScatter)."""
+        tolerance = aero.periodic_tolerance
         text = f"not periodic after {self.cycles} cycles (cycle change {self.cycle_change:.3g}, tolerance {tolerance:g})"
         if self.scatter is not None:
-            text += "; " + self.scatter.describe(tolerance, SIGNALS)
+            key = "aero.max_cycles" if aero.cycles is None else "aero.cycles"
+            text += "; " + self.scatter.describe(tolerance, SIGNALS, key)
         return text
 
     def summary(self) -> dict:

@@ -71,6 +71,22 @@ def generalized_alpha_parameters(rho_inf: float | None) -> tuple[float, float, f
     return am, af, beta, gamma
 
 
+def _state_attribute(name: str) -> property:
+    """An attribute of the integrator's state (t, u, v, a, f): setting it ends the state's link to the snapshot
+    it was restored from, so the next step computes its load-independent part afresh (Newmark._step_base). The
+    integrator's own methods replace these arrays and never change them in place; callers should do the same."""
+    key = "_" + name
+
+    def get(self):
+        return getattr(self, key)
+
+    def put(self, value):
+        setattr(self, key, value)
+        self._origin = None
+
+    return property(get, put)
+
+
 class Newmark:
     """Fixed-step implicit integrator of M u'' + C u' + K u = F (+ moving-frame terms).
 
@@ -84,6 +100,12 @@ class Newmark:
     made in the first period and reused in the next ones (the same matrices to round-off: a factorisation
     costs about eight substitutions).
     """
+
+    t = _state_attribute("t")
+    u = _state_attribute("u")
+    v = _state_attribute("v")
+    a = _state_attribute("a")
+    f = _state_attribute("f")
 
     def __init__(
         self,
@@ -130,12 +152,12 @@ class Newmark:
         self._buf = np.empty(self.n)
         self._free = None if model is None else model.free.astype(np.int64)
         self._frame_cache = None
-        # a periodic frame motion's step matrices, per phase: {phase: ((load, dK, dC), factorisation)}
+        # a periodic frame motion's step matrices, per phase: {phase: (frame states, (load, dK, dC), factorisation)}
+        if period_steps is not None and (motion is None or period_steps != int(period_steps) or period_steps < 1):
+            raise ValueError(f"period_steps is a positive whole number of steps of a frame motion, got {period_steps!r}")
         self.period_steps = None if period_steps is None else int(period_steps)
-        if self.period_steps is not None and (self.period_steps < 1 or motion is None):
-            raise ValueError("period_steps is a positive whole number of steps of a frame motion")
         self._phases = {}
-        self._origin = None  # the snapshot whose state the integrator is in (None after a step or set_state)
+        self._origin = None  # the snapshot whose state the integrator is in (None once the state is set otherwise)
         self._base = None  # (origin, _step_base of a step from it)
         self.t = float(t0)
         self.u = self._restrict(u0)
@@ -153,6 +175,8 @@ class Newmark:
             f = f + f_frame
         self.a = Factorized(self.M).solve(rhs)
         self.f = f  # total load (external + frame) at t_n
+        if self.period_steps is not None:
+            self._check_period()
 
     @classmethod
     def for_model(
@@ -184,7 +208,6 @@ class Newmark:
                 dK, dC = self.frame_ops.step_data(self.motion(self.t))
                 f = f + self._P.dot(self.u, data=dK) + self._P.dot(self.v, data=dC)
         self.f = np.asarray(f, float).copy()
-        self._origin = None
 
     def snapshot(self) -> "NewmarkState":
         """The integrator's state (a copy): restore() returns to it, so a step can be tried, dropped and tried
@@ -226,6 +249,21 @@ class Newmark:
         self._frame_cache = (t1, terms)
         return terms
 
+    def _check_period(self) -> None:
+        """Refuse a ``period_steps`` that the frame motion does not repeat with: its state at 8 instants of the
+        first period against one period later (the angular velocity and acceleration and the acceleration each to
+        1e-8 of its largest value over those instants: round-off passes, another period or a ramp does not)."""
+        period = self.period_steps * self.dt
+        times = self.t + period * (np.arange(8) + 0.37) / 8.0
+        for name in ("omega", "alpha", "accel"):
+            now = np.array([np.asarray(getattr(self.motion(t), name), float) for t in times])
+            later = np.array([np.asarray(getattr(self.motion(t + period), name), float) for t in times])
+            scale = max(np.abs(now).max(), np.abs(later).max())
+            if np.abs(later - now).max() > 1e-8 * scale:
+                raise ValueError(f"period_steps = {self.period_steps}: the frame motion does not repeat every "
+                                 f"{self.period_steps} steps of {self.dt:g} s (its {name} differs one such period "
+                                 "later)")
+
     def _phase(self, t1: float) -> int | None:
         """The step's phase in the frame motion's period (``period_steps``), None without one or off the
         step grid."""
@@ -233,7 +271,7 @@ class Newmark:
             return None
         k = t1 / self.dt
         n = round(k)
-        if abs(k - n) > 1e-6 * max(1.0, abs(k)):
+        if abs(k - n) > 1e-6:  # a sum of steps drifts from the grid by about k eps
             return None
         return n % self.period_steps
 
@@ -274,7 +312,6 @@ class Newmark:
         self.a = a1
         self.f = f_external + frame_load
         self.t = t1
-        self._origin = None
 
     def _step_base(self):
         """(t_n+1, u_pred, v_pred, frame load, the right-hand side without the external load, the solve of
@@ -282,10 +319,8 @@ class Newmark:
         the repeats of a coupled step from their restored snapshot compute it once."""
         cached = self._base
         if cached is not None and self._origin is not None and cached[0] is self._origin:
-            if self.motion is not None:
-                # the kept part is that of the last step made, so the factorisation is still its own; kept
-                # true cheaply should the cache ever hold more than one step
-                self._frame_terms(cached[1][0])
+            # the kept part is the last one computed (any other step replaces it), so the banded factorisation is
+            # still that of its time
             return cached[1]
         dt = self.dt
         am, af, beta, gamma = self.alpha_m, self.alpha_f, self.beta, self.gamma

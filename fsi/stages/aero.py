@@ -45,7 +45,7 @@ def run(ctx: StageContext) -> dict:
         bar.refresh()
         bar.close()
     if not result.periodic:
-        ctx.warn(result.unperiodic_message(case.aero.periodic_tolerance))
+        ctx.warn(result.unperiodic_message(case.aero))
     write_h5(ctx.dir / "history.h5", {
         "time": result.t, "phase": result.phase, "flap_angle": result.flap_angle,
         "forces": result.forces, "moments": result.moments, "delta_p": result.delta_p,

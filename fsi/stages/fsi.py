@@ -59,7 +59,7 @@ def run(ctx: StageContext) -> dict:
         bar.close()
     _write_iterations(ctx, result.iterations)
     if not result.periodic:
-        ctx.warn(result.unperiodic_message(case.aero.periodic_tolerance))
+        ctx.warn(result.unperiodic_message(case.aero))
     rigid = _rigid_cycle(ctx)
     _write_history(ctx, result)
     _plot_deflection(ctx, result)

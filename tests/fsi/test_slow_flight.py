@@ -21,17 +21,17 @@ from fsi.aero_runs import run_aero
 from fsi.case import parse_case
 
 
-def _scatter_reported(run):
-    """A run that ended unperiodic says how its last cycles scattered (coupling.periodic.CycleScatter): finite
-    averages and standard errors over a window of at least 3 cycles, in its warning and its summary."""
+def _scatter_reported(run, case):
+    """A run that ended unperiodic says how its last cycles scattered (coupling.periodic.CycleScatter): the window
+    ends at its last cycle, the averages are finite, and the warning and the summary carry them."""
     if run.periodic:
         assert run.scatter is None and run.summary()["cycle_scatter"] is None
         return
-    scatter = run.scatter
-    assert scatter.last_cycle == run.cycles and scatter.last_cycle - scatter.first_cycle >= 2
+    scatter, summary = run.scatter, run.summary()["cycle_scatter"]
+    assert scatter.last_cycle == run.cycles == summary["last_cycle"]
     assert np.all(np.isfinite(scatter.means)) and np.all(np.isfinite(scatter.standard_errors))
-    assert "averaged over" in run.unperiodic_message(2e-3) or "transient" in run.unperiodic_message(2e-3)
-    assert run.summary()["cycle_scatter"]["mean"]["Z"] == scatter.means[1]
+    assert f"cycles {scatter.first_cycle}-{scatter.last_cycle}" in run.unperiodic_message(case.aero)
+    assert summary["trend"] == scatter.trend in ("falling", "growing", "none")
 
 
 def _bird(velocity: float, alpha_deg: float, **aero):
@@ -43,17 +43,19 @@ def _bird(velocity: float, alpha_deg: float, **aero):
 
 @pytest.mark.parametrize("alpha_deg", [4.0, 25.0])
 def test_bird_wing_at_two_metres_per_second_ends_finite_with_its_periodicity_reported(alpha_deg):
-    run = run_aero(_bird(2.0, alpha_deg))
+    case = _bird(2.0, alpha_deg)
+    run = run_aero(case)
     assert np.all(np.isfinite(run.all_forces)) and math.isfinite(run.cycle_change) and run.lift > 0.0
     assert run.periodic or run.cycles == 10
-    _scatter_reported(run)
+    _scatter_reported(run, case)
 
 
 def test_very_slow_flight_ends_finite_with_its_periodicity_reported():
-    run = run_aero(_bird(1.0, 4.0, max_cycles=6))
+    case = _bird(1.0, 4.0, max_cycles=6)
+    run = run_aero(case)
     assert np.all(np.isfinite(run.all_forces)) and math.isfinite(run.cycle_change)
     assert run.periodic or run.cycles == 6
-    _scatter_reported(run)
+    _scatter_reported(run, case)
 
 
 def test_very_slow_flight_with_the_wake_kept_off_the_wing_ends_finite():

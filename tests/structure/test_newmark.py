@@ -165,18 +165,21 @@ def test_restart_from_a_saved_state_repeats_the_history():
     assert np.array_equal(np.array(first), np.array(again))
 
 
-def test_snapshot_restore_repeats_a_step_bit_for_bit():
-    """A step tried with other loads and dropped (restore) leaves the next step exactly as without it: the
-    strong-coupling sub-iteration needs a repeatable structure step (flapping frame on)."""
+def _flapping_rod():
     from cfd.kinematics import WingKinematics
     from structure.frame import PrescribedFrame
-    from structure.sections import Material, circular
 
-    mat = Material(E=150e9, G=5e9, density=1600.0)
-    model = straight_rod(0.15, 6, circular(1e-3, 0.3), mat)
+    model = straight_rod(0.15, 6, circular(1e-3, 0.3), CARBON)
     motion = PrescribedFrame(WingKinematics.sinusoid(10.0, 0.5).pose, gravity=(0.0, 0.0, 9.81))
     loads = np.zeros((model.n_nodes, 6))
     loads[-1, 2] = 1e-3
+    return model, motion, loads
+
+
+def test_snapshot_restore_repeats_a_step_bit_for_bit():
+    """A step tried with other loads and dropped (restore) leaves the next step exactly as without it: the
+    strong-coupling sub-iteration needs a repeatable structure step (flapping frame on)."""
+    model, motion, loads = _flapping_rod()
     a = Newmark.for_model(model, 1e-3, motion=motion, rho_inf=0.9)
     b = Newmark.for_model(model, 1e-3, motion=motion, rho_inf=0.9)
     for _ in range(20):
@@ -187,17 +190,6 @@ def test_snapshot_restore_repeats_a_step_bit_for_bit():
         ub = b.step(loads)
         for x, y in zip(ua, ub):
             np.testing.assert_array_equal(x, y)
-
-
-def _flapping_rod():
-    from cfd.kinematics import WingKinematics
-    from structure.frame import PrescribedFrame
-
-    model = straight_rod(0.15, 6, circular(1e-3, 0.3), CARBON)
-    motion = PrescribedFrame(WingKinematics.sinusoid(10.0, 0.5).pose, gravity=(0.0, 0.0, 9.81))
-    loads = np.zeros((model.n_nodes, 6))
-    loads[-1, 2] = 1e-3
-    return model, motion, loads
 
 
 def test_a_step_repeated_after_steps_elsewhere_uses_its_own_matrices():
@@ -218,10 +210,35 @@ def test_a_step_repeated_after_steps_elsewhere_uses_its_own_matrices():
         np.testing.assert_array_equal(x, y)
 
 
+def test_a_step_from_a_stepped_or_reassigned_state_is_not_the_snapshot_one():
+    """The load-independent part kept for a snapshot's repeats is used only while the state is the snapshot's: steps
+    made on from it, or a state assigned by hand after restore (tests above set u, v, a directly), step as a fresh
+    integrator from the same state does (bit for bit)."""
+    model, motion, loads = _flapping_rod()
+    integ = Newmark.for_model(model, 1e-3, motion=motion, rho_inf=0.8)
+    for _ in range(2):
+        integ.step(loads)
+    saved = integ.snapshot()
+    integ.step(loads)  # a step from the snapshot: its part is kept
+    second = integ.step(2.0 * loads)  # the next one starts elsewhere
+    fresh = Newmark.for_model(model, 1e-3, motion=motion, rho_inf=0.8)
+    for _ in range(3):
+        fresh.step(loads)
+    for x, y in zip(second, fresh.step(2.0 * loads)):
+        np.testing.assert_array_equal(x, y)
+    integ.restore(saved)
+    integ.step(loads)
+    integ.restore(saved)
+    integ.u = integ.u + 1e-4  # a state set by hand after restore
+    moved = integ.step(loads)[0]
+    fresh.set_state(saved.t, model.expand(saved.u + 1e-4), model.expand(saved.v), model.expand(saved.a), saved.f)
+    np.testing.assert_array_equal(moved, fresh.step(loads)[0])
+
+
 def test_periodic_frame_motion_reuses_each_phase_matrices(monkeypatch):
     """period_steps: the flapping frame (10 Hz, 20 steps per cycle) repeats every cycle, so the moving-frame
     terms and factorisations of the first cycle serve the next ones: no factorisation after the first 20 steps,
-    also after going back in time (set_state, as the periodic coupling does), and the motion is that of the
+    also after a restart at an earlier time (set_state), and the motion is that of the
     integrator that makes every step's matrices afresh to round-off: the matrices of a later cycle differ from
     the first's by the round-off of the flapping law's sin and cos, and the steps carry it on (measured 1.3e-12
     of the response after 3 cycles; asserted 1e-10)."""
@@ -254,3 +271,9 @@ def test_periodic_frame_motion_reuses_each_phase_matrices(monkeypatch):
     assert len(made) == 5  # the fresh integrator's alone
     with pytest.raises(ValueError, match="period_steps"):
         Newmark.for_model(model, dt, period_steps=n)  # no frame motion
+    with pytest.raises(ValueError, match="period_steps"):
+        Newmark.for_model(model, dt, motion=motion, period_steps=20.5)
+    # a motion that does not repeat every period_steps steps (the cycle is 20 steps, not 15) is refused, not stepped
+    # with another phase's matrices
+    with pytest.raises(ValueError, match="does not repeat"):
+        Newmark.for_model(model, dt, motion=motion, period_steps=15)
