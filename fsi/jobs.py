@@ -91,34 +91,20 @@ def run_job(job: FlightJob, progress=None):
                     wing_vertices=job.lattice, progress=progress)
 
 
-def run_means(run) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """The cycle-mean body-axis (X, Z, M) of a run [N, N, N m] and their uncertainty.
-
-    A run that became periodic (or whose last cycles still fall or grow: a trend has no average): the last
-    cycle's means, uncertain by how far each moved from the previous cycle's (NaN after a single cycle). A run
-    whose cycle means scatter about their average without a trend (coupling.periodic.CycleScatter, a chaotic free
-    wake): their average over the last half of the cycles, uncertain by its standard error, a sample of several
-    cycles instead of one.
-    """
-    scatter = getattr(run, "scatter", None)
-    if scatter is not None and scatter.trend == "none":
-        return tuple(scatter.means), tuple(scatter.standard_errors)
-    n = run.steps_per_cycle
-    means = (float(run.mean["X"]), float(run.mean["Z"]), float(run.mean["M"]))
-    if len(run.all_t) < 2 * n:
-        return means, (float("nan"),) * 3
-    previous = slice(len(run.all_t) - 2 * n, len(run.all_t) - n)
-    earlier = (run.all_forces[previous, 0].mean(), run.all_forces[previous, 2].mean(), run.all_moments[previous, 1].mean())
-    return means, tuple(float(abs(m - e)) for m, e in zip(means, earlier))
-
-
 def mean_forces(job: FlightJob) -> tuple[float, float, float]:
-    """Job function: the cycle-mean body-axis (X, Z, M) of a job [N, N, N m], about the case's CG (:func:`run_means`)."""
-    return run_means(run_job(job))[0]
+    """Job function: the cycle-mean body-axis (X, Z, M) of a job [N, N, N m], about the case's CG."""
+    run = run_job(job)
+    return float(run.mean["X"]), float(run.mean["Z"]), float(run.mean["M"])
 
 
 def mean_forces_and_scatter(job: FlightJob) -> tuple[float, ...]:
-    """Job function: (X, Z, M) as :func:`mean_forces`, then (dX, dZ, dM), their uncertainty [N, N, N m]
-    (:func:`run_means`)."""
-    means, uncertainty = run_means(run_job(job))
-    return means + uncertainty
+    """Job function: (X, Z, M) as :func:`mean_forces`, then (dX, dZ, dM): how far each mean moved from the
+    previous cycle's [N, N, N m] — the uncertainty a periodic run's means carry (NaN after a single cycle)."""
+    run = run_job(job)
+    n = run.steps_per_cycle
+    means = (float(run.mean["X"]), float(run.mean["Z"]), float(run.mean["M"]))
+    if len(run.all_t) < 2 * n:
+        return means + (float("nan"),) * 3
+    previous = slice(len(run.all_t) - 2 * n, len(run.all_t) - n)
+    earlier = (run.all_forces[previous, 0].mean(), run.all_forces[previous, 2].mean(), run.all_moments[previous, 1].mean())
+    return means + tuple(abs(m - e) for m, e in zip(means, earlier))

@@ -80,8 +80,7 @@ MIN_TOLERANCE = 1e-6
 """The tightest periodicity tolerance the derivatives ask for."""
 RESPONSE_TO_SCATTER = 20.0
 """A derivative's response over its series, |slope| x largest step, must be this many times the uncertainty of
-its runs' means (the last cycle's change of the mean, or the standard error of the average a run whose cycle means
-scatter without a trend contributes: fsi.jobs.run_means): the slope is then within 5 % of scatter."""
+its runs' means (the last cycle's change of the mean): the slope is then within 5 % of scatter."""
 
 
 def needed_tolerance(tolerance: float, fit, samples, scatter: dict) -> tuple[float | None, dict]:
