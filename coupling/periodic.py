@@ -99,16 +99,19 @@ class CycleScatter:
     and i + 2, 1-based). The window is the last half of the cycles after the first, at least 3
     (``first_cycle`` .. ``last_cycle``, 1-based). ``decay``: the factor by which the changes into and
     within the window fall per cycle (a least-squares line through their logarithms), and ``trend`` what
-    that line shows at ``TREND_CONFIDENCE`` (Student's t on its slope): "falling", a transient still dying
-    out, which more cycles make periodic; "growing", a run moving away from a periodic state; "none", the
-    changes neither fall nor grow: the cycle means scatter about a mean, which more cycles leave where it
-    is (a chaotic free wake: slow flight at a high Strouhal number, a shedding leading edge), or a
-    transient too slow to show over the window. ``means``: each signal's mean over the window's cycles
-    (meaningful when the trend is "none"); ``standard_errors``: their standard errors, the cycle means'
-    standard deviation over the root of their number, which is their uncertainty if the cycle means
-    scatter independently (a free wake's are correlated from cycle to cycle, and then it is larger);
-    ``relative_error``: the largest standard error over its group's amplitude, as the test measures a
-    change.
+    the window shows at ``TREND_CONFIDENCE`` (Student's t on the slopes of lines through the changes'
+    logarithms and through each signal's cycle means): "falling", the changes fall (a transient still dying
+    out, which more cycles make periodic); "growing", they grow (a run moving away from a periodic state);
+    "drifting", the changes neither fall nor grow but a signal's cycle means move one way (a slow
+    transient, or a state still changing); "none", neither: the cycle means scatter about their average,
+    which more cycles leave where it is (a chaotic free wake: slow flight at a high Strouhal number, a
+    shedding leading edge), or a transient too slow to show over the window. ``means``: each signal's
+    mean over the window's cycles (meaningful when the trend is "none"); ``standard_errors``: their
+    standard errors, the cycle means' standard deviation over the root of their number, which is their
+    uncertainty if the cycle means scatter independently (a free wake's are correlated from cycle to
+    cycle, and then it is larger); ``relative_error``: the largest standard error over its group's
+    amplitude, as the test measures a change. Over a window of 3 to 4 cycles (10 cycles run or fewer) the
+    tests have 1 or 2 degrees of freedom: a slow trend often shows as "none".
     """
 
     first_cycle: int
@@ -140,6 +143,9 @@ class CycleScatter:
         if self.trend == "growing":
             return (f"{moved}: they grow (factor {self.decay:.2g} per cycle), the run moves away from a periodic "
                     f"state (an instability of the wake or of the coupling)")
+        if self.trend == "drifting":
+            return (f"{moved}: they neither fall nor grow, but the cycle means move one way over {span} (a slow "
+                    f"transient, or a state still changing; more cycles would tell: raise {cycles_key})")
         averages = ", ".join(f"{n} = {m:.4g} +- {e:.2g}" for n, m, e in zip(names, self.means, self.standard_errors))
         return (f"{moved}: they neither fall nor grow (factor {self.decay:.2g} per cycle, within the scatter), so the "
                 f"cycle means scatter about their average, which more cycles will not make periodic (a chaotic free "
@@ -149,7 +155,7 @@ class CycleScatter:
 
     def summary(self, names: Sequence[str]) -> dict:
         """The summary.json form: the window, the trend, and the averages with their standard errors by name (null
-        where the changes fall or grow: a trend has no average to give)."""
+        with a trend: a trend has no average to give)."""
         steady = self.trend == "none"
         return {"first_cycle": self.first_cycle, "last_cycle": self.last_cycle, "decay_per_cycle": self.decay,
                 "trend": self.trend, "mean": dict(zip(names, self.means)) if steady else None,
@@ -168,23 +174,40 @@ def cycle_scatter(cycles: Sequence[np.ndarray], test: PeriodicityTest) -> CycleS
     size = max(3, (n - 1) // 2)
     window = np.array(cycles[n - size:])  # (size, steps, signals)
     logs = np.log(np.maximum(np.array(changes[n - size - 1:]), 1e-300))  # the changes into and within the window
-    x = np.arange(logs.size, dtype=float) - 0.5 * (logs.size - 1)
-    slope = float(x @ logs / (x @ x))
-    residual = logs - logs.mean() - slope * x
-    se = float(np.sqrt(residual @ residual / (logs.size - 2) / (x @ x)))
-    margin = stats.t.ppf(TREND_CONFIDENCE, logs.size - 2) * se
-    trend = "falling" if slope + margin < 0.0 else ("growing" if slope - margin > 0.0 else "none")
+    slope, margin = _slope(logs, TREND_CONFIDENCE)
     means = window.mean(axis=1)  # (size, signals): the cycle means
-    errors = means.std(axis=0, ddof=1) / np.sqrt(size)
     groups = test.groups or tuple((j,) for j in range(means.shape[1]))
     half_range = 0.5 * (window.max(axis=1) - window.min(axis=1)).max(axis=0)
-    relative = 0.0
+    scales = np.empty(means.shape[1])
     for g, members in enumerate(groups):
         members = list(members)
-        scale = max(float(half_range[members].max()), test.floor[min(g, len(test.floor) - 1)])
-        relative = max(relative, float(errors[members].max()) / scale)
+        scales[members] = max(float(half_range[members].max()), test.floor[min(g, len(test.floor) - 1)])
+    # a factor within 1e-9 of 1, or means that move by less than 1e-12 of their amplitude over the window, are
+    # round-off, not a trend (a noise-free run would otherwise be classified by its last bits)
+    if slope + margin < 0.0 and slope < -1e-9:
+        trend = "falling"
+    elif slope - margin > 0.0 and slope > 1e-9:
+        trend = "growing"
+    else:
+        # each signal's drift at the same confidence over the signals together (Bonferroni)
+        level = 1.0 - (1.0 - TREND_CONFIDENCE) / means.shape[1]
+        drift = [_slope(means[:, j], 0.5 + 0.5 * level) for j in range(means.shape[1])]
+        moving = [abs(b) > m and abs(b) * size > 1e-12 * scales[j] for j, (b, m) in enumerate(drift)]
+        trend = "drifting" if any(moving) else "none"
+    errors = means.std(axis=0, ddof=1) / np.sqrt(size)
+    relative = float(np.max(errors / scales))
     return CycleScatter(n - size + 1, n, changes, float(np.exp(slope)), trend,
                         tuple(float(m) for m in means.mean(axis=0)), tuple(float(e) for e in errors), relative)
+
+
+def _slope(y: np.ndarray, confidence: float) -> tuple[float, float]:
+    """(slope, its margin at ``confidence``) of the least-squares line through y against 0, 1, 2, ... (Student's t
+    quantile times the slope's standard error; y of at least 3 values)."""
+    x = np.arange(y.size, dtype=float) - 0.5 * (y.size - 1)
+    slope = float(x @ y / (x @ x))
+    residual = y - y.mean() - slope * x
+    se = float(np.sqrt(residual @ residual / (y.size - 2) / (x @ x)))
+    return slope, float(stats.t.ppf(confidence, y.size - 2) * se)
 
 
 class CycleOutcome(NamedTuple):

@@ -111,6 +111,7 @@ STAGE = Stage(
     reads=("flight", "vehicle.cg", "wing", "tail", "kinematics", "aero", "drag"),
     needs=("geometry",),
     uses={"geometry": ("lattice.npz",)},
-    version="2",  # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin
+    version="3",  # 3: summary.json has cycle_scatter; 2: [vehicle] cg measured from the wing-root leading edge
+    # (DESIGN.md §4), not the frame origin
     func=run,
 )

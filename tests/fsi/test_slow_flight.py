@@ -31,7 +31,12 @@ def _scatter_reported(run, case):
     assert scatter.last_cycle == run.cycles == summary["last_cycle"]
     assert np.all(np.isfinite(scatter.means)) and np.all(np.isfinite(scatter.standard_errors))
     assert f"cycles {scatter.first_cycle}-{scatter.last_cycle}" in run.unperiodic_message(case.aero)
-    assert summary["trend"] == scatter.trend in ("falling", "growing", "none")
+    assert summary["trend"] == scatter.trend in ("falling", "growing", "drifting", "none")
+    assert scatter.last_cycle - scatter.first_cycle + 1 == max(3, (run.cycles - 1) // 2)  # the last half, >= 3
+    if scatter.trend == "none":  # the average is given only without a trend
+        assert summary["mean"]["Z"] == scatter.means[1]
+    else:
+        assert summary["mean"] is None
 
 
 def _bird(velocity: float, alpha_deg: float, **aero):
