@@ -252,14 +252,15 @@ class Newmark:
     def _check_period(self) -> None:
         """Refuse a ``period_steps`` that the frame motion does not repeat with: its state at 8 instants of the
         first period against one period later (the angular velocity and acceleration and the acceleration each to
-        1e-8 of its largest value over those instants: round-off passes, another period or a ramp does not)."""
+        1e-8 of its largest value over those instants, plus 1e-12 in SI units for a quantity that is zero but for
+        round-off: round-off passes, another period or a ramp does not)."""
         period = self.period_steps * self.dt
         times = self.t + period * (np.arange(8) + 0.37) / 8.0
         for name in ("omega", "alpha", "accel"):
             now = np.array([np.asarray(getattr(self.motion(t), name), float) for t in times])
             later = np.array([np.asarray(getattr(self.motion(t + period), name), float) for t in times])
             scale = max(np.abs(now).max(), np.abs(later).max())
-            if np.abs(later - now).max() > 1e-8 * scale:
+            if np.abs(later - now).max() > 1e-8 * scale + 1e-12:  # (SI units: 1e-12 is round-off of a zero)
                 raise ValueError(f"period_steps = {self.period_steps}: the frame motion does not repeat every "
                                  f"{self.period_steps} steps of {self.dt:g} s (its {name} differs one such period "
                                  "later)")

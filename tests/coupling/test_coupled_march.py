@@ -61,3 +61,24 @@ def test_added_mass_loose_diverges_strong_converges_and_the_accelerations_rank()
     scale = np.abs(motions["iqn-ils"]).max()
     for name in ("constant", "aitken"):
         np.testing.assert_allclose(motions[name], motions["iqn-ils"], rtol=0, atol=1e-4 * scale)
+
+
+def test_the_beam_structure_keeps_its_loads_and_predicts_from_its_snapshot():
+    """BeamStructure keeps a copy of the interface loads it advanced under (its nodal loads are formed later, when
+    asked for: a caller reusing its buffer must not change them), and its prediction starts from the step's
+    snapshot whatever trial state it is in (the same bits as right after the snapshot)."""
+    wing = FlappingSparWing(spar_model())
+    structure = wing.structure
+    loads = np.zeros((wing.lattice.shape[0] * wing.lattice.shape[1], 3))
+    loads[:, 2] = 1e-3
+    for _ in range(4):  # three accepted steps: the prediction extrapolates their loads
+        structure.snapshot()
+        structure.advance(loads)
+    structure.snapshot()
+    first = structure.predict()
+    buffer = loads.copy()
+    structure.advance(buffer)
+    expected = structure.transfer.loads(loads)
+    buffer[:] = 5.0  # the caller reuses its array before the nodal loads are first asked for
+    np.testing.assert_array_equal(structure.last_loads, expected)
+    np.testing.assert_array_equal(structure.predict(), first)  # from the snapshot, not from the trial step

@@ -213,7 +213,8 @@ def test_a_step_repeated_after_steps_elsewhere_uses_its_own_matrices():
 def test_a_step_from_a_stepped_or_reassigned_state_is_not_the_snapshot_one():
     """The load-independent part kept for a snapshot's repeats is used only while the state is the snapshot's: steps
     made on from it, or a state assigned by hand after restore (tests above set u, v, a directly), step as a fresh
-    integrator from the same state does (bit for bit)."""
+    integrator from the same state does (bit for bit; the hand-set state is the case that needs the state
+    attributes to end the link)."""
     model, motion, loads = _flapping_rod()
     integ = Newmark.for_model(model, 1e-3, motion=motion, rho_inf=0.8)
     for _ in range(2):
