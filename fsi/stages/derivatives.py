@@ -105,6 +105,16 @@ def needed_tolerance(tolerance: float, fit, samples, scatter: dict) -> tuple[flo
     return (tighter if tighter < tolerance else None), ratios
 
 
+def follows_tolerance(before: float, after: float, loose: float, tight: float) -> bool:
+    """Whether the runs' scatter (the worst ratio to response, ``before`` at tolerance ``loose``, ``after`` at
+    ``tight``) came down with the tolerance: by at least the square root of the tolerance's factor. Scatter that
+    the tolerance sets falls in proportion (a factor 7 for a tolerance 7 times tighter); the free wake's own does
+    not fall at all; between the two, a run flown again at a still tighter tolerance would buy less than half of
+    what it costs in cycles (measured on the flexible dove: 0.18 to 0.09 for a tolerance 7.4 times tighter, then
+    0.09 to 0.068 for 3.6 times, a third round of 117 s)."""
+    return before / max(after, 1e-300) >= np.sqrt(loose / tight)
+
+
 def worst_ratio(ratios: dict) -> float:
     return max(ratios.values(), default=0.0)
 
@@ -175,9 +185,11 @@ def run(ctx: StageContext) -> dict:
                 raise UserError(f"{case.source or 'case'}: derivatives: {error}") from None
             previous = worst_ratio(scatter_ratio) if attempt else float("inf")
             tighter, scatter_ratio = needed_tolerance(tolerance, fit, samples, scatter)
-            if tighter is not None and worst_ratio(scatter_ratio) > 0.5 * previous:
-                # still too uncertain, and about as much as at the looser tolerance: the wake's own scatter
-                ctx.warn("the runs' cycle means scatter as much at the tighter periodicity tolerance: "
+            if tighter is not None and attempt and not follows_tolerance(previous, worst_ratio(scatter_ratio),
+                                                                         refinements[-1]["periodic_tolerance"],
+                                                                         tolerance):
+                # still too uncertain, and not much less than at the looser tolerance: the wake's own scatter
+                ctx.warn("the runs' cycle means scatter nearly as much at the tighter periodicity tolerance: "
                          "the free wake's own cycle-to-cycle scatter; take larger [derivatives] steps")
                 break
             # a fixed cycle count ([aero] cycles) does not depend on the tolerance: nothing to refine
@@ -250,7 +262,7 @@ STAGE = Stage(
     parallel=True,
     # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
     # 3: the perturbed runs fly the geometry stage's lattice (before: one rebuilt from [wing])
-    version="3",
+    version="4",  # 4: a refinement that did not bring the scatter down with the tolerance is the last
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="the case needs [trim] and [derivatives] sections",

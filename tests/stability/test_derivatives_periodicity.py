@@ -39,3 +39,15 @@ def test_scattered_runs_are_flown_again_at_the_tolerance_they_need(tmp_path):
     assert t["refinements"] == [] and t["periodic_tolerance"] == 1e-4
     for name in ("Xu", "Zu", "Mu", "Xw", "Zw", "Mw"):
         assert s[name] == pytest.approx(t[name], rel=0.03), name
+
+
+def test_a_refinement_that_does_not_bring_the_scatter_down_is_the_last():
+    """fsi.stages.derivatives.follows_tolerance: scatter set by the tolerance falls in proportion with it, and the
+    stage refines again; scatter that falls by less than the square root of the tolerance's factor is mostly the
+    free wake's own, and the stage stops (the flexible dove's second round: 0.18 to 0.09 for 7.4 times tighter)."""
+    from fsi.stages.derivatives import follows_tolerance
+
+    assert follows_tolerance(0.18, 0.18 / 7.4, 2e-3, 2e-3 / 7.4)  # in proportion
+    assert follows_tolerance(0.18, 0.18 / 2.8, 2e-3, 2e-3 / 7.4)  # by more than the square root (2.72)
+    assert not follows_tolerance(0.18, 0.09, 2e-3, 2e-3 / 7.4)
+    assert not follows_tolerance(0.1, 0.1, 1e-3, 1e-4)  # not at all
