@@ -88,7 +88,8 @@ class PeriodicityTest:
 
 
 TREND_CONFIDENCE = 0.95
-"""One-sided confidence at which :class:`CycleScatter` calls the cycle changes falling or growing."""
+"""Confidence at which :class:`CycleScatter` calls the cycle changes falling or growing (one-sided), or the cycle
+means drifting (two-sided, over the signals together)."""
 
 
 @dataclass(frozen=True)

@@ -71,10 +71,9 @@ from .builders import tail_lattice, wing_kinematics, wing_lattice
 from .errors import StageError
 
 MIRROR = np.array([1.0, -1.0, 1.0])
-
-
 SIGNALS = ("X", "Z", "M")
 """The monitored signals of the periodicity test (the body loads about the CG), in its order."""
+
 
 @dataclass
 class AeroRun:

@@ -152,7 +152,7 @@ class Newmark:
         self._buf = np.empty(self.n)
         self._free = None if model is None else model.free.astype(np.int64)
         self._frame_cache = None
-        # a periodic frame motion's step matrices, per phase: {phase: (frame states, (load, dK, dC), factorisation)}
+        # a periodic frame motion's step matrices, per phase: {phase: ((load, dK, dC), factorisation)}
         if period_steps is not None and (motion is None or period_steps != int(period_steps) or period_steps < 1):
             raise ValueError(f"period_steps is a positive whole number of steps of a frame motion, got {period_steps!r}")
         self.period_steps = None if period_steps is None else int(period_steps)
