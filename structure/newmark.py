@@ -284,9 +284,6 @@ class Newmark:
             return self.model.restrict(x)
         return x.reshape(-1).copy()
 
-    def _expand(self, x: np.ndarray) -> np.ndarray:
-        return self.model.expand(x) if self.model is not None else x.copy()
-
     def step(self, external_nodal_loads=None):
         """Advance one step; external_nodal_loads: loads at t_{n+1} ((n, 6) forces and moments in the
         wing frame, N and N m, or free-DOF vector without a model; None = no load).
