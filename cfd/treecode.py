@@ -366,11 +366,17 @@ def tree_velocity(points, x, y, z, g_span, g_chord, n_cols, core_radius, mirror,
     return regularised_tree_velocity(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror, theta)
 
 
-def regularised_tree_velocity(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror, theta):
-    """:func:`tree_velocity` with the segments' regularisations given (cores that grow with the wake's age)."""
-    # The serial part (tree, moments) runs before the parallel sum.
+def lattice_tree(x, y, z, g_span, g_chord, n_cols):
+    """(tree, moments) of a lattice: the binary tree over its vertex rows and its nodes' multipole moments, the serial
+    part of a treecode sum, to be kept for sums at several sets of points (:func:`regularised_tree_velocity`)."""
     tree = build_tree(x.shape[0] // n_cols, LEAF_ROWS)
-    moments = node_moments(x, y, z, g_span, g_chord, n_cols, *tree)
+    return tree, node_moments(x, y, z, g_span, g_chord, n_cols, *tree)
+
+
+def regularised_tree_velocity(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror, theta, tree=None):
+    """:func:`tree_velocity` with the segments' regularisations given (cores that grow with the wake's age);
+    ``tree``: the lattice's :func:`lattice_tree`, when kept from an earlier sum (made here otherwise)."""
+    tree, moments = lattice_tree(x, y, z, g_span, g_chord, n_cols) if tree is None else tree
     return _tree_sum(points, x, y, z, g_span, g_chord, eps_s, eps_c, n_cols, mirror, theta, tree, moments)
 
 

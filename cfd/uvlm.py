@@ -75,7 +75,7 @@ from .leading_edge import compact_sheet, lesp, shed_strengths, strip_geometry, s
 from .linalg import solve as dense_solve
 from .linalg import solve_columns as dense_solve_columns
 from .panel_loads import panel_loads
-from .treecode import regularised_tree_velocity
+from .treecode import lattice_tree, regularised_tree_velocity
 from .wake_wing import keep_off_surface
 
 # Below this many point-segment pairs a kernel call runs in one thread (the thread pool's
@@ -407,6 +407,8 @@ class UVLMSolver:
         self.steps = 0
         self.offsets = np.cumsum([0] + [s.nc * s.ns for s in self.surfaces])
         self._pending: _Pending | None = None
+        # Each surface's known wake beyond its newest row (:meth:`_known_far_wake`), kept through the solves of a step.
+        self._far_wakes: dict[int, _FreeField] = {}
 
     # ------------------------------------------------------------------ counts
     @property
@@ -493,6 +495,19 @@ class UVLMSolver:
         nrm = np.concatenate([a.reshape(-1, 3) for a in areas])
         nrm = nrm / np.linalg.norm(nrm, axis=1)[:, None]
         vbody = np.concatenate([c.reshape(-1, 3) for c in colloc_vel])
+        # the bound segments' midpoints, where the loads take the velocity
+        targets, n_targets = [], []
+        for surf, r in zip(self.surfaces, rings):
+            mid_s = 0.5 * (r[:, :-1] + r[:, 1:])  # spanwise rows 0..nc
+            mid_c = 0.5 * (r[:-1] + r[1:])  # chordwise rows 0..nc-1
+            targets += [mid_s.reshape(-1, 3), mid_c.reshape(-1, 3)]
+            n_targets += [mid_s.shape[0] * mid_s.shape[1], mid_c.shape[0] * mid_c.shape[1]]
+        targets = np.concatenate(targets)
+        # The known wake beyond each surface's newest row at the collocation points and the midpoints, in one sum.
+        n_pts = pts.shape[0]
+        both = np.concatenate([pts, targets])
+        far = [None if wake_gamma.shape[0] == 0 else self._known_far_wake(k, lat, wake_gamma, sheet).velocity(both)
+               for k, (lat, wake_gamma, sheet) in enumerate(zip(lattices, wake_gammas, sheets))]
 
         # Influence of the unknown ring strengths (bound segments with the bound core, the
         # Kutta-tied wake ring with the wake core) and of the known wake on the normal velocity.
@@ -500,10 +515,13 @@ class UVLMSolver:
         rhs = -np.einsum("ij,ij->i", vinf[None, :] - vbody, nrm)
         for k, (lat, sheet, wake_gamma) in enumerate(zip(lattices, sheets, wake_gammas)):
             aic[:, self.offsets[k]:self.offsets[k + 1]] = self._ring_influence(pts, nrm, lat)
-            if wake_gamma.shape[0]:
-                g_s, g_c = lattice_strengths(wake_gamma, lat.n_cols)
-                rhs -= np.einsum("ij,ij->i", _wake_velocity(pts, lat.rows(lat.nc + 1), g_s, g_c, lat.n_cols, opt,
-                                                             lat.age[lat.nc + 1:], lat.known_core_span), nrm)
+            if wake_gamma.shape[0]:  # the known wake: its newest row (it moves with the trailing edge) and the rest
+                n = lat.n_cols
+                g_s, g_c = lattice_strengths(wake_gamma[:1], n)
+                g_s[n:] = 0.0  # the next row's spanwise segments are the far part's
+                newest = _wake_velocity(pts, lat.rows(lat.nc + 1, lat.nc + 3), g_s, g_c, n, opt,
+                                        lat.age[lat.nc + 1:lat.nc + 3], lat.known_core_span[:2 * n])
+                rhs -= np.einsum("ij,ij->i", newest + far[k][:n_pts], nrm)
             if sheet is not None and sheet.active:  # the leading-edge sheet, no vorticity shed in this step yet
                 rhs -= np.einsum("ij,ij->i", self._sheet_velocity(pts, sheet, sheet.strengths()), nrm)
         gamma = dense_solve(aic, rhs)
@@ -532,13 +550,8 @@ class UVLMSolver:
         sheet_strengths = [sheet.strengths() if sheet is not None and sheet.active else None for sheet in sheets]
 
         # Velocities at the bound segment midpoints (loads).
-        targets, n_targets = [], []
-        for surf, r in zip(self.surfaces, rings):
-            mid_s = 0.5 * (r[:, :-1] + r[:, 1:])  # spanwise rows 0..nc
-            mid_c = 0.5 * (r[:-1] + r[1:])  # chordwise rows 0..nc-1
-            targets += [mid_s.reshape(-1, 3), mid_c.reshape(-1, 3)]
-            n_targets += [mid_s.shape[0] * mid_s.shape[1], mid_c.shape[0] * mid_c.shape[1]]
-        v_ind = self._bound_velocity(np.concatenate(targets), lattices, strengths, sheets, sheet_strengths)
+        v_ind = self._bound_velocity(targets, lattices, strengths, sheets, sheet_strengths,
+                                     [None if v is None else v[n_pts:] for v in far])
 
         # Loads per panel (cfd.panel_loads).
         result_forces, result_dp, result_gamma, result_vertex, result_lesp, result_shed, result_unable = \
@@ -724,26 +737,52 @@ class UVLMSolver:
             sheets[k].unable[j] = high and not can
         return gamma
 
-    def _bound_velocity(self, targets, lattices, strengths, sheets, sheet_strengths):
+    def _bound_velocity(self, targets, lattices, strengths, sheets, sheet_strengths, far=None):
         """Velocity [m/s] at points on the surfaces (bound-segment midpoints, the leading edge) of every lattice
         and sheet: the wings with the exact kernel (a segment induces nothing on its own midpoint; the TE row's
-        spanwise strength belongs to the wing part), their wakes and leading-edge sheets with the wake's core."""
+        spanwise strength belongs to the wing part), their wakes and leading-edge sheets with the wake's core.
+        ``far``: per lattice, the velocity at ``targets`` of its known wake beyond the newest row
+        (:meth:`_known_far_wake`), or None where it has none; the rest of the wake (the Kutta-tied ring, the newest
+        row) is summed here. Without ``far`` the whole wake is."""
         opt, mirror = self.options, self.options.symmetry
         v = np.zeros_like(targets)
-        for lat, (_, g_s, g_c) in zip(lattices, strengths):
+        for lat, (_, g_s, g_c), v_far in zip(lattices, strengths, far or [None] * len(lattices)):
             n_wing = (lat.nc + 1) * lat.n_cols
             v += lattice_velocity_exact(targets, *lat.rows(0, lat.nc + 1), g_s[:n_wing], g_c[:n_wing], lat.n_cols,
                                         mirror)
             if lat.tied:
-                g_s_wake = g_s[lat.nc * lat.n_cols:].copy()
-                g_s_wake[:lat.n_cols] = 0.0
                 first = lat.nc * lat.n_cols
-                v += _wake_velocity(targets, lat.rows(lat.nc), g_s_wake, g_c[first:], lat.n_cols, opt,
-                                    lat.age[lat.nc:], lat.core_span[first:], lat.core_chord[first:])
+                stop = None if v_far is None else lat.nc + 3  # the trailing edge's row, the newest and the next
+                end = None if stop is None else stop * lat.n_cols
+                g_s_wake = g_s[first:end].copy()
+                g_s_wake[:lat.n_cols] = 0.0
+                if v_far is not None:
+                    g_s_wake[2 * lat.n_cols:] = 0.0  # the next row's spanwise segments are the far part's
+                    v += v_far
+                v += _wake_velocity(targets, lat.rows(lat.nc, stop), g_s_wake, g_c[first:end], lat.n_cols, opt,
+                                    lat.age[lat.nc:stop], lat.core_span[first:end], lat.core_chord[first:end])
         for sheet, g in zip(sheets, sheet_strengths):
             if g is not None:
                 v += self._sheet_velocity(targets, sheet, g)
         return v
+
+    def _known_far_wake(self, k: int, lat: _Lattice, wake_gamma: np.ndarray, sheet) -> _FreeField:
+        """Surface k's known wake beyond its newest row: the segments from its second vertex row on (lattice rows
+        nc + 2..), with the strengths and cores of the solve's sums (the newest row moves with the trailing edge; these
+        do not). Without a leading-edge sheet (its reconnection sets the wake's strengths from the wing's chord) and
+        a wake clearance (which moves wake vertices off the wing as it is now), they are those of the committed wake
+        in every solve of a step, which then share one field: its regularisation and treecode moments made once."""
+        opt = self.options
+        kept = sheet is None and not (opt.wake_clearance > 0.0 and opt.wake == "free")
+        if kept and k in self._far_wakes:
+            return self._far_wakes[k]
+        n = lat.n_cols
+        g_s, g_c = lattice_strengths(wake_gamma, n)
+        field = _FreeField(lat.rows(lat.nc + 2), g_s[n:], g_c[n:], n, opt, lat.age[lat.nc + 2:],
+                           lat.known_core_span[n:])
+        if kept:
+            self._far_wakes[k] = field
+        return field
 
     def _sheet_velocity(self, targets, sheet, g):
         """Velocity [m/s] of a leading-edge sheet with segment strengths ``g`` at points on or near the surfaces: its
@@ -865,6 +904,7 @@ class UVLMSolver:
         if opt.lesp_critical is not None:
             self._commit_sheets(dt, surfaces, lattices, strengths, sheets, sheet_strengths)
         self._pending = None
+        self._far_wakes.clear()
         self.time += dt
         self.steps += 1
 
@@ -935,21 +975,40 @@ def _grows_cores(opt: UVLMOptions) -> bool:
 
 def _wake_velocity(points, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray,
                    core_span: np.ndarray | None = None, core_chord: np.ndarray | None = None) -> np.ndarray:
-    """Velocity of a lattice with the wake's core on every segment (grown with the rows' ``age`` and, by Squire's
-    eddy viscosity, with the segments' ``core_span`` and ``core_chord`` strengths, ``g_span`` and ``g_chord`` if None,
-    when the options say so): the treecode when ``opt.far_field_theta`` > 0 and the call is large (TREE_MIN_PAIRS),
-    else the direct sum, in one thread for small calls (PARALLEL_MIN_PAIRS)."""
-    mirror, theta = opt.symmetry, opt.far_field_theta
-    if _grows_cores(opt):
-        eps = aged_regularisation(*xyz, n_cols, opt.core_radius, age, g_span if core_span is None else core_span,
-                                  g_chord if core_chord is None else core_chord, opt.core_viscosity,
-                                  opt.core_eddy_coefficient)
-    else:
-        eps = lattice_regularisation(*xyz, n_cols, 0, opt.core_radius, opt.core_radius)
-    pairs = points.shape[0] * xyz[0].shape[0] * (2 if mirror else 1)
-    with parallel_chunksize(1):  # dynamic scheduling of the point chunks (cfd.biot_savart.CHUNK)
-        if theta > 0.0 and pairs > TREE_MIN_PAIRS:
-            return regularised_tree_velocity(points, *xyz, g_span, g_chord, *eps, n_cols, mirror, theta)
-        if pairs > PARALLEL_MIN_PAIRS:
-            return regularised_velocity(points, *xyz, g_span, g_chord, *eps, n_cols, mirror)
-    return regularised_velocity_serial(points, *xyz, g_span, g_chord, *eps, n_cols, mirror)
+    """Velocity [m/s] at ``points`` of a lattice with the wake's core on every segment (:class:`_FreeField`)."""
+    return _FreeField(xyz, g_span, g_chord, n_cols, opt, age, core_span, core_chord).velocity(points)
+
+
+class _FreeField:
+    """A lattice of free segments, the wake's core on every one (grown with the rows' ``age`` and, by Squire's eddy
+    viscosity, with the segments' ``core_span`` and ``core_chord`` strengths, ``g_span`` and ``g_chord`` if None, when
+    the options say so), whose velocity may be asked for at several sets of points: its regularisation is made once,
+    its treecode moments at the first sum that uses them. A sum is the treecode's when ``opt.far_field_theta`` > 0 and
+    the call is large (TREE_MIN_PAIRS), else the direct sum, in one thread for small calls (PARALLEL_MIN_PAIRS)."""
+
+    def __init__(self, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray,
+                 core_span: np.ndarray | None = None, core_chord: np.ndarray | None = None):
+        self.xyz, self.g_span, self.g_chord, self.n_cols = xyz, g_span, g_chord, n_cols
+        self.mirror, self.theta = opt.symmetry, opt.far_field_theta
+        if _grows_cores(opt):
+            self.eps = aged_regularisation(*xyz, n_cols, opt.core_radius, age,
+                                           g_span if core_span is None else core_span,
+                                           g_chord if core_chord is None else core_chord, opt.core_viscosity,
+                                           opt.core_eddy_coefficient)
+        else:
+            self.eps = lattice_regularisation(*xyz, n_cols, 0, opt.core_radius, opt.core_radius)
+        self._tree = None
+
+    def velocity(self, points) -> np.ndarray:
+        """Velocity [m/s] (m, 3) at ``points`` (m, 3), the mirror image included with symmetry."""
+        xyz, g_span, g_chord, n_cols, mirror = self.xyz, self.g_span, self.g_chord, self.n_cols, self.mirror
+        pairs = points.shape[0] * xyz[0].shape[0] * (2 if mirror else 1)
+        with parallel_chunksize(1):  # dynamic scheduling of the point chunks (cfd.biot_savart.CHUNK)
+            if self.theta > 0.0 and pairs > TREE_MIN_PAIRS:
+                if self._tree is None:
+                    self._tree = lattice_tree(*xyz, g_span, g_chord, n_cols)
+                return regularised_tree_velocity(points, *xyz, g_span, g_chord, *self.eps, n_cols, mirror, self.theta,
+                                                 self._tree)
+            if pairs > PARALLEL_MIN_PAIRS:
+                return regularised_velocity(points, *xyz, g_span, g_chord, *self.eps, n_cols, mirror)
+        return regularised_velocity_serial(points, *xyz, g_span, g_chord, *self.eps, n_cols, mirror)

@@ -16,11 +16,18 @@ with (x_n, x'_n, a_n) the images of the start-of-step state (Newmark 1959; the s
 relations in the generalised-alpha method).
 
 The prediction of a step is the structure's own step under the loads extrapolated
-quadratically from the last three steps, 3 F_n - 3 F_n-1 + F_n-2 (the nodal loads the
+quadratically from the last three steps, E_n+1 = 3 F_n - 3 F_n-1 + F_n-2 (the nodal loads the
 structure accepted at the last three snapshots of a strong scheme), before that
-x_n + dt x'_n + dt^2 a_n / 2. Measured on the flexible bird wing (IQN-ILS iterations per
+x_n + dt x'_n + dt^2 a_n / 2. When the frame motion repeats every N steps (the integrator's
+``period_steps``: a flapping cycle) the loads nearly repeat too, and from the third cycle on the
+extrapolation is corrected by the error it made at the same phase one cycle earlier:
+E_n+1 + (F_n+1-N - E_n+1-N). Its error is then that of the loads' change from cycle to cycle,
+which a run that becomes periodic drives to zero (after the first cycle, whose start-up transient
+does not repeat: corrected from the second cycle on, the second cycle took 3.9 sub-iterations per
+step instead of 3.6). Measured on the flexible bird wing (IQN-ILS iterations per
 step): 3.8 with the load extrapolation, 4.1 with the quadratic extrapolation of the
-displacements themselves, 4.9 with the Taylor guess above. The structure's step filters
+displacements themselves, 4.9 with the Taylor guess above; with the cycle's correction the third
+to fifth cycles take 3.3, 3.05 and 3.0 instead of 3.6, 3.6 and 3.7. The structure's step filters
 what an extrapolation of its response would amplify: Newmark's average acceleration a_n
 carries the undamped oscillation of the stiff modes (omega dt >> 1), which the loads do not.
 The step costs one substitution: a step's moving-frame factorisation and its load-independent
@@ -36,6 +43,11 @@ import numpy as np
 from structure.newmark import Newmark
 
 from .transfer import Transfer
+
+
+PERIODIC_PREDICTION_CYCLES = 2
+"""Cycles accepted before the prediction takes the correction of the same phase one cycle earlier (module
+docstring)."""
 
 
 class BeamStructure:
@@ -59,7 +71,10 @@ class BeamStructure:
         self._start = None
         self._interface_loads = np.zeros((transfer.points.shape[0], 3))  # of the last advance [N]
         self._last_loads = np.zeros((integrator.model.n_nodes, 6))
-        self._loads: deque = deque(maxlen=3)  # free-DOF loads accepted at the last snapshots
+        self._period = integrator.period_steps
+        # free-DOF loads accepted at the last snapshots: three, and a cycle more with a period
+        self._loads: deque = deque(maxlen=3 if self._period is None else self._period + 3)
+        self._accepted = 0
         self._last_free = None  # free-DOF loads of the last advance
         self._stepped = False
 
@@ -89,6 +104,7 @@ class BeamStructure:
         self._start = (self._x(it.u), self._x(it.v), self._x(it.a))
         if self._stepped:  # the last advance was the accepted step's (the start at rest had no loads)
             self._loads.append(self._last_free)
+            self._accepted += 1
         return state
 
     def restore(self, state) -> None:
@@ -123,13 +139,25 @@ class BeamStructure:
     def predict(self) -> np.ndarray:
         """The predicted interface displacement of the step being made, from the state of the last snapshot()
         (module docstring)."""
-        if len(self._loads) == 3:
-            f2, f1, f0 = self._loads
+        if len(self._loads) >= 3:
             self.restore(self._saved)
-            self.integrator.step_free(3.0 * f0 - 3.0 * f1 + f2)
+            self.integrator.step_free(self._predicted_loads())
             x = self._x(self.integrator.u)
             self.restore(self._saved)
             return x
         dt = self.integrator.dt
         x_n, v_n, a_n = self._start
         return x_n + dt * v_n + 0.5 * dt * dt * a_n
+
+    def _predicted_loads(self) -> np.ndarray:
+        """Free-DOF loads of the step being made, extrapolated from the accepted ones (module docstring)."""
+        loads = self._loads
+
+        def extrapolated(k: int) -> np.ndarray:  # E of the step k steps before the one being made
+            return 3.0 * loads[-1 - k] - 3.0 * loads[-2 - k] + loads[-3 - k]
+
+        f = extrapolated(0)
+        n = self._period
+        if n is not None and self._accepted >= PERIODIC_PREDICTION_CYCLES * n + 3:
+            f = f + (loads[-n] - extrapolated(n))
+        return f

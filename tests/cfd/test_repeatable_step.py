@@ -21,15 +21,22 @@ def _options(**kw):
     return UVLMOptions(**base)
 
 
-def test_solve_does_not_change_the_solver_and_step_is_solve_then_commit():
+@pytest.mark.parametrize("theta, steps", [(0.0, 12), (0.5, 30)])
+def test_solve_does_not_change_the_solver_and_step_is_solve_then_commit(theta, steps):
     """Solving a step with other vertices in between leaves the next solve unchanged (bit for bit), and a
-    solver driven by solve/commit equals one driven by step for a free wake over 12 steps."""
+    solver driven by solve/commit equals one driven by step for a free wake over 12 steps; with the treecode
+    too (30 steps: the wake's sums at the wing are the tree's from about the 20th), whose far field of a step is
+    made at its first solve and kept for the others (cfd.uvlm._known_far_wake): the same bits as a solver that
+    makes it afresh for every solve."""
     dt = MOTION.period / 20
-    a = UVLMSolver([(3, 6)], _options())
-    b = UVLMSolver([(3, 6)], _options())
-    for k in range(12):
+    a = UVLMSolver([(3, 6)], _options(far_field_theta=theta))
+    b = UVLMSolver([(3, 6)], _options(far_field_theta=theta))
+    fresh = UVLMSolver([(3, 6)], _options(far_field_theta=theta))
+    for k in range(steps):
         x, v = MOTION.right_wing_state(WING, k * dt)
         ra = a.step([x], [v], dt)
+        fresh._far_wakes.clear()
+        np.testing.assert_array_equal(fresh.step([x], [v], dt).force, ra.force)
         bent = x.copy()
         bent[..., 2] += 0.01 * x[..., 1]  # a trial deflection, solved and dropped
         b.solve([bent], [v], dt)

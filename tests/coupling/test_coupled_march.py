@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 
 from coupling.acceleration import make_acceleration
+from coupling.beam import BeamStructure
 from coupling.interfaces import CouplingError, IterationLog
 from coupling.schemes import CoupledMarch
-from wings import FlappingSparWing, spar_model
+from structure.newmark import Newmark
+from wings import SPAN, FlappingSparWing, spar_model
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
@@ -82,3 +84,31 @@ def test_the_beam_structure_keeps_its_loads_and_predicts_from_its_snapshot():
     buffer[:] = 5.0  # the caller reuses its array before the nodal loads are first asked for
     np.testing.assert_array_equal(structure.last_loads, expected)
     np.testing.assert_array_equal(structure.predict(), first)  # from the snapshot, not from the trial step
+
+
+def test_a_periodic_structures_prediction_corrects_its_extrapolation_by_the_last_cycles_error():
+    """With a frame motion of period N steps (Newmark's period_steps), the prediction from the third cycle on adds
+    to the extrapolated loads the error the extrapolation made at the same phase one cycle earlier
+    (coupling/beam.py): under loads that repeat every N steps it is then the structure's step under the step's
+    own loads, to round-off. Before that, the quadratic extrapolation of these (not polynomial) loads is not."""
+    wing = FlappingSparWing(spar_model())
+    n = wing.steps_per_cycle
+    integrator = Newmark.for_model(wing.model, wing.dt, damping=wing.damping_matrix, motion=wing.frame,
+                                   period_steps=n)
+    structure = BeamStructure(integrator, wing.transfer)
+    points = wing.lattice.reshape(-1, 3)
+
+    def loads(k):  # repeat every n steps, spanwise growing, not a polynomial in k
+        f = np.zeros_like(points)
+        f[:, 2] = 1e-3 * points[:, 1] / SPAN * (1.0 + np.sin(2 * np.pi * k / n) ** 3)
+        f[:, 0] = 2e-4 * np.cos(4 * np.pi * k / n)
+        return f
+
+    misses = {}
+    for k in range(1, 3 * n + 6):
+        structure.snapshot()
+        predicted = structure.predict()
+        exact = structure.advance(loads(k))
+        misses[k] = np.abs(predicted - exact).max() / np.abs(exact).max()
+    assert min(misses[k] for k in range(5, 2 * n)) > 1e-6  # the plain extrapolation is inexact
+    assert max(misses[k] for k in range(2 * n + 5, 3 * n + 6)) < 1e-10
