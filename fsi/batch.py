@@ -117,10 +117,11 @@ def _ours(path: Path, first_line: str) -> bool:
         return False
 
 
-def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]], force: bool, workers: int,
+def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]], force: bool, workers: Optional[int],
               scheduler: Optional[str], quiet: bool, cluster_prologue: tuple[str, ...] = (),
               worker_timeout: float = 120.0, interrupted: Callable[[], bool] = lambda: False) -> int:
-    """The ``fsi batch`` command (module docstring); exit status 0, or 1 when a case failed."""
+    """The ``fsi batch`` command (module docstring); exit status 0, or 1 when a case failed. ``workers``: None takes
+    the first case's ``[run] workers`` (as its ``[run.cluster]``: one pool serves every case)."""
     from .case import parse_case
     from .executor import make_executor
 
@@ -140,6 +141,7 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
     parsed = [parse_case(raw, str(Path(source).resolve())) for _, raw, source in cases]
     names = [name for name, _, _ in cases]
     states: list = [None] * len(parsed)
+    workers = first.run.workers if workers is None else workers
     executor = make_executor(workers, scheduler, first.run.cluster, cluster_prologue, worker_timeout)  # the first case's cluster
     executor.shared = True
     blas = single_blas_thread()  # here once, before the case threads (their pipelines' own limits then keep it)

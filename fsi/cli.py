@@ -157,7 +157,7 @@ def _batch(args, interrupted) -> int:
     from .batch import run_batch
 
     _check_parallel_options(args)
-    return run_batch(args.cases, args.out, _stages_arg(args.stages), args.force, args.workers or 1, args.scheduler,
+    return run_batch(args.cases, args.out, _stages_arg(args.stages), args.force, args.workers, args.scheduler,
                      args.quiet, _prologue(args), args.worker_timeout, interrupted)
 
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import errno
 import hashlib
-import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -26,7 +25,8 @@ from .errors import StageError, UserError
 from .executor import WORKER_TIMEOUT_S, Executor, make_executor, single_blas_thread
 from .resources import WARN_SECONDS, memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
-from .store import (RESULTS_MARKER, FolderLocked, claim_results_folder, folder_lock, fresh_stage_folder, write_json,
+from .store import (RESULTS_MARKER, FolderLocked, claim_results_folder, discard_stage_folders, folder_lock,
+                    fresh_stage_folder, install_stage_folder, recover_stage_folder, staging_folder, write_json,
                     write_text)
 
 
@@ -256,6 +256,8 @@ def run_pipeline(
                 inputs = {need: results[need] for need in stage.needs}
                 digest = stage_hash(stage, case, inputs)
                 stage_dir = folder / name
+                if read_only is None:
+                    recover_stage_folder(stage_dir)  # a run killed while it put a result in place
                 cached = StageResult.load(name, stage_dir)
                 if cached is not None and cached.summary.get("inputs_hash") == digest and not (force and name in requested):
                     results[name] = cached
@@ -278,7 +280,7 @@ def run_pipeline(
                 if stages_on_executor and not stage.parallel:
                     if not quiet:
                         print(f"[{name}] running on the executor", flush=True)
-                    fresh_stage_folder(stage_dir)  # here first: a job that never starts leaves no stale summary
+                    fresh_stage_folder(stage_dir)  # here first: once (a shared file system of cluster nodes prefers it)
                     job = StageJob(case, name, stage_dir, inputs, digest, verbose, reuse_jobs)
                     results[name] = StageResult(name, stage_dir, executor.map(compute_stage, [job])[0])
                 else:
@@ -304,12 +306,15 @@ def run_pipeline(
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose,
              reuse_jobs: bool = True, pooled: bool = False, fresh: bool = True) -> StageResult:
     """Compute ``stage`` into ``stage_dir``. ``pooled``: one of several pipelines flown at once by this process (fsi
-    batch): the messages name the case, and a stage's lone runs go to the executor too. ``fresh``: empty the folder
-    first (false where the caller did: once only, which a shared file system of cluster nodes prefers)."""
-    summary_path = stage_dir / "summary.json"
-    if fresh:
-        fresh_stage_folder(stage_dir)
-    ctx = StageContext(case=case, dir=stage_dir, inputs=inputs, executor=executor, workers=workers, quiet=quiet,
+    batch): the messages name the case, and a stage's lone runs go to the executor too. ``fresh``: make the stage's
+    staging folder first (false where the caller did: once only, which a shared file system of cluster nodes prefers).
+
+    The stage writes into its staging folder (fsi.store.fresh_stage_folder), which replaces the old result when the
+    stage is done (DESIGN.md §6: a run killed at any moment leaves the old result or the new one). A stage that fails
+    replaces it too, with what it wrote (a diverged coupling's iterations.csv) and no summary (not up to date); one
+    that fails on a problem of the case (UserError), or whose figures are not finite, leaves nothing."""
+    work = fresh_stage_folder(stage_dir) if fresh else staging_folder(stage_dir)
+    ctx = StageContext(case=case, dir=work, inputs=inputs, executor=executor, workers=workers, quiet=quiet,
                        verbose=verbose, stage=stage.name, reuse_jobs=reuse_jobs,
                        stage_version=stage.version, pooled=pooled)
     if not quiet:
@@ -318,9 +323,13 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
     try:
         summary = stage.func(ctx)
     except FloatingPointError as error:
+        install_stage_folder(work, stage_dir)
         raise StageError(f"stage {stage.name!r}: numerical failure: {error}") from error
-    except UserError:  # a problem of the case found by the stage: it leaves nothing (a failed computation keeps its
-        shutil.rmtree(stage_dir, ignore_errors=True)  # diagnostics, e.g. a diverged coupling's iterations.csv)
+    except UserError:
+        discard_stage_folders(work, stage_dir)
+        raise
+    except Exception:
+        install_stage_folder(work, stage_dir)
         raise
     summary = dict(summary)
     if ctx.notes:
@@ -329,10 +338,11 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
     summary["version"] = f"{__version__}/{stage.version}"
     summary["wall_time_s"] = time.perf_counter() - start
     try:
-        write_json(summary_path, summary)
+        write_json(work / "summary.json", summary)
     except ValueError as error:  # a NaN/inf in the figures: never written as a result, nor its files
-        shutil.rmtree(stage_dir)  # the stage's own folder (fresh_stage_folder made it): its files are of that result
+        discard_stage_folders(work, stage_dir)
         raise StageError(f"stage {stage.name!r} produced a non-finite result ({error}); nothing was written") from None
+    install_stage_folder(work, stage_dir)
     if not quiet:
         print(f"[{stage.name}] done in {summary['wall_time_s']:.2f} s", flush=True)
     return StageResult(stage.name, stage_dir, summary)

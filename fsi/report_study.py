@@ -262,8 +262,8 @@ def eigen_tables(f: CaseResults) -> list:
     vectors = Table(("mode", "kind", "|u/U|", "u phase [deg]", "|w/U|", "w phase [deg]", "|q c/U|", "q phase [deg]",
                      "|theta|", "theta phase [deg]"),
                     tuple((str(m.get("mode", i + 1)), m.get("kind", DASH),
-                           *(x for p in parts for x in (num(_get(m, "eigenvector", p, 0)),
-                                                        _phase(_get(m, "eigenvector", p, 1)))))
+                           *(x for p in parts for x in (num(_get(m, "eigenvector_nondim", p, 0)),
+                                                        _phase(_get(m, "eigenvector_nondim", p, 1)))))
                           for i, m in enumerate(modes)),
                     f"{name}: eigenvectors, magnitude and phase of u/U, w/U, q c/U and theta (normalised to theta, "
                     f"or to the largest component of a mode without pitch)")

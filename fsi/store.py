@@ -285,19 +285,74 @@ def claim_results_folder(folder: str | Path) -> bool:
         raise UserError(f"cannot use the results folder {folder}: {error.strerror or error}") from None
 
 
-def fresh_stage_folder(folder: str | Path) -> None:
-    """Empty a stage's folder for a new computation (or make it): only a folder fsi made (STAGE_MARKER) is deleted;
-    anything else there is refused (UserError naming it)."""
+def staging_folder(folder: str | Path) -> Path:
+    """Where a stage is computed before its result replaces the one in ``folder``: a hidden sibling."""
     folder = Path(folder)
+    return folder.with_name(f".{folder.name}.new")
+
+
+def _retired_folder(folder: Path) -> Path:
+    """Where :func:`install_stage_folder` moves the old result for the moment of the swap."""
+    return folder.with_name(f".{folder.name}.old")
+
+
+def _remove_stage_folder(folder: Path) -> None:
+    """Delete a stage folder fsi made (STAGE_MARKER); anything else there is refused (UserError naming it)."""
     if folder.exists():
         if not (folder / STAGE_MARKER).is_file():
             raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not deleted; move it away")
-        summary = folder / "summary.json"
-        if summary.exists():
-            summary.unlink()  # first: the folder is incomplete (not up to date) from here on, even if killed
         shutil.rmtree(folder)
-    folder.mkdir(parents=True)
-    write_text(folder / STAGE_MARKER, "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")
+
+
+def fresh_stage_folder(folder: str | Path) -> Path:
+    """Make the staging folder of a stage's ``folder`` for a new computation and return it (DESIGN.md §6: a run killed
+    at any moment leaves the old result or the new one): the stage writes there, and :func:`install_stage_folder`
+    puts it in place when it is done. The old result stays as it is until then; a staging folder a killed run left is
+    deleted. Only folders fsi made (STAGE_MARKER) are deleted or replaced: anything else is refused (UserError)."""
+    folder = Path(folder)
+    if folder.exists() and not (folder / STAGE_MARKER).is_file():
+        raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not replaced; move it away")
+    staging = staging_folder(folder)
+    _remove_stage_folder(staging)
+    staging.mkdir(parents=True)
+    write_text(staging / STAGE_MARKER, "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")
+    return staging
+
+
+def install_stage_folder(staging: str | Path, folder: str | Path) -> None:
+    """Put a stage's computed folder ``staging`` (:func:`fresh_stage_folder`) in place of ``folder``: the old result
+    is renamed aside, the new one renamed in, the old one deleted. Each rename is atomic; a run killed between the
+    two leaves both, and :func:`recover_stage_folder` puts one back."""
+    staging, folder = Path(staging), Path(folder)
+    retired = _retired_folder(folder)
+    _remove_stage_folder(retired)
+    if folder.exists():
+        if not (folder / STAGE_MARKER).is_file():
+            raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not replaced; move it away")
+        folder.rename(retired)
+    staging.rename(folder)
+    _remove_stage_folder(retired)
+
+
+def discard_stage_folders(staging: str | Path, folder: str | Path) -> None:
+    """Delete a stage's staging folder and its old result (a stage that failed on a problem of the case leaves
+    nothing)."""
+    _remove_stage_folder(Path(staging))
+    _remove_stage_folder(Path(folder))
+
+
+def recover_stage_folder(folder: str | Path) -> None:
+    """After a run killed inside :func:`install_stage_folder`, between its renames: the new result in place when its
+    summary was written (it is complete), else the old one back."""
+    folder = Path(folder)
+    if folder.exists():
+        return
+    staging, retired = staging_folder(folder), _retired_folder(folder)
+    if (staging / STAGE_MARKER).is_file() and (staging / "summary.json").is_file():
+        staging.rename(folder)
+        _remove_stage_folder(retired)
+    elif (retired / STAGE_MARKER).is_file():
+        retired.rename(folder)
 
 
 @contextmanager

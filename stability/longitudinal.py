@@ -109,16 +109,16 @@ class Mode:
 
     kind: str  # "oscillatory" | "subsidence" | "divergence"
     eigenvalue: complex
-    eigenvector: np.ndarray  # (u/U, w/U, q c/U, theta), normalised to theta = 1
+    # (u [m/s], w [m/s], q [rad/s], theta [rad]), normalised to theta = 1 (per rad of theta), or when normalised_to is
+    # another component, per unit of that nondimensional component (eigenvector_nondim)
+    eigenvector: np.ndarray
     time_to_half_s: float | None = None
     time_to_double_s: float | None = None
     period_s: float | None = None
     damping_ratio: float | None = None
     natural_frequency_rad_s: float | None = None
     normalised_to: str = "theta"
-    # (u [m/s], w [m/s], q [rad/s], theta [rad]), the same vector: per rad of theta when
-    # normalised_to is "theta", else per unit of that nondimensional component
-    eigenvector_si: np.ndarray | None = None
+    eigenvector_nondim: np.ndarray | None = None  # the same vector in (u/U, w/U, q c/U, theta)
 
     def summary(self) -> dict:
         """JSON-ready dict in the DESIGN.md §6 layout."""
@@ -132,10 +132,10 @@ class Mode:
             for name, c in zip(("u", "w", "q", "theta"), self.eigenvector)
         }
         out["eigenvector_normalised_to"] = self.normalised_to
-        if self.eigenvector_si is not None:
-            out["eigenvector_si"] = {
+        if self.eigenvector_nondim is not None:
+            out["eigenvector_nondim"] = {
                 name: [float(abs(c)), float(np.degrees(np.angle(c)))]
-                for name, c in zip(("u", "w", "q", "theta"), self.eigenvector_si)
+                for name, c in zip(("u", "w", "q", "theta"), self.eigenvector_nondim)
             }
         return out
 
@@ -146,10 +146,10 @@ class EigenAnalysis:
 
     matrix: np.ndarray
     eigenvalues: np.ndarray
-    eigenvectors: np.ndarray  # columns, nondimensional (u/U, w/U, q c/U, theta)
+    eigenvectors: np.ndarray  # columns, SI (u, w [m/s], q [rad/s], theta [rad]), normalised as Mode.eigenvector
     modes: list[Mode] = field(default_factory=list)
     stable: bool = False
-    eigenvectors_si: np.ndarray | None = None  # the same columns in SI (u, w [m/s], q [rad/s], theta [rad])
+    eigenvectors_nondim: np.ndarray | None = None  # the same columns in (u/U, w/U, q c/U, theta)
 
 
 def nondimensional_state_scale(speed: float, chord: float) -> np.ndarray:
@@ -171,14 +171,14 @@ def analyse(
 ) -> EigenAnalysis:
     """Eigenvalues, eigenvectors and natural modes of the system matrix A.
 
-    Eigenvectors are expressed in nondimensional components (u/U, w/U, q c/U,
-    theta) with U = reference_speed [m/s], c = reference_chord [m], and scaled so
-    that the theta component is 1 (phase 0), as in Taylor & Thomas 2003 and the
-    reference study's tables; a mode with no pitch (|theta| < 1e-12 of the vector)
-    is normalised to its largest component instead (Mode.normalised_to says which).
-    The same vectors in SI (u, w [m/s], q [rad/s], theta [rad]: the nondimensional ones
-    divided by the scale, so per rad of theta, or per unit of the nondimensional component
-    they are normalised to) are Mode.eigenvector_si and EigenAnalysis.eigenvectors_si.
+    Eigenvectors are scaled so that the theta component is 1 (phase 0), as in Taylor &
+    Thomas 2003 and the reference study's tables; a mode with no pitch (|theta| < 1e-12
+    of the nondimensional vector) is normalised to its largest nondimensional component
+    instead (Mode.normalised_to says which). They are given in SI (u, w [m/s], q [rad/s],
+    theta [rad]: per rad of theta; Mode.eigenvector, EigenAnalysis.eigenvectors) and in
+    the nondimensional components (u/U, w/U, q c/U, theta) of the reference study's
+    tables, U = reference_speed [m/s], c = reference_chord [m] (Mode.eigenvector_nondim,
+    EigenAnalysis.eigenvectors_nondim).
     Time to half/double = ln 2/|Re(lambda)|, period = 2 pi/|Im(lambda)|.
     """
     A = np.asarray(A, dtype=float)
@@ -204,7 +204,7 @@ def analyse(
         if kind == "oscillatory" and l.imag < 0:
             continue  # the conjugate of a listed pair
         mode = Mode(kind=kind, eigenvalue=complex(l.real, abs(l.imag) if kind == "oscillatory" else 0.0),
-                    eigenvector=normed[:, j], normalised_to=names[j], eigenvector_si=normed[:, j] / scale)
+                    eigenvector=normed[:, j] / scale, normalised_to=names[j], eigenvector_nondim=normed[:, j])
         if l.real < 0:
             mode.time_to_half_s = LN2 / abs(l.real)
         elif l.real > 0:
@@ -214,8 +214,8 @@ def analyse(
             mode.natural_frequency_rad_s = abs(l)
             mode.damping_ratio = -l.real / abs(l)
         modes.append(mode)
-    return EigenAnalysis(matrix=A, eigenvalues=lam, eigenvectors=normed, modes=modes, stable=is_stable(lam),
-                         eigenvectors_si=normed / scale[:, None])
+    return EigenAnalysis(matrix=A, eigenvalues=lam, eigenvectors=normed / scale[:, None], modes=modes,
+                         stable=is_stable(lam), eigenvectors_nondim=normed)
 
 
 def routh_hurwitz_stable(coeffs: np.ndarray) -> bool:

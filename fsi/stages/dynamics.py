@@ -9,7 +9,7 @@ writes
   ``single_``) ``position`` (n, 3) [m] inertial, ``euler`` (n, 3) [rad] roll/pitch/yaw,
   ``quaternion`` (n, 4), ``velocity`` (n, 3) body u, v, w [m/s], ``rates`` (n, 3) p, q, r
   [rad/s]; the unprefixed ``position``, ``euler``, ``velocity``, ``rates`` are those of the
-  first model run (the multi-body one by default);
+  first model run (the multi-body one by default), with its ``euler`` also as ``attitude`` (DESIGN.md §6's name);
 - ``multibody_hinge_force`` / ``multibody_hinge_moment`` (n, 2, 3) [N, N m] body axes: what the
   body applies to each wing at its hinge (inertia + gravity, plus the wing's own aerodynamic
   load with the quasi-steady model), ``multibody_flap_torque`` (n, 2) [N m] about the flap axis
@@ -219,6 +219,7 @@ def run(ctx: StageContext) -> dict:
         hinge = {"includes_wing_aerodynamics": hasattr(loads, "wing_loads"),
                  "peak_flap_torque": float(np.abs(flap_torque).max()), "flap_torque_unit": "N m (per wing)",
                  "peak_power": float(np.abs(power).max()), "power_unit": "W (both wings)"}
+    arrays["attitude"] = arrays["euler"]  # DESIGN.md §6: trajectory.npz has t, position, attitude, velocities, rates
     write_npz(ctx.dir / "trajectory.npz", **arrays)
     _plots(ctx, t_eval, runs, f)
 
@@ -273,7 +274,7 @@ STAGE = Stage(
     name="dynamics",
     reads=("dynamics", "flight", "vehicle.mass", "kinematics", "wing", "drag"),
     needs=(),
-    version="2",  # 2: sweep_deg > 0 now takes the tips aft, as documented (it took them forward)
+    version="3",  # 2: sweep_deg > 0 now takes the tips aft, as documented (it took them forward); 3: attitude
     func=run,
     applies=lambda case: case.dynamics is not None,
     requirement="a [dynamics] section",

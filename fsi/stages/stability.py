@@ -4,14 +4,15 @@ System matrix of DESIGN.md §7 from the `derivatives` stage's derivatives and
 flight condition (pitch-rate derivatives only with [stability]
 include_pitch_rate_derivatives), eigenvalues, modes (oscillatory / subsidence
 / divergence, time to half or double, period, damping ratio) and eigenvectors
-normalised to theta (magnitude and phase of u/U, w/U, q c/U, theta, as in the
-reference study; each mode's ``eigenvector_si`` gives the same vector in SI, u and w in
-m/s, q in rad/s, per rad of theta; a mode without pitch is normalised to its largest
-component instead, ``eigenvector_normalised_to``).
+normalised to theta: each mode's ``eigenvector`` in SI (magnitude and phase of u and w in
+m/s, q in rad/s, theta in rad, per rad of theta; DESIGN.md §3 and §6) and
+``eigenvector_nondim`` the same vector in the reference study's u/U, w/U, q c/U, theta;
+a mode without pitch is normalised to its largest nondimensional component instead,
+``eigenvector_normalised_to``.
 
-Writes summary.json (eigenvalues, modes, stable, system_matrix, eigenvector_table,
-eigenvalues_nondim = lambda c/U), eigen.npz (eigenvectors nondimensional,
-eigenvectors_si) and eigenvalues.png.
+Writes summary.json (eigenvalues, modes, stable, system_matrix, eigenvector_table of the
+nondimensional vectors, eigenvalues_nondim = lambda c/U), eigen.npz (eigenvectors in SI,
+eigenvectors_nondim) and eigenvalues.png.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ def eigenvector_table(modes) -> dict:
     rows = []
     for i, m in enumerate(modes, 1):
         row = [i, m.kind, float(m.eigenvalue.real), float(m.eigenvalue.imag)]
-        for c in m.eigenvector:
+        for c in m.eigenvector_nondim:
             row += [float(abs(c)), float(np.degrees(np.angle(c)))]
         rows.append(row)
     return {"columns": columns, "rows": rows}
@@ -60,7 +61,7 @@ def run(ctx: StageContext) -> dict:
     verdict = "stable" if res.stable else "unstable"
     ctx.log(f"{verdict}: " + ", ".join(f"{m.kind} {m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))
     write_npz(ctx.dir / "eigen.npz", system_matrix=A, eigenvalues=res.eigenvalues, eigenvectors=res.eigenvectors,
-              eigenvectors_si=res.eigenvectors_si)
+              eigenvectors_nondim=res.eigenvectors_nondim)
     _plot(ctx, res)
     return {
         "eigenvalues": [[float(l.real), float(l.imag)] for l in res.eigenvalues],
@@ -71,8 +72,8 @@ def run(ctx: StageContext) -> dict:
         "system_matrix": A.tolist(),
         "include_pitch_rate_derivatives": include_q,
         "state": ["u [m/s]", "w [m/s]", "q [rad/s]", "theta [rad]"],
-        "eigenvector_components": ["u/U", "w/U", "q c/U", "theta"],
-        "eigenvector_si_components": ["u [m/s]", "w [m/s]", "q [rad/s]", "theta [rad]"],
+        "eigenvector_components": ["u [m/s]", "w [m/s]", "q [rad/s]", "theta [rad]"],
+        "eigenvector_nondim_components": ["u/U", "w/U", "q c/U", "theta"],
         "eigenvector_table": eigenvector_table(res.modes),
     }
 
@@ -100,7 +101,7 @@ STAGE = Stage(
     name="stability",
     reads=("stability.include_pitch_rate_derivatives",),
     needs=("derivatives",),
-    version="2",  # 2: eigenvector_si (SI components) added
+    version="3",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="the case needs [trim] and [derivatives] sections",

@@ -181,3 +181,20 @@ def test_a_batch_flies_every_trim_run_on_the_workers_and_matches_fsi_run(tmp_pat
     batch = {stage: json.loads((out / "t1" / stage / "summary.json").read_text()) for stage in ("trim", "derivatives")}
     assert batch["trim"]["velocity"] == single["trim"]["velocity"]
     assert all(batch["derivatives"][k] == single["derivatives"][k] for k in ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw"))
+
+
+def test_a_batch_without_workers_takes_the_first_cases_run_workers(tmp_path, capsys, monkeypatch):
+    """DESIGN.md §4: [run] workers is a case's worker count; `fsi batch` without --workers takes the first case's (as
+    it takes the first case's [run.cluster]: one pool serves every case), --workers overrides it."""
+    import fsi.executor
+
+    made = []
+    real = fsi.executor.make_executor
+    monkeypatch.setattr(fsi.executor, "make_executor", lambda workers, *a, **k: (made.append(workers),
+                                                                               real(workers, *a, **k))[1])
+    one = _write(tmp_path, "one", run={"workers": 2})
+    two = _write(tmp_path, "two", run={"workers": 1})
+    out = tmp_path / "out"
+    assert main(["batch", str(one), str(two), "--stages", "geometry", "--out", str(out)]) == 0, capsys.readouterr().err
+    assert main(["batch", str(one), str(two), "--stages", "geometry", "--out", str(out), "--workers", "1"]) == 0
+    assert made == [2, 1]

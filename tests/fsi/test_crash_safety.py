@@ -41,9 +41,11 @@ def finished(proc, timeout: float) -> tuple[int, str]:
 
 
 def inside_stage(proc, stage_dir, delay: float) -> None:
-    """Wait until the run has made ``stage_dir`` (the stage started), then ``delay`` seconds; the run still running."""
+    """Wait until the run has made the staging folder of ``stage_dir`` (the stage started: fsi.store.
+    fresh_stage_folder), then ``delay`` seconds; the run still running."""
+    staging = stage_dir.with_name(f".{stage_dir.name}.new")
     deadline = time.time() + 120
-    while not stage_dir.exists() and time.time() < deadline and proc.poll() is None:
+    while not staging.exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.005)
     time.sleep(delay)
     assert proc.poll() is None, "the run ended before it could be stopped"
@@ -99,6 +101,31 @@ def test_killed_run_resumes_and_matches_an_uninterrupted_one(tmp_path):
 
     with h5py.File(aero_dir / "history.h5") as a, h5py.File(reference / "crash" / "aero" / "history.h5") as b:
         np.testing.assert_allclose(a["forces"][...], b["forces"][...], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.slow
+def test_a_recompute_killed_midway_leaves_the_old_result(tmp_path):
+    """DESIGN.md §6: a run killed at any moment leaves the old result or the new one. A stage recomputed with
+    --force writes into its staging folder and replaces the old result only when it is done: killed in the middle,
+    the old result is still there, whole, and a rerun finds it up to date."""
+    case_path = tmp_path / "crash.toml"
+    case_path.write_text(tomli_w.dumps(CASE))
+    status, err = finished(fsi(["run", str(case_path), "--stages", "aero", "--out", str(tmp_path)]), 300)
+    assert status == 0, err
+    aero_dir = tmp_path / "crash" / "aero"
+    before = {p.name: p.read_bytes() for p in aero_dir.iterdir()}
+    assert "summary.json" in before and "history.h5" in before
+
+    proc = fsi(["run", str(case_path), "--stages", "aero", "--out", str(tmp_path), "--force"])
+    inside_stage(proc, aero_dir, 0.3)
+    os.kill(proc.pid, signal.SIGKILL)
+    finished(proc, 30)
+    assert {p.name: p.read_bytes() for p in aero_dir.iterdir()} == before
+    all_files_complete(tmp_path)
+
+    status, err = finished(fsi(["run", str(case_path), "--stages", "aero", "--out", str(tmp_path)]), 300)
+    assert status == 0, err
+    assert {p.name: p.read_bytes() for p in aero_dir.iterdir()} == before  # up to date: not computed again
 
 
 @pytest.mark.parametrize("delay", [0.05, 0.4, 0.9])

@@ -110,3 +110,27 @@ def test_a_non_finite_result_leaves_nothing_of_the_stage(tmp_path, monkeypatch):
     with pytest.raises(StageError, match="non-finite result .*nothing was written"):
         run_pipeline(parse_case(GEOMETRY_CASE), tmp_path, stages=["geometry"], quiet=True)
     assert not (tmp_path / "cache" / "geometry").exists()
+
+
+@pytest.mark.parametrize("new_complete", [True, False])
+def test_a_run_killed_between_the_swaps_renames_is_recovered(tmp_path, new_complete):
+    """fsi.store.install_stage_folder puts a computed stage in place by two renames (old aside, new in); a run killed
+    between them leaves both beside the stage's place, and the next run puts back the new result when its summary was
+    written, else the old one (DESIGN.md §6: the old result or the new one)."""
+    from fsi.store import STAGE_MARKER, fresh_stage_folder, install_stage_folder, recover_stage_folder
+
+    stage = tmp_path / "aero"
+    staging = fresh_stage_folder(stage)
+    (staging / "summary.json").write_text('{"old": true}')
+    install_stage_folder(staging, stage)
+    assert (stage / "summary.json").read_text() == '{"old": true}' and not staging.exists()
+
+    staging = fresh_stage_folder(stage)
+    assert (stage / "summary.json").is_file()  # the old result stays while the new one is computed
+    if new_complete:
+        (staging / "summary.json").write_text('{"old": false}')
+    stage.rename(tmp_path / ".aero.old")  # the first rename of install_stage_folder, then killed
+    recover_stage_folder(stage)
+    assert (stage / STAGE_MARKER).is_file()
+    assert json.loads((stage / "summary.json").read_text()) == {"old": not new_complete}
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["aero"] if new_complete else [".aero.new", "aero"])

@@ -40,6 +40,7 @@ def test_stage_writes_trajectories_plots_and_summary(tmp_path):
         for key in ("position", "euler", "velocity", "rates", "quaternion"):
             assert tr[f"{model}_{key}"].shape[0] == n
     np.testing.assert_array_equal(tr["position"], tr["multibody_position"])
+    np.testing.assert_array_equal(tr["attitude"], tr["multibody_euler"])  # DESIGN.md §6's name
     assert tr["multibody_flap_torque"].shape == (n, 2)
     # Mirror symmetry below: both wings need the same flap torque, and nothing moves sideways.
     # Exact up to round-off (measured 3e-17 N m, 1e-16 m, 1e-14 rad/s); 1e-9 is the

@@ -123,10 +123,12 @@ def test_modes_classification_time_constants_and_eigenvectors():
     assert not res.stable
     scale = np.array([1 / U, 1 / U, c / U, 1.0])
     for mode in res.modes:
-        v = mode.eigenvector
+        v = mode.eigenvector  # SI (u, w [m/s], q [rad/s], theta): an eigenvector of A
         assert v[3] == pytest.approx(1.0 + 0j, abs=1e-12)  # normalised to theta, phase 0
-        dim = v / scale  # back to (u, w, q, theta): must be an eigenvector of A
-        np.testing.assert_allclose(A @ dim, mode.eigenvalue * dim, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(A @ v, mode.eigenvalue * v, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(mode.eigenvector_nondim, v * scale, rtol=1e-14)  # (u/U, w/U, q c/U, theta)
         s = mode.summary()
         assert s["eigenvector"]["theta"] == [pytest.approx(1.0), pytest.approx(0.0, abs=1e-9)]
+        assert s["eigenvector"]["u"][0] == pytest.approx(abs(v[0]))  # m/s per rad of theta, DESIGN.md §3, §6
+        assert s["eigenvector_nondim"]["u"][0] == pytest.approx(abs(v[0]) / U)
     assert analyse(_matrix_with_eigenvalues([complex(-0.2, 1.0), -3.0, -0.5]), U, c).stable
