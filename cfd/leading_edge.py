@@ -10,72 +10,102 @@ A0 from a lattice strip. Thin-airfoil theory's bound vorticity, with x = c (1 - 
 
     gamma(theta) = 2 U [A0 (1 + cos theta) / sin theta + sum_n An sin(n theta)],
 
-has the singular leading-edge term A0 alone near the leading edge: the first chordwise panel's circulation is
-proportional to A0 (to O(An theta1^3)). In the lattice it is the first panel's bound circulation Gamma_1: the first
-ring's strength less that of the leading-edge ring tied to the surface at this step, the two sharing the panel's
-one bound spanwise vortex, the first ring's leading segment (cfd.uvlm).
-The factor between them is the lattice's own: a flat plate at incidence alpha has A0 = alpha exactly, so
+answers the downwash w(x) normal to the chord line (the no-penetration condition: w/U is the local incidence the
+vorticity cancels) with
 
-    A0 = Gamma_1 / (U c g1),
+    A0 = (1/pi) int_0^pi w(x(theta)) / U dtheta
 
-with g1 the first panel's circulation in the 2-D lumped-vortex solution (vortex at each panel's quarter chord, no
-penetration at its three-quarter chord: the lattice's rule) of a flat plate at unit incidence, U = c = 1, on the
-strip's own chordwise stations (:func:`first_panel_circulation`). The continuous integral of gamma over the panel,
-U c A0 (theta1 + sin theta1) with cos theta1 = 1 - 2 dx / c, is not the lattice's: a lumped vortex carries 0.898 (4
-uniform panels) to 0.887 (48) of it, tending to sqrt(pi)/2, so that integral would read A0 11 % low. U is the strip's
-airspeed: the magnitude of the air's velocity relative to the strip's leading-edge midpoint, not below the flight
-speed (the flight speed in the LDVM's pitch-about-the-leading-edge cases; the local flapping airspeed on a flapping
-wing); c the strip's chord.
+(Ramesh et al. 2014 eq. 2.8; the LDVM evaluates it on its Fourier series). A lattice strip carries its chordwise
+vorticity as the bound circulations Gamma_i of its panels (the first panel's: the first ring's strength less that of
+the leading-edge ring tied to the surface at this step, the two sharing the panel's one bound spanwise vortex; the
+others' the differences of consecutive rings' strengths, cfd.uvlm). The downwash that circulation answers in the
+lattice's own 2-D terms is w_r = sum_q A_rq Gamma_q at the collocation points, A the lumped-vortex influence (vortex
+at each panel's quarter chord, no penetration at its three-quarter chord: the lattice's rule) on the strip's own
+chordwise stations; it holds the strip's whole effective incidence: its own motion, the wake's and the other strips'
+induced velocity. The integral is taken by the quadrature at the collocation points that is exact for a downwash up
+to quadratic in x (least squares, degree min(nc - 1, LESP_QUADRATURE_DEGREE)), so that
+
+    A0 = sum_i p_i Gamma_i / (U c),   p = A^T q   (U = c = 1 in A and q; :func:`lesp_weights`)
+
+is thin-airfoil theory's A0 of that downwash, exactly for a flat plate at incidence (A0 = alpha), for a pitch rate
+(linear downwash) and for a parabolic camber line (linear slope), on any stations. The first panel's circulation
+alone (Gamma_1 / (U c g1), g1 the flat plate's, used before 2026-12-24) is exact only for the flat plate: it also
+holds part of A1 (its weight over the first panel is theta1/2 - sin(2 theta1)/4 against A0's theta1 + sin theta1),
+so a pitch rate about the leading edge read 8.4 % high on 6 uniform panels and 12.6 % on 4, and a parabolic camber
+of 1 % read -0.0033 instead of 0 on 6 (2-D, tests/cfd/test_lesp.py). For the downwash of a wake vortex a tenth of a
+chord behind the trailing edge the quadrature is within 1-2 % of the integral, as the first panel was.
+U is the strip's airspeed: the magnitude of the air's velocity relative to the strip's leading-edge midpoint, not
+below the flight speed (the flight speed in the LDVM's pitch-about-the-leading-edge cases; the local flapping airspeed
+on a flapping wing); c the strip's chord.
 Sign: that of the lattice's ring circulation (positive: a wing at positive incidence).
 
 Checked (tests/cfd/test_lesp.py): a flat plate of thin-airfoil theory has A0 = Cl / (2 pi); the mid-span
 strip of a high-aspect-ratio steady lattice gives that within 1 %. Before the LDVM's case 1 sheds, the strip's LESP
-follows the LDVM's within 0.007.
+follows the LDVM's within 0.008.
 """
 
 from __future__ import annotations
+
+from math import comb
 
 import numpy as np
 from numba import njit
 
 
-def first_panel_circulation(stations: np.ndarray) -> np.ndarray:
-    """g1 (...,): the first panel's circulation of the 2-D lumped-vortex flat plate at unit incidence (U = c = 1)
-    on chordwise ``stations`` (..., nc + 1) from 0 (leading edge) to 1 (module docstring). The definition, for any
-    stations; the solver's per-step use is the same system solved in :func:`strip_geometry`'s compiled loop."""
+LESP_QUADRATURE_DEGREE = 2
+"""Degree in x of the downwash that the strips' A0 quadrature integrates exactly (module docstring)."""
+
+
+def lesp_weights(stations: np.ndarray) -> np.ndarray:
+    """p (..., nc): A0 = sum_i p_i Gamma_i / (U c) for a strip's panel circulations Gamma_i on chordwise ``stations``
+    (..., nc + 1) from 0 (leading edge) to 1 (module docstring): p = A^T q, A the 2-D lumped-vortex influence on the
+    stations, q the downwash quadrature at their collocation points. The definition, for any stations; the solver's
+    per-step use is the same in :func:`strip_geometry`'s compiled loop."""
+    stations = np.asarray(stations, dtype=float)
     dx = np.diff(stations, axis=-1)
     vortex = stations[..., :-1] + 0.25 * dx
     colloc = stations[..., :-1] + 0.75 * dx
     influence = 1.0 / (2.0 * np.pi * (colloc[..., :, None] - vortex[..., None, :]))  # downwash per unit circulation
-    return np.linalg.solve(influence, np.ones(colloc.shape)[..., None])[..., 0, 0]
+    degree = min(colloc.shape[-1] - 1, LESP_QUADRATURE_DEGREE)
+    V = colloc[..., :, None] ** np.arange(degree + 1)  # (..., nc, degree + 1)
+    moments = np.array([comb(2 * k, k) / 4.0 ** k for k in range(degree + 1)])  # (1/pi) int x^k dtheta
+    q = np.einsum("...rk,...k->...r", V, np.linalg.solve(np.einsum("...rk,...rl->...kl", V, V), moments))
+    return np.einsum("...r,...rq->...q", q, influence)
 
 
 def strip_geometry(vertices: np.ndarray, vertex_velocities: np.ndarray, freestream: np.ndarray):
-    """(chord c [m], g1 [-], airspeed U [m/s]) of every spanwise strip (ns,) of a lattice (nc + 1, ns + 1, 3).
+    """(chord c [m] (ns,), weights p [-] (ns, nc), airspeed U [m/s] (ns,)) of every spanwise strip of a lattice
+    (nc + 1, ns + 1, 3).
 
-    c: leading- to trailing-edge distance at mid-strip; g1: :func:`first_panel_circulation` on the strip's
-    chordwise stations (its vertices' projections on the chord line); U: |V_air - V_le| at the leading edge's
-    midpoint, but not below the flight speed |V_air| (module docstring: where the flapping velocity cancels the
-    flight speed, near the hinge at stroke reversal, the local speed goes to 0 and A0 would grow without bound;
-    in hover, V_air = 0, nothing bounds it). Every solve computes it (the LESP is reported in attached flow too),
-    so it is one compiled loop over the strips (tests/cfd/test_lesp.py checks it against the numpy definition).
+    c: leading- to trailing-edge distance at mid-strip; p: :func:`lesp_weights` on the strip's chordwise stations
+    (its vertices' projections on the chord line); U: |V_air - V_le| at the leading edge's midpoint, but not below
+    the flight speed |V_air| (module docstring: where the flapping velocity cancels the flight speed, near the hinge
+    at stroke reversal, the local speed goes to 0 and A0 would grow without bound; in hover, V_air = 0, nothing
+    bounds it). Every solve computes it (the LESP is reported in attached flow too), so it is one compiled loop over
+    the strips (tests/cfd/test_lesp.py checks it against the numpy definition).
     """
     return _strip_geometry(np.ascontiguousarray(vertices, dtype=np.float64),
                            np.ascontiguousarray(vertex_velocities, dtype=np.float64),
-                           np.ascontiguousarray(freestream, dtype=np.float64))
+                           np.ascontiguousarray(freestream, dtype=np.float64), LESP_QUADRATURE_DEGREE)
 
 
 @njit(cache=True, error_model="numpy")
-def _strip_geometry(vertices, vertex_velocities, freestream):
+def _strip_geometry(vertices, vertex_velocities, freestream, max_degree):
     n_rows, n_cols = vertices.shape[0], vertices.shape[1]
     nc, ns = n_rows - 1, n_cols - 1
+    degree = min(nc - 1, max_degree)
+    moments = np.empty(degree + 1)
+    for k in range(degree + 1):  # (1/pi) int_0^pi x^k dtheta = C(2k, k) / 4^k
+        moments[k] = 1.0
+        for m in range(1, k + 1):
+            moments[k] *= (k + m) / (4.0 * m)
     chord = np.empty(ns)
-    g1 = np.empty(ns)
+    weights = np.empty((ns, nc))
     speed = np.empty(ns)
     mid = np.empty((n_rows, 3))
     stations = np.empty(n_rows)
-    influence = np.empty((nc, nc))
-    rhs = np.empty(nc)
+    colloc = np.empty(nc)
+    normal = np.empty((degree + 1, degree + 1))
     flight = np.sqrt(freestream[0] ** 2 + freestream[1] ** 2 + freestream[2] ** 2)
     for j in range(ns):
         for i in range(n_rows):
@@ -87,46 +117,64 @@ def _strip_geometry(vertices, vertex_velocities, freestream):
         for i in range(n_rows):
             stations[i] = ((mid[i, 0] - mid[0, 0]) * line[0] + (mid[i, 1] - mid[0, 1]) * line[1]
                            + (mid[i, 2] - mid[0, 2]) * line[2]) / c2
-        # the lumped-vortex plate at unit incidence on these stations (first_panel_circulation)
         for r in range(nc):
-            colloc = stations[r] + 0.75 * (stations[r + 1] - stations[r])
-            for q in range(nc):
+            colloc[r] = stations[r] + 0.75 * (stations[r + 1] - stations[r])
+        # the quadrature q = V (V^T V)^-1 m at the collocation points (lesp_weights)
+        for a in range(degree + 1):
+            for b in range(degree + 1):
+                total = 0.0
+                for r in range(nc):
+                    total += colloc[r] ** (a + b)
+                normal[a, b] = total
+        coefficients = np.linalg.solve(normal, moments)
+        for q in range(nc):
+            weights[j, q] = 0.0
+        for r in range(nc):
+            qr = 0.0
+            for a in range(degree + 1):
+                qr += coefficients[a] * colloc[r] ** a
+            for q in range(nc):  # p = A^T q, A the lumped-vortex influence
                 vortex = stations[q] + 0.25 * (stations[q + 1] - stations[q])
-                influence[r, q] = 1.0 / (2.0 * np.pi * (colloc - vortex))
-            rhs[r] = 1.0
-        g1[j] = np.linalg.solve(influence, rhs)[0]
+                weights[j, q] += qr / (2.0 * np.pi * (colloc[r] - vortex))
         air = 0.0
         for k in range(3):
             d = freestream[k] - 0.5 * (vertex_velocities[0, j, k] + vertex_velocities[0, j + 1, k])
             air += d * d
         speed[j] = max(np.sqrt(air), flight)
-    return chord, g1, speed
+    return chord, weights, speed
 
 
-def suction_scale(chord: np.ndarray, g1: np.ndarray, speed: np.ndarray) -> np.ndarray:
-    """U c g1 [m^2/s]: the first panel's bound circulation per unit A0 (module docstring)."""
-    return speed * chord * g1
-
-
-def lesp(first_panel_circulation: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """A0 = Gamma_1 / (U c g1) per strip [-]; 0 on a strip with no airspeed."""
-    out = np.zeros_like(first_panel_circulation)
-    np.divide(first_panel_circulation, scale, out=out, where=scale > 0.0)
+def strip_lesp(ring_gamma: np.ndarray, tied: np.ndarray, chord: np.ndarray, weights: np.ndarray,
+               speed: np.ndarray) -> np.ndarray:
+    """A0 per strip (ns,) [-] (module docstring) of a surface's ring strengths ``ring_gamma`` (nc, ns) [m^2/s], its
+    strips' tied leading-edge rings ``tied`` (ns,) and their :func:`strip_geometry`; 0 on a strip with no airspeed."""
+    panel = np.diff(np.concatenate([np.asarray(tied, dtype=float)[None, :], ring_gamma], axis=0), axis=0)  # (nc, ns)
+    scale = speed * chord
+    out = np.zeros(scale.shape)
+    np.divide(np.einsum("ji,ij->j", weights, panel), scale, out=out, where=scale > 0.0)
     return out
 
 
-def shed_strengths(first_ring: np.ndarray, response: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Strengths b [m^2/s] of the leading-edge rings tied to the shedding strips so that their first panels carry
-    ``target`` (the critical LESP's circulation, with the sign of the LESP).
+def ring_weights(chord: np.ndarray, weights: np.ndarray, speed: np.ndarray):
+    """(h (ns, nc), t (ns,)) [s/m^2] with A0_j = sum_i h_ji gamma_ij - t_j tied_j: :func:`strip_lesp` as a linear form
+    of the rings' own strengths (panel i's circulation is ring i's less ring i - 1's, the tied ring's for the first),
+    for the solve of the strengths to shed (0 on a strip with no airspeed)."""
+    scale = speed * chord
+    inverse = np.divide(1.0, scale, out=np.zeros(scale.shape), where=scale > 0.0)
+    h = (weights - np.concatenate([weights[:, 1:], np.zeros((weights.shape[0], 1))], axis=1)) * inverse[:, None]
+    return h, weights[:, 0] * inverse
 
-    The ring strengths solved without shedding are gamma0; shedding b changes them by -G b (G = A^-1 B, B the tied
-    rings' influence on the normal velocity at the collocation points), and a strip's first-panel circulation is its
-    first ring's strength less its own tied ring's: gamma0_s - (G b)_s - b_s = target_s, i.e.
-    (I + G_SS) b = gamma0_S - target. ``first_ring``: gamma0 of the shedding strips' first rings (k,);
-    ``response``: G_SS (k, k), the first rings' response to unit tied strengths.
+
+def shed_strengths(unshed: np.ndarray, sensitivity: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Strengths b [m^2/s] of the leading-edge rings tied to the shedding strips so that their LESP is ``target`` (the
+    critical value, with the sign of the LESP).
+
+    The ring strengths solved without shedding are gamma0, their LESP ``unshed`` (k,); shedding b changes the rings by
+    -G b (G = A^-1 B, B the tied rings' influence on the normal velocity at the collocation points) and each
+    shedding strip's tied ring by +b, and the LESP is linear in both (:func:`ring_weights`): LESP = unshed - S b with
+    ``sensitivity`` S (k, k), S_st = h_s . G_s,t + t_s delta_st. Returns b = S^-1 (unshed - target).
     """
-    k = first_ring.shape[0]
-    return np.linalg.solve(np.eye(k) + response, first_ring - target)
+    return np.linalg.solve(sensitivity, unshed - target)
 
 
 def compact_sheet(gamma: np.ndarray):

@@ -33,13 +33,13 @@ Katz & Plotkin, Low-Speed Aerodynamics (2nd ed.), ch. 13 (sections 13.9-13.12):
   free sheet of rings per surface (:class:`_Sheet`), tied to the first bound row as the wake is to
   the trailing edge; the newest shed row lies at shed_fraction of the travel of the leading edge's
   air in the step (:meth:`UVLMSolver._sheet`). A strip whose own shed vorticity cannot hold its
-  LESP (less than MIN_SHED_AUTHORITY of it leaves the first panel's bound vorticity: the narrow tip
-  strips of a tapered wing) keeps attached flow. The vortex lines of the vorticity shed long ago close
-  through the wake's shed at the same time, not back through the wing (``lesp_reconnection_chords``,
-  :meth:`_Sheet.reconnect`), and a truncated sheet drops the lines of what it drops (:meth:`UVLMSolver.
-  _commit_sheets`): without either a flapping wing's loads drift from cycle to cycle. Verified in the 2-D limit
-  against the LDVM and the paper's CFD (tests/cfd/test_lesp.py); on a flapping 3-D wing in slow flight the free
-  sheet can still become unstable (docs/fidelity.md).
+  LESP (it changes the LESP by less than MIN_SHED_AUTHORITY of what it would if all of it left the first
+  panel's bound vorticity: the narrow tip strips of a tapered wing) keeps attached flow. The vortex lines
+  of the vorticity shed long ago close through the wake's shed at the same time, not back through the wing
+  (``lesp_reconnection_chords``, :meth:`_Sheet.reconnect`), and a truncated sheet drops the lines of what it
+  drops (:meth:`UVLMSolver._commit_sheets`): without either a flapping wing's loads drift from cycle to cycle.
+  Verified in the 2-D limit against the LDVM and the paper's CFD (tests/cfd/test_lesp.py); on a flapping 3-D
+  wing in slow flight the free sheet can still become unstable (docs/fidelity.md).
 
 Frame: any inertial frame in which the far-field air moves with the uniform velocity
 ``options.freestream`` (m/s). Vertex positions (m) and velocities (m/s) are given in that
@@ -71,7 +71,7 @@ from .biot_savart import (aged_regularisation, lattice_regularisation, lattice_r
                           lattice_velocity_exact, regularised_ring_influence, regularised_velocity,
                           regularised_velocity_serial)
 from .geometry import panel_area_vectors, panel_centroids
-from .leading_edge import compact_sheet, lesp, shed_strengths, strip_geometry, suction_scale
+from .leading_edge import compact_sheet, ring_weights, shed_strengths, strip_geometry, strip_lesp
 from .linalg import solve as dense_solve
 from .linalg import solve_columns as dense_solve_columns
 from .panel_loads import panel_loads
@@ -84,8 +84,8 @@ PARALLEL_MIN_PAIRS = 20_000
 # Below this many point-segment pairs the wake is summed directly even with a treecode: a
 # lattice that small is about one tree leaf from every point, so the tree saves nothing.
 TREE_MIN_PAIRS = 20_000
-# The least share of a strip's shed vorticity that must leave its first panel's bound vorticity for the strip to shed
-# (cfd.uvlm.UVLMSolver._shed_leading_edge).
+# The least share of the LESP change a strip's shed vorticity would make if all of it left the first panel's bound
+# vorticity that it must make for the strip to shed (cfd.uvlm.UVLMSolver._shed_leading_edge).
 MIN_SHED_AUTHORITY = 0.5
 # Wake vertex rows the wake clearance leaves alone: the newest shed row, which every solve places behind the trailing
 # edge (module docstring).
@@ -526,9 +526,8 @@ class UVLMSolver:
                 rhs -= np.einsum("ij,ij->i", self._sheet_velocity(pts, sheet, sheet.strengths()), nrm)
         gamma = dense_solve(aic, rhs)
         strips = [strip_geometry(x, xd, vinf) for x, xd in zip(vertices, vertex_velocities)]
-        scales = [suction_scale(*g) for g in strips]
         if opt.lesp_critical is not None:
-            gamma = self._shed_leading_edge(gamma, aic, pts, nrm, sheets, scales)
+            gamma = self._shed_leading_edge(gamma, aic, pts, nrm, sheets, strips)
 
         # Net segment strengths of every lattice (bound + wake) with the solved rings.
         strengths = []
@@ -587,10 +586,10 @@ class UVLMSolver:
                 rings[k], ring_vel[k], areas[k], centroids[k], g_span, g_chord,
                 v_parts[2 * k].reshape(nc + 1, ns, 3), v_parts[2 * k + 1].reshape(nc, ns + 1, 3), vinf, dgdt,
                 opt.density, ref, mirror, float(opt.suction_efficiency), shed != 0.0)
-            strip_lesp = lesp(g_bound[0] - tied, scales[k])  # of the first panel's bound vorticity
+            a0 = strip_lesp(g_bound, tied, *strips[k])  # of the strip's chordwise bound vorticity
             if np.any(shed != 0.0):
                 chord, _, speed = strips[k]
-                suction = np.where(shed != 0.0, np.pi * opt.density * speed ** 2 * chord * strip_lesp ** 2, 0.0)
+                suction = np.where(shed != 0.0, np.pi * opt.density * speed ** 2 * chord * a0 ** 2, 0.0)
                 le_force, le_moment = self._leading_edge_suction(vertices[k], suction, pf, areas[k], vf)
                 force = force + le_force
                 mom = mom + le_moment
@@ -600,7 +599,7 @@ class UVLMSolver:
             result_dp.append(dp)
             result_gamma.append(g_bound.copy())
             result_vertex.append(vf)
-            result_lesp.append(strip_lesp)
+            result_lesp.append(a0)
             result_shed.append(shed.copy())
             result_unable.append(sheet.unable.copy() if sheet is not None else np.zeros(ns, dtype=bool))
 
@@ -663,11 +662,13 @@ class UVLMSolver:
             self._keep_off(rows[:-1], surf.lev_before[:-1], vertices, 0)
         return _Sheet(np.concatenate([rows, r[:1]]), surf.lev_gamma, np.r_[surf.lev_age, 0.0], surf.lev_shed)
 
-    def _shed_leading_edge(self, gamma0, aic, pts, nrm, sheets, scales):
+    def _shed_leading_edge(self, gamma0, aic, pts, nrm, sheets, geometry):
         """Ring strengths with vorticity shed from the leading edge of the strips whose |LESP| exceeds the critical
         value, of the strength that holds it there (cfd.leading_edge.shed_strengths); sets the sheets' tied, shed and
         unable strengths. ``gamma0``: the strengths solved with no vorticity shed in this step (every tied ring at its
-        sheet's last strength). The shedding strips are a complementarity problem, solved by active sets: a strip
+        sheet's last strength); ``geometry``: the surfaces' cfd.leading_edge.strip_geometry. The LESP is linear in the
+        strips' ring strengths and tied rings (cfd.leading_edge.ring_weights). The shedding strips are a
+        complementarity problem, solved by active sets: a strip
         over the value joins (with its LESP's sign), a strip that would have to shed against its sign to stay at the
         value (its neighbours' shedding took it below) leaves, until neither happens."""
         opt = self.options
@@ -675,10 +676,16 @@ class UVLMSolver:
         strips = [(k, j) for k, sheet in enumerate(sheets) if sheet is not None for j in range(self.surfaces[k].ns)]
         if not strips:
             return gamma0
-        first = np.array([self.offsets[k] + j for k, j in strips])
-        scale = np.array([scales[k][j] for k, j in strips])
+        forms = [ring_weights(*geometry[k]) for k in range(len(sheets))]
+        rings = [self.offsets[k] + j + self.surfaces[k].ns * np.arange(self.surfaces[k].nc) for k, j in strips]
+        h = [forms[k][0][j] for k, j in strips]  # A0 = h . gamma[rings] - t tied, per strip
+        t = np.array([forms[k][1][j] for k, j in strips])
         tied0 = np.array([sheets[k].tied[j] for k, j in strips])
-        now = lesp(gamma0[first] - tied0, scale)
+
+        def lesp_of(gamma, tied):
+            return np.array([w @ gamma[r] for w, r in zip(h, rings)]) - t * tied
+
+        unshed = now = lesp_of(gamma0, tied0)
 
         def over(values):  # beyond the critical value (a strip held at it is not)
             return np.abs(values) > crit * (1.0 + 1e-9)
@@ -702,10 +709,12 @@ class UVLMSolver:
             columns.append(-regularised_ring_influence(pts, nrm, *bound_first, eps_s, eps_c, sheet.n_cols, False,
                                                        opt.symmetry))
         response = dense_solve_columns(aic, np.ascontiguousarray(np.concatenate(columns, axis=1)))  # A^-1 B
-        # A strip sheds only where its shed vorticity can hold its LESP: where at least half of it leaves the
-        # first panel's bound vorticity (1 + G_ss >= 1/2; about 0.9 on a 2-D strip, down to 0 and below at the narrow
-        # tip strips of a tapered wing, whose leading-edge vortex is the tip vortex's).
-        able = 1.0 + response[first, np.arange(len(strips))] >= MIN_SHED_AUTHORITY
+        # the LESP's change per unit shed: LESP = unshed - sensitivity @ shed (cfd.leading_edge.shed_strengths)
+        sensitivity = np.array([w @ response[r] for w, r in zip(h, rings)]) + np.diag(t)
+        # A strip sheds only where its shed vorticity can hold its LESP: where it lowers the LESP by at least half
+        # of what it would with all of it leaving the first panel's bound vorticity (about 0.9 on a 2-D strip, down
+        # to 0 and below at the narrow tip strips of a tapered wing, whose leading-edge vortex is the tip vortex's).
+        able = np.diag(sensitivity) >= MIN_SHED_AUTHORITY * t
         sign = np.where(now < 0.0, -1.0, 1.0)
         shedding = over(now) & able
         shed = np.zeros(len(strips))
@@ -717,12 +726,11 @@ class UVLMSolver:
             s = np.flatnonzero(shedding)
             shed = np.zeros(len(strips))
             if s.size:
-                shed[s] = shed_strengths(gamma0[first[s]] - tied0[s], response[first[s]][:, s],
-                                         sign[s] * crit * scale[s])
+                shed[s] = shed_strengths(unshed[s], sensitivity[np.ix_(s, s)], sign[s] * crit)
             gamma = gamma0 - response @ shed
-            now = lesp(gamma[first] - tied0 - shed, scale)
+            now = lesp_of(gamma, tied0 + shed)
             violation = np.where(over(now) & ~shedding & able, np.abs(now) - crit, 0.0)  # should join
-            violation = np.where(shedding & (shed * sign < 0.0), np.abs(shed) / scale, violation)  # should leave
+            violation = np.where(shedding & (shed * sign < 0.0), np.abs(shed) * t, violation)  # should leave
             if not violation.any():
                 break
             change = violation > 0.0

@@ -20,8 +20,11 @@ derivatives are included; the study sets them to zero.)
 The shift d is given in body axes (the case's CG coordinates) and rotated into
 the trim stability axes by the trim angle of attack alpha0 (derivatives.py).
 
-Inertia. "held": Iy unchanged; "parallel-axis": the same mass distribution about
-the new point, Iy' = Iy + m (dx^2 + dz^2) (Steiner's theorem).
+Inertia. "held": Iy unchanged (the default, as the reference study); "parallel-axis": the same mass
+distribution about the new point, Iy' = Iy + m (dx^2 + dz^2) (Steiner's theorem). The latter is a
+bound, not a model of a real change of CG: a mass distribution that stays the same keeps its CG, and
+a CG moved by moving ballast m_b from x_b changes Iy by m_b ((x_b + delta)^2 - x_b^2) - m d^2 with
+delta = m d / m_b, which depends on where the ballast is.
 
 Sweep: eigenvalues of the system matrix for each CG value (one batched
 numpy.linalg.eigvals over a (n, 4, 4) stack); critical values where the largest

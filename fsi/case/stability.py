@@ -134,7 +134,9 @@ class CGSweep(Section):
                                   "so; measured from the root's leading edge, not the mean chord's, which differ "
                                   "for a swept leading edge)")
     inertia: Literal["held", "parallel-axis"] = Field(
-        "held", description="pitch inertia at each CG: held at the trim's (from [vehicle]), or Iy + m d^2 (parallel-axis theorem)")
+        "held", description="pitch inertia at each CG: held at the trim's (from [vehicle]), or Iy + m d^2 (parallel-axis "
+        "theorem: a bound, not a model of moving ballast, whose own inertia change depends on where it sits; "
+        "stability/sweep.py)")
 
     @model_validator(mode="after")
     def _order(self):

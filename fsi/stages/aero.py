@@ -111,7 +111,9 @@ STAGE = Stage(
     reads=("flight", "vehicle.cg", "wing", "tail", "kinematics", "aero", "drag"),
     needs=("geometry",),
     uses={"geometry": ("lattice.npz",)},
-    version="3",  # 3: summary.json has cycle_scatter; 2: [vehicle] cg measured from the wing-root leading edge
+    # 4: the LESP is thin-airfoil theory's A0 of the strip's downwash (cfd.leading_edge), the wake's far field summed in
+    # one tree per step; 3: summary.json has cycle_scatter; 2: [vehicle] cg measured from the wing-root leading edge
     # (DESIGN.md §4), not the frame origin
+    version="4",
     func=run,
 )

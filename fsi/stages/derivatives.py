@@ -262,7 +262,7 @@ STAGE = Stage(
     parallel=True,
     # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
     # 3: the perturbed runs fly the geometry stage's lattice (before: one rebuilt from [wing])
-    version="4",  # 4: a refinement that did not bring the scatter down with the tolerance is the last
+    version="5",  # 5: as aero 4; 4: a refinement that did not bring the scatter down with the tolerance is the last
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="the case needs [trim] and [derivatives] sections",

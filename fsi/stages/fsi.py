@@ -244,7 +244,7 @@ STAGE = Stage(
     reads=("flight", "vehicle.cg", "wing", "tail", "kinematics", "aero", "drag", "structure.model") + FLEXIBLE_SECTIONS,
     needs=("geometry", "aero"),
     uses={"geometry": ("lattice.npz", "skeleton.npz")},
-    version="2",  # 2: summary.json has cycle_scatter
+    version="3",  # 3: as aero 4 (LESP, the wake's far field), the cycle-corrected prediction; 2: cycle_scatter
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

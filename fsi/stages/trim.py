@@ -202,8 +202,8 @@ STAGE = Stage(
     flexible_reads=FLEXIBLE_SECTIONS,
     flexible_uses=FLEXIBLE_FILES,
     parallel=True,
-    version="3",  # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
-                  # 3: the tail incidence balances M at every flight point (stability/trim.py _TailBalance)
+    version="4",  # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
+                  # 3: the tail incidence balances M at every flight point (stability/trim.py _TailBalance); 4: as aero 4
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="the case has no [trim] section",

@@ -144,7 +144,7 @@ def _sheet_sums(solver, targets, known, shed_before, exact_bound):
 CASES = {"wing-mirrored": dict(tail=False), "wing-and-tail": dict(tail=True),
          "wing-shedding": dict(tail=False, steps=38, lesp_critical=0.1, lesp_reconnection_chords=0.5),
          # the first step that sheds after steps that shed nothing (the sheet's newest rings merged)
-         "wing-resuming": dict(tail=False, steps=34, lesp_critical=0.1, lesp_reconnection_chords=0.5)}
+         "wing-resuming": dict(tail=False, steps=33, lesp_critical=0.1, lesp_reconnection_chords=0.5)}
 
 
 @pytest.mark.parametrize("case", CASES)

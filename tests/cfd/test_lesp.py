@@ -22,7 +22,7 @@ import pytest
 from cfd.biot_savart import aged_regularisation, lattice_strengths, lattice_velocity, regularised_velocity
 from cfd.geometry import build_wing_lattice
 from cfd.kinematics import WingKinematics, freestream
-from cfd.leading_edge import compact_sheet, first_panel_circulation, strip_geometry
+from cfd.leading_edge import compact_sheet, lesp_weights, strip_geometry
 from cfd.uvlm import UVLMOptions, UVLMSolver
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -96,23 +96,48 @@ def _case1(lesp_critical, t_end=7.0, dt=0.04, nc=12, results=None):
     return np.array(rows)
 
 
-def test_first_panel_factor_tends_to_root_pi_over_two():
-    """The lumped-vortex flat plate carries 0.898 (4 uniform panels) to 0.887 (48) of thin-airfoil theory's
-    leading-edge panel circulation theta1 + sin theta1, tending to sqrt(pi)/2 (cfd.leading_edge)."""
-    for nc, lo, hi in ((4, 0.897, 0.899), (12, 0.889, 0.891), (48, 0.886, 0.888)):
-        xi = np.linspace(0.0, 1.0, nc + 1)
-        theta1 = np.arccos(1.0 - 2.0 / nc)
-        ratio = first_panel_circulation(xi) / (theta1 + np.sin(theta1))
-        assert lo < ratio < hi
-    # total lift of the lumped-vortex plate is exact (pi alpha for U = c = 1): the same solve, all panels
-    assert first_panel_circulation(np.linspace(0.0, 1.0, 2)) == pytest.approx(np.pi)
+def _lumped_plate(stations):
+    """The 2-D lumped-vortex influence A (U = c = 1: downwash at the collocation points per unit circulation) and the
+    collocation points of a strip's chordwise ``stations``."""
+    dx = np.diff(stations)
+    vortex, colloc = stations[:-1] + 0.25 * dx, stations[:-1] + 0.75 * dx
+    return 1.0 / (2.0 * np.pi * (colloc[:, None] - vortex[None, :])), colloc
+
+
+@pytest.mark.parametrize("nc", [1, 2, 4, 6, 12])
+@pytest.mark.parametrize("spacing", ["uniform", "cosine", "random"])
+def test_the_strips_lesp_is_thin_airfoil_theorys_a0_of_its_downwash(nc, spacing):
+    """Thin-airfoil theory: A0 = (1/pi) int_0^pi w/U dtheta (Ramesh et al. 2014 eq. 2.8). A 2-D lumped-vortex strip
+    answering a downwash w at its collocation points (Gamma = A^-1 w) reads, through cfd.leading_edge.lesp_weights,
+    exactly that A0 for a flat plate (w = alpha: A0 = alpha), a pitch rate about the leading edge (w linear in x:
+    A0 = alpha + K, K = q c / 2U) and a parabolic camber line z = 4 h x (1 - x) (A0 = 0), on any stations
+    (round-off: 1e-12) with at least as many panels as the quadrature's degree needs (nc >= 3; fewer: the flat
+    plate). The first panel's circulation alone (the estimator before 2026-12-24) reads the pitch rate 8.4 % high on 6
+    uniform panels."""
+    rng = np.random.default_rng(nc)
+    stations = {"uniform": np.linspace(0.0, 1.0, nc + 1),
+                "cosine": 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, nc + 1))),
+                "random": np.sort(np.concatenate([[0.0, 1.0], rng.random(nc - 1)]))}[spacing]
+    A, colloc = _lumped_plate(stations)
+    p = lesp_weights(stations)
+    alpha, K, h = 0.1, 0.05, 0.01
+    downwash = {"flat plate": (np.full(nc, alpha), alpha), "pitch rate": (alpha + 2.0 * K * colloc, alpha + K),
+                "parabolic camber": (4.0 * h * (1.0 - 2.0 * colloc), 0.0)}
+    for name, (w, a0) in downwash.items():
+        if name != "flat plate" and nc < 3:
+            continue
+        assert p @ np.linalg.solve(A, w) == pytest.approx(a0, abs=1e-12), name
+    if spacing == "uniform" and nc == 6:  # the first panel's estimator: Gamma_1 / g1, g1 the flat plate's
+        gamma = np.linalg.solve(A, alpha * 0.0 + 2.0 * K * colloc)
+        g1 = np.linalg.solve(A, np.ones(nc))[0]
+        assert gamma[0] / g1 == pytest.approx(1.084 * K, rel=1e-3)
 
 
 def test_strip_geometry_is_its_definition():
     """cfd.leading_edge.strip_geometry (a compiled loop) against its definition written with numpy on a cambered,
     twisted, non-uniform lattice with random vertex velocities: the chord between the mid-strip leading and trailing
-    edges, g1 of first_panel_circulation on the mid-strip vertices projected on that chord line, and the airspeed at
-    the leading edge's midpoint held at least at the flight speed (round-off: 1e-14)."""
+    edges, the weights of lesp_weights on the mid-strip vertices projected on that chord line, and the airspeed at
+    the leading edge's midpoint held at least at the flight speed (round-off: 1e-12)."""
     rng = np.random.default_rng(3)
     nc, ns = 5, 7
     xi = np.sort(np.concatenate([[0.0, 1.0], rng.random(nc - 1)]))
@@ -131,8 +156,8 @@ def test_strip_geometry_is_its_definition():
     stations = np.einsum("ijk,jk->ji", mid - mid[0], line) / (c * c)[:, None]
     v_le = 0.5 * (v[0, :-1] + v[0, 1:])
     speed = np.maximum(np.linalg.norm(air - v_le, axis=-1), np.linalg.norm(air))
-    for value, expected in zip(got, (c, first_panel_circulation(stations), speed)):
-        np.testing.assert_allclose(value, expected, rtol=1e-14)
+    for value, expected in zip(got, (c, lesp_weights(stations), speed)):
+        np.testing.assert_allclose(value, expected, rtol=1e-12)
     assert np.any(speed == np.linalg.norm(air)) and np.any(speed > np.linalg.norm(air))  # both branches
 
 
@@ -187,11 +212,13 @@ def test_sheet_compaction_keeps_what_carries_vorticity():
 
 def test_ldvm_case1_onset_lesp_and_forces():
     """The LDVM's case 1, with the tolerances set by the LDVM's own distance from the paper's CFD (RMS over t* 0.5-7:
-    0.29 in Cl, 0.07 in Cd): the LESP before shedding (the attached flow's A0) within 0.008 of the LDVM's wherever it
-    exceeds 0.05 (measured 0.0066, 4 % of the critical value); shedding starts within one step (0.04) of the LDVM's
-    t* = 2.025 and holds the LESP at the critical value; it ends by t* = 5 (the LDVM's at 4.16, measured 4.68), and
-    the LESP then follows the LDVM's within 0.02 (measured 0.011); the lift within the LDVM's 0.29 of the CFD
-    (measured 0.26) and the drag within 0.18 (measured 0.15, about 2.5 times the LDVM's distance: docs/fidelity.md)."""
+    0.29 in Cl, 0.07 in Cd): the LESP before shedding (the attached flow's A0) within 0.003 of the LDVM's wherever it
+    exceeds 0.05 (measured 0.0015, under 1 % of the critical value: both are thin-airfoil theory's A0 of the section's
+    downwash; the first panel's estimator used before 2026-12-24 read this pitch-up 0.0066 high); shedding starts
+    within one step (0.04) of the LDVM's t* = 2.025 (measured 2.04) and holds the LESP at the critical value; it ends
+    by t* = 5 (the LDVM's at 4.16, measured 4.52), and the LESP then follows the LDVM's within 0.02 (measured 0.0073);
+    the lift within the LDVM's 0.29 of the CFD (measured 0.257) and the drag within 0.18 (measured 0.164, about 2.5
+    times the LDVM's distance: docs/fidelity.md)."""
     run = _case1(0.18)
     t = run[:, 0]
     ldvm = _csv("ldvm_case1_ldvm.csv")
@@ -202,7 +229,7 @@ def test_ldvm_case1_onset_lesp_and_forces():
     assert abs(onset - ldvm["t"][np.argmax(ldvm["lesp"] >= 0.18 - 1e-4)]) <= 0.04 + 1e-9
     assert end <= 5.0
     before = (t < onset) & (ldvm_lesp > 0.05)
-    np.testing.assert_allclose(run[before, 2], ldvm_lesp[before], rtol=0.0, atol=0.008)
+    np.testing.assert_allclose(run[before, 2], ldvm_lesp[before], rtol=0.0, atol=0.003)
     after = (t >= 5.0) & (t <= 6.5)
     np.testing.assert_allclose(run[after, 2], ldvm_lesp[after], rtol=0.0, atol=0.02)
     assert np.abs(run[:, 2]).max() <= 0.18 * (1.0 + 1e-6)
@@ -309,15 +336,19 @@ def _cycle_means(results, n=40):
 
 def test_reconnected_sheet_reaches_a_periodic_state():
     """Without reconnection the lines of all the vorticity ever shed run through the wing: the rings of the sheet, the
-    wing and the wake accumulate the net circulation shed per cycle and the flow keeps drifting (measured: the
-    trailing-edge ring of the root strip at the cycles' ends 0.35, 0.53, 0.57, 0.59, 0.60 m^2/s; the mean lift still
-    moving by 2.6e-3 of its amplitude from cycle 3 to 4). Reconnected after one chord of travel, the cycle means of
-    X and Z repeat within 1e-3 of their amplitudes from the third cycle on (measured 1e-4) and the rings repeat."""
+    wing and the wake accumulate the net circulation shed (measured: the trailing-edge ring of the root strip at the
+    cycles' ends 0.41, 0.56, 0.55, 0.57, 0.56 m^2/s, against -0.074 reconnected) and the flow does not settle (the
+    cycle mean of X still moving by 9.3e-3 of its amplitude from cycle 4 to 5). Reconnected after one chord of travel,
+    the cycle means of X and Z repeat within 1e-3 of their amplitudes from the third cycle on (measured 1.9e-4) and
+    the rings repeat (4.6e-4)."""
     drifting, reconnected = [], []
     _flapping_rectangle(200, None, step_results=drifting)
     _flapping_rectangle(200, 1.0, step_results=reconnected)
     ends = np.array([r.gamma[0][-1, 0] for r in drifting[39::40]])
-    assert np.all(np.diff(ends) > 0.0) and ends[-1] - ends[1] > 0.05
+    ends_reconnected = np.array([r.gamma[0][-1, 0] for r in reconnected[39::40]])
+    assert np.all(ends[1:] > 5.0 * np.abs(ends_reconnected[1:]))
+    means, amplitude = _cycle_means(drifting)
+    assert np.abs(means[-1, 0] - means[-2, 0]) > 3e-3 * amplitude[0]
     means, amplitude = _cycle_means(reconnected)
     assert np.all(np.abs(np.diff(means[2:], axis=0))[:, [0, 2]] < 1e-3 * amplitude[[0, 2]])
     ends = np.array([r.gamma[0][-1] for r in reconnected[39::40]])
@@ -334,8 +365,8 @@ def test_a_truncated_sheet_drops_the_lines_of_what_it_drops():
 
     def capture(solver):
         sheet, surf = solver._pending.sheets[0], solver.surfaces[0]
-        if before or sheet is None or sheet.natural().shape[0] <= rows:
-            return
+        if before or sheet is None or sheet.natural().shape[0] <= rows or not np.any(sheet.shed != 0.0):
+            return  # a step that sheds nothing merges its sheet's two newest rings (compact_sheet): nothing to drop
         g_bound = solver._pending.strengths[0][0] + sheet.offset
         before.update(sheet=sheet.natural(), wake=np.concatenate([g_bound[-1:], surf.wake_gamma])[:rows],
                       wing=g_bound, step=solver.steps)
