@@ -32,20 +32,21 @@ from cfd.uvlm import UVLMOptions, UVLMSolver
 
 # the physics settings of the bundled cases' [aero] defaults (fsi.case.aero owns them)
 KP = dict(density=1.225, core_radius=1e-3, wake="free", shed_fraction=0.25, far_field_theta=0.0)
+LESP_CORE = 0.01  # m: the core of the lesp run, about a step's travel (5 m/s / 400 steps per second = 12.5 mm)
 
 
 def standard_run(nc: int, ns: int, cycles: int = 3, steps_per_cycle: int = 40, theta: float = 0.0,
                  tail: bool = False, suction_efficiency: float = 1.0, lesp_critical: float | None = None,
-                 shedding: list | None = None):
+                 shedding: list | None = None, core_radius: float = KP["core_radius"]):
     """Run the standard case; returns (solver, mean lift, mean thrust over the last cycle). ``tail``: with a
     horizontal tail (4 x 4 panels per half, span 0.16 m, chord 0.05 m, root leading edge 0.25 m behind the wing's:
     issue 11's 'the tail adds at most 30 %'); ``suction_efficiency``: of the leading-edge suction kept;
     ``lesp_critical``: leading-edge shedding above it (cfd.leading_edge), the share of the wing's strips that shed
-    at each step appended to ``shedding``."""
+    at each step appended to ``shedding``; ``core_radius`` [m] of the wake's vortices."""
     wing = build_wing_lattice("rectangle", 0.15, 0.08, nc, ns, "uniform", "uniform")
     motion = WingKinematics.sinusoid(10.0, np.radians(30.0))
     alpha = np.radians(4.0)
-    opt = UVLMOptions(freestream=freestream(5.0, alpha), density=1.225, core_radius=1e-3, wake="free", symmetry=True,
+    opt = UVLMOptions(freestream=freestream(5.0, alpha), density=1.225, core_radius=core_radius, wake="free", symmetry=True,
                       far_field_theta=theta, shed_fraction=0.25, suction_efficiency=suction_efficiency,
                       lesp_critical=lesp_critical,
                       # the case model's default with shedding (fsi.case.aero.LESP_RECONNECTION_CHORDS_DEFAULT)
@@ -173,18 +174,24 @@ def main(argv=None):
                    "ratio_target": 1.3, "panels": tail["panels"]}
     out["suction_efficiency"] = {"seconds": suction["warm_solve_s"],
                                  "ratio": suction["warm_solve_s"] / base["warm_solve_s"]}
-    # leading-edge shedding on (nearly) every strip at every step: a critical LESP of 0.01
-    runs = []
+    # leading-edge shedding on (nearly) every strip at every step: a critical LESP of 0.01, with the vortex core the
+    # model asks for (README: about a step's travel; with the standard 1 mm the sheet can blow up, docs/fidelity.md),
+    # against the attached flow with the same core
+    runs, attached = [], []
     for _ in range(3):
         share = []
-        runs.append((_time_case(nc, ns, args.theta, lesp_critical=0.01, shedding=share), share))
+        runs.append((_time_case(nc, ns, args.theta, lesp_critical=0.01, shedding=share, core_radius=LESP_CORE), share))
+        attached.append(_time_case(nc, ns, args.theta, core_radius=LESP_CORE))
     lesp_case, share = min(runs, key=lambda c: c[0]["warm_solve_s"])
-    out["lesp"] = {"seconds": lesp_case["warm_solve_s"], "ratio": lesp_case["warm_solve_s"] / base["warm_solve_s"],
-                   "ratio_target": 1.5, "lesp_critical": 0.01, "share_of_strip_steps_shedding": float(np.mean(share)),
+    reference = min(attached, key=lambda c: c["warm_solve_s"])
+    out["lesp"] = {"seconds": lesp_case["warm_solve_s"], "attached_seconds": reference["warm_solve_s"],
+                   "ratio": lesp_case["warm_solve_s"] / reference["warm_solve_s"], "ratio_target": 1.5,
+                   "lesp_critical": 0.01, "core_radius": LESP_CORE, "share_of_strip_steps_shedding": float(np.mean(share)),
                    "leading_edge_panels": lesp_case["leading_edge_panels"],
                    # a run that blew up would time nothing meaningful: its means beside the attached run's
                    "mean_lift_N": lesp_case["mean_lift_N"], "mean_thrust_N": lesp_case["mean_thrust_N"],
-                   "attached_mean_lift_N": base["mean_lift_N"], "attached_mean_thrust_N": base["mean_thrust_N"]}
+                   "attached_mean_lift_N": reference["mean_lift_N"], "attached_mean_thrust_N": reference["mean_thrust_N"],
+                   "finite": bool(abs(lesp_case["mean_lift_N"]) < 100.0 * abs(reference["mean_lift_N"]))}
     out["cpu_steal_fraction"] = (steal1[0] - steal0[0]) / max(1, steal1[1] - steal0[1])
     out["cases"] = cases
     out["kernel_evaluations_per_s"] = kernel_throughput()
