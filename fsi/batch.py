@@ -74,7 +74,7 @@ def _run_case(case, out: Optional[str], stages, force: bool, runs, interrupted: 
     try:
         # a folder in use by another run fails the case at once: a thread waiting on its lock would not hear Ctrl-C
         run_pipeline(case, out or case.run.output_directory, stages=stages, force=force, quiet=True, executor=runs,
-                     stages_on_executor=True, observer=runs, wait_for_lock=False)
+                     stages_on_executor=True, observer=runs, wait_for_lock=False, interrupted=interrupted)
     except (UserError, StageError) as error:
         if interrupted():
             raise KeyboardInterrupt from error

@@ -126,7 +126,7 @@ def _check(args) -> int:
     return 0
 
 
-def _run(args, stages: Optional[list[str]]) -> int:
+def _run(args, stages: Optional[list[str]], interrupted=lambda: False) -> int:
     from .case import load_case
     from .pipeline import run_pipeline
 
@@ -134,7 +134,8 @@ def _run(args, stages: Optional[list[str]]) -> int:
     _check_parallel_options(args)
     outcomes = run_pipeline(
         case, _out(args, case), stages=stages, force=args.force, workers=args.workers, scheduler=args.scheduler,
-        quiet=args.quiet, verbose=args.verbose, cluster_prologue=_prologue(args), worker_timeout=args.worker_timeout)
+        quiet=args.quiet, verbose=args.verbose, cluster_prologue=_prologue(args), worker_timeout=args.worker_timeout,
+        interrupted=interrupted)
     if not args.quiet:
         for outcome in outcomes:
             state = "computed" if outcome.computed else "up to date"
@@ -237,12 +238,12 @@ def main(argv: Optional[list[str]] = None) -> int:
             if args.command == "check":
                 return _check(args)
             if args.command == "run":
-                return _run(args, _stages_arg(args.stages))
+                return _run(args, _stages_arg(args.stages), lambda: interrupts.seen)
             if args.command == "batch":
                 return _batch(args, lambda: interrupts.seen)
             if args.command == "report":
                 return _report(args)
-            return _run(args, [args.command])
+            return _run(args, [args.command], lambda: interrupts.seen)
         except KeyboardInterrupt:
             print("fsi: interrupted", file=sys.stderr)
             return 130

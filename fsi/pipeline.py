@@ -15,7 +15,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -209,6 +209,7 @@ def run_pipeline(
     worker_timeout: float = WORKER_TIMEOUT_S,
     stages_on_executor: bool = False,
     observer: Optional[PipelineObserver] = None,
+    interrupted: Callable[[], bool] = lambda: False,
 ) -> list[StageOutcome]:
     """Run the stages (default: all that apply) and what they need; returns each stage's outcome.
 
@@ -285,7 +286,7 @@ def run_pipeline(
                     results[name] = StageResult(name, stage_dir, executor.map(compute_stage, [job])[0])
                 else:
                     results[name] = _compute(stage, case, stage_dir, inputs, digest, executor, workers, quiet, verbose,
-                                             reuse_jobs=reuse_jobs, pooled=stages_on_executor)
+                                             reuse_jobs=reuse_jobs, pooled=stages_on_executor, interrupted=interrupted)
                 outcomes.append(StageOutcome(name, results[name], computed=True))
                 observer.stage_ended(name, computed=True)
         except UserError:
@@ -304,15 +305,18 @@ def run_pipeline(
 
 
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose,
-             reuse_jobs: bool = True, pooled: bool = False, fresh: bool = True) -> StageResult:
+             reuse_jobs: bool = True, pooled: bool = False, fresh: bool = True,
+             interrupted: Callable[[], bool] = lambda: False) -> StageResult:
     """Compute ``stage`` into ``stage_dir``. ``pooled``: one of several pipelines flown at once by this process (fsi
     batch): the messages name the case, and a stage's lone runs go to the executor too. ``fresh``: make the stage's
     staging folder first (false where the caller did: once only, which a shared file system of cluster nodes prefers).
 
     The stage writes into its staging folder (fsi.store.fresh_stage_folder), which replaces the old result when the
-    stage is done (DESIGN.md §6: a run killed at any moment leaves the old result or the new one). A stage that fails
-    replaces it too, with what it wrote (a diverged coupling's iterations.csv) and no summary (not up to date); one
-    that fails on a problem of the case (UserError), or whose figures are not finite, leaves nothing."""
+    stage is done (DESIGN.md §6: a run killed at any moment leaves the old result or the new one). A computation that
+    fails (StageError) replaces it too, with what it wrote (a diverged coupling's iterations.csv) and no summary (not up
+    to date); one that fails on a problem of the case (UserError), or whose figures are not finite, leaves nothing.
+    An interrupted run (``interrupted()``: Ctrl-C, which inside a numba kernel or a worker may surface as another
+    exception) and any other exception leave the old result as it was."""
     work = fresh_stage_folder(stage_dir) if fresh else staging_folder(stage_dir)
     ctx = StageContext(case=case, dir=work, inputs=inputs, executor=executor, workers=workers, quiet=quiet,
                        verbose=verbose, stage=stage.name, reuse_jobs=reuse_jobs,
@@ -321,15 +325,17 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
         print(f"[{stage.name}] running", flush=True)
     start = time.perf_counter()
     try:
-        summary = stage.func(ctx)
-    except FloatingPointError as error:
-        install_stage_folder(work, stage_dir)
-        raise StageError(f"stage {stage.name!r}: numerical failure: {error}") from error
+        try:
+            summary = stage.func(ctx)
+        except FloatingPointError as error:
+            raise StageError(f"stage {stage.name!r}: numerical failure: {error}") from error
     except UserError:
-        discard_stage_folders(work, stage_dir)
+        if not interrupted():
+            discard_stage_folders(work, stage_dir)
         raise
-    except Exception:
-        install_stage_folder(work, stage_dir)
+    except StageError:
+        if not interrupted():
+            install_stage_folder(work, stage_dir)
         raise
     summary = dict(summary)
     if ctx.notes:

@@ -297,11 +297,23 @@ def _retired_folder(folder: Path) -> Path:
 
 
 def _remove_stage_folder(folder: Path) -> None:
-    """Delete a stage folder fsi made (STAGE_MARKER); anything else there is refused (UserError naming it)."""
+    """Delete a stage folder fsi made (STAGE_MARKER); anything else there is refused (UserError naming it). The summary
+    goes first (a folder without it is not up to date) and the marker last, so that a run killed while it deletes
+    leaves a folder that no run takes for a result and the next one still knows for its own."""
     if folder.exists():
-        if not (folder / STAGE_MARKER).is_file():
+        marker = folder / STAGE_MARKER
+        if not marker.is_file():
             raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not deleted; move it away")
-        shutil.rmtree(folder)
+        (folder / "summary.json").unlink(missing_ok=True)
+        for path in folder.iterdir():
+            if path == marker:
+                continue
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+        marker.unlink()
+        folder.rmdir()
 
 
 def fresh_stage_folder(folder: str | Path) -> Path:

@@ -134,3 +134,62 @@ def test_a_run_killed_between_the_swaps_renames_is_recovered(tmp_path, new_compl
     assert (stage / STAGE_MARKER).is_file()
     assert json.loads((stage / "summary.json").read_text()) == {"old": not new_complete}
     assert sorted(p.name for p in tmp_path.iterdir()) == (["aero"] if new_complete else [".aero.new", "aero"])
+
+
+@pytest.mark.parametrize("failure, interrupted, kept", [
+    ("SystemError", False, True),  # what a Ctrl-C inside a numba kernel may surface as: the old result stays
+    ("StageError", True, True),  # a worker's job failed because Ctrl-C reached it too
+    ("StageError", False, False),  # a failed computation: its diagnostics replace the old result
+])
+def test_a_failed_or_interrupted_recompute_keeps_or_replaces_the_old_result(tmp_path, monkeypatch, failure,
+                                                                           interrupted, kept):
+    """A stage recomputed with --force writes into its staging folder (fsi.store.fresh_stage_folder). An interruption
+    (DESIGN.md §6: the old result or the new one), however it surfaces, and an exception that is not a failed
+    computation leave the old result whole; a failed computation (StageError) puts what it wrote, without a summary,
+    in its place, so that its diagnostics are where the stage's files go."""
+    import dataclasses
+
+    from fsi.errors import StageError
+    from fsi.stages import REGISTRY
+
+    case = parse_case(GEOMETRY_CASE)
+    run_pipeline(case, tmp_path, stages=["geometry"], quiet=True)
+    folder = tmp_path / "cache" / "geometry"
+    before = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+
+    def failing(ctx):
+        (ctx.dir / "partial.txt").write_text("diagnostics\n")
+        raise {"SystemError": SystemError, "StageError": StageError}[failure]("stopped")
+
+    REGISTRY["geometry"]  # loaded, then replaced for this test
+    monkeypatch.setitem(REGISTRY._stages, "geometry", dataclasses.replace(REGISTRY["geometry"], func=failing))
+    with pytest.raises((SystemError, StageError)):
+        run_pipeline(case, tmp_path, stages=["geometry"], quiet=True, force=True, interrupted=lambda: interrupted)
+    after = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+    if kept:
+        assert after == before
+    else:
+        assert "summary.json" not in after and after["partial.txt"] == b"diagnostics\n"
+
+
+def test_a_stage_folder_is_deleted_summary_first_and_marker_last(tmp_path, monkeypatch):
+    """A run killed while fsi deletes a stage folder must leave neither a summary beside missing files (taken for an
+    up-to-date result) nor a folder without its marker (which no later run would delete: fsi deletes only what it
+    made)."""
+    from pathlib import Path
+
+    from fsi.store import STAGE_MARKER, fresh_stage_folder, install_stage_folder
+
+    stage = tmp_path / "aero"
+    staging = fresh_stage_folder(stage)
+    for name in ("a.npz", "summary.json", "z.png"):
+        (staging / name).write_text(name)
+    (staging / "vtk").mkdir()
+    (staging / "vtk" / "w.vtu").write_text("w")
+    install_stage_folder(staging, stage)
+    order = []
+    real = Path.unlink
+    monkeypatch.setattr(Path, "unlink", lambda self, *a, **k: (order.append(self.name), real(self, *a, **k))[1])
+    install_stage_folder(fresh_stage_folder(stage), stage)  # the old result deleted after the swap
+    assert order[0] == "summary.json" and order[-1] == STAGE_MARKER
+    assert sorted(p.name for p in stage.iterdir()) == [STAGE_MARKER]
