@@ -114,7 +114,7 @@ def test_an_out_that_is_a_file_or_unwritable_is_a_user_error(tmp_path, capsys):
 def test_verbose_internal_errors_do_not_ask_for_verbose(tmp_path, capsys, monkeypatch):
     import fsi.cli
 
-    def broken(args, stages):
+    def broken(args, stages, interrupted):
         raise ZeroDivisionError("a bug")
 
     monkeypatch.setattr(fsi.cli, "_run", broken)
@@ -182,7 +182,7 @@ def test_ctrl_c_inside_a_kernel_exits_130(tmp_path, capsys, monkeypatch):
     ended as 'internal error: SystemError'): the command exits 130 like any interrupt."""
     import fsi.cli
 
-    def interrupted(args, stages):
+    def interrupted(args, stages, seen):
         try:
             raise KeyboardInterrupt
         except KeyboardInterrupt as interrupt:
