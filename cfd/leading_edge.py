@@ -41,7 +41,7 @@ Sign: that of the lattice's ring circulation (positive: a wing at positive incid
 
 Checked (tests/cfd/test_lesp.py): a flat plate of thin-airfoil theory has A0 = Cl / (2 pi); the mid-span
 strip of a high-aspect-ratio steady lattice gives that within 1 %. Before the LDVM's case 1 sheds, the strip's LESP
-follows the LDVM's within 0.008.
+follows the LDVM's within 0.003 (the first panel's estimator: 0.0066).
 """
 
 from __future__ import annotations

@@ -668,15 +668,15 @@ class UVLMSolver:
         unable strengths. ``gamma0``: the strengths solved with no vorticity shed in this step (every tied ring at its
         sheet's last strength); ``geometry``: the surfaces' cfd.leading_edge.strip_geometry. The LESP is linear in the
         strips' ring strengths and tied rings (cfd.leading_edge.ring_weights). The shedding strips are a
-        complementarity problem, solved by active sets: a strip
-        over the value joins (with its LESP's sign), a strip that would have to shed against its sign to stay at the
-        value (its neighbours' shedding took it below) leaves, until neither happens."""
+        complementarity problem, solved by active sets: a strip over the value joins (with its LESP's sign), a strip
+        that would have to shed against its sign to stay at the value (its neighbours' shedding took it below) leaves,
+        until neither happens."""
         opt = self.options
         crit = float(opt.lesp_critical)
         strips = [(k, j) for k, sheet in enumerate(sheets) if sheet is not None for j in range(self.surfaces[k].ns)]
         if not strips:
             return gamma0
-        forms = [ring_weights(*geometry[k]) for k in range(len(sheets))]
+        forms = {k: ring_weights(*geometry[k]) for k, sheet in enumerate(sheets) if sheet is not None}
         rings = [self.offsets[k] + j + self.surfaces[k].ns * np.arange(self.surfaces[k].nc) for k, j in strips]
         h = [forms[k][0][j] for k, j in strips]  # A0 = h . gamma[rings] - t tied, per strip
         t = np.array([forms[k][1][j] for k, j in strips])
