@@ -148,11 +148,8 @@ def strip_lesp(ring_gamma: np.ndarray, tied: np.ndarray, chord: np.ndarray, weig
                speed: np.ndarray) -> np.ndarray:
     """A0 per strip (ns,) [-] (module docstring) of a surface's ring strengths ``ring_gamma`` (nc, ns) [m^2/s], its
     strips' tied leading-edge rings ``tied`` (ns,) and their :func:`strip_geometry`; 0 on a strip with no airspeed."""
-    panel = np.diff(np.concatenate([np.asarray(tied, dtype=float)[None, :], ring_gamma], axis=0), axis=0)  # (nc, ns)
-    scale = speed * chord
-    out = np.zeros(scale.shape)
-    np.divide(np.einsum("ji,ij->j", weights, panel), scale, out=out, where=scale > 0.0)
-    return out
+    h, t = ring_weights(chord, weights, speed)
+    return np.einsum("ji,ij->j", h, ring_gamma) - t * np.asarray(tied, dtype=float)
 
 
 def ring_weights(chord: np.ndarray, weights: np.ndarray, speed: np.ndarray):

@@ -296,14 +296,19 @@ def _retired_folder(folder: Path) -> Path:
     return folder.with_name(f".{folder.name}.old")
 
 
+def _refuse_foreign(folder: Path, verb: str) -> None:
+    """A UserError naming ``folder`` unless fsi made it (STAGE_MARKER): it is not ``verb``."""
+    if not (folder / STAGE_MARKER).is_file():
+        raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not {verb}; move it away")
+
+
 def _remove_stage_folder(folder: Path) -> None:
     """Delete a stage folder fsi made (STAGE_MARKER); anything else there is refused (UserError naming it). The summary
     goes first (a folder without it is not up to date) and the marker last, so that a run killed while it deletes
     leaves a folder that no run takes for a result and the next one still knows for its own."""
     if folder.exists():
+        _refuse_foreign(folder, "deleted")
         marker = folder / STAGE_MARKER
-        if not marker.is_file():
-            raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not deleted; move it away")
         (folder / "summary.json").unlink(missing_ok=True)
         for path in folder.iterdir():
             if path == marker:
@@ -322,8 +327,8 @@ def fresh_stage_folder(folder: str | Path) -> Path:
     puts it in place when it is done. The old result stays as it is until then; a staging folder a killed run left is
     deleted. Only folders fsi made (STAGE_MARKER) are deleted or replaced: anything else is refused (UserError)."""
     folder = Path(folder)
-    if folder.exists() and not (folder / STAGE_MARKER).is_file():
-        raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not replaced; move it away")
+    if folder.exists():
+        _refuse_foreign(folder, "replaced")
     staging = staging_folder(folder)
     _remove_stage_folder(staging)
     staging.mkdir(parents=True)
@@ -339,8 +344,7 @@ def install_stage_folder(staging: str | Path, folder: str | Path) -> None:
     retired = _retired_folder(folder)
     _remove_stage_folder(retired)
     if folder.exists():
-        if not (folder / STAGE_MARKER).is_file():
-            raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not replaced; move it away")
+        _refuse_foreign(folder, "replaced")
         folder.rename(retired)
     staging.rename(folder)
     _remove_stage_folder(retired)
