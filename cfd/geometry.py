@@ -80,10 +80,14 @@ def planform_edges(planform: str, eta: np.ndarray, root_chord: float) -> tuple[n
 
 
 def exact_planform_area(planform: str, semi_span: float, root_chord: float) -> float:
-    """Exact area (m^2) of one wing: s c for a rectangle, pi s c / 4 for the elliptic ones."""
+    """Exact area (m^2) of one wing: s c for a rectangle, pi s c / 4 for the elliptic ones (a 'mesh' wing's
+    outline is one of these: pass its ``mesh_outline``)."""
     if planform == "rectangle":
         return semi_span * root_chord
-    return 0.25 * np.pi * semi_span * root_chord
+    if planform in ("ellipse", "quarter-ellipse"):
+        return 0.25 * np.pi * semi_span * root_chord
+    raise ValueError(f"no closed-form area for planform {planform!r}; expected 'rectangle', 'ellipse' or "
+                     "'quarter-ellipse'")
 
 
 def build_wing_lattice(

@@ -3,8 +3,9 @@
 Runs the aerodynamics itself through ``fsi.aero_runs.run_aero`` (rigid wing or
 coupled, as the case says) at each (velocity, alpha) the search asks for, the
 scan in parallel through ``ctx.executor``, every run kept in the job store as it
-finishes (``ctx.map_jobs``, fsi.jobstore); needs only `geometry` (for the
-reference chord and area). With ``[trim] given = true`` the [flight] velocity and
+finishes (``ctx.map_jobs``, fsi.jobstore); needs only `geometry`: its lattice
+(the runs' wing and the reference chord and area, computed from it as the geometry
+stage's summary does: the file the stage's hash covers). With ``[trim] given = true`` the [flight] velocity and
 angle of attack and the [vehicle] mass are taken as the trim state, no runs.
 
 Writes summary.json (DESIGN.md §6 keys velocity, angle_of_attack_deg, mass,
@@ -21,6 +22,7 @@ import math
 
 import numpy as np
 
+from cfd.geometry import planform_properties
 from stability.derivatives import body_to_stability
 from stability.trim import TrimError, TrimSettings, trim
 
@@ -92,8 +94,8 @@ def settings_from_case(case) -> TrimSettings:
 
 def run(ctx: StageContext) -> dict:
     case = ctx.case
-    geo = ctx.inputs["geometry"].summary
-    reference = {"chord": float(geo["mean_aerodynamic_chord"]), "area": float(geo["wing_area"]),
+    planform = planform_properties(np.load(ctx.inputs["geometry"].path("lattice.npz"))["vertices"])
+    reference = {"chord": float(planform["mean_aerodynamic_chord"]), "area": float(planform["wing_area"]),
                  "density": float(case.flight.air_density)}
     common = {"reference": reference, "cg": list(case.vehicle.cg), "gravity": float(case.flight.gravity),
               "pitch_inertia_from": case.vehicle.pitch_inertia_source,

@@ -27,6 +27,11 @@ def test_area_within_half_a_percent_at_default_panels(planform, spacing):
     assert abs(area / exact_planform_area(planform, s, c) - 1.0) < 5e-3
 
 
+def test_exact_area_refuses_a_planform_without_a_closed_form():
+    with pytest.raises(ValueError, match="'mesh'"):  # a mesh wing's area is its outline's (mesh_outline)
+        exact_planform_area("mesh", 0.25, 0.12)
+
+
 @pytest.mark.parametrize("planform", ["ellipse", "quarter-ellipse"])
 @pytest.mark.parametrize("spacing, order", [("uniform", 1.4), ("cosine", 1.9)])
 def test_area_converges_with_refinement(planform, spacing, order):

@@ -20,6 +20,7 @@ Checks:
   derivatives' runs turn into Mw.
 """
 
+import json
 import math
 
 import numpy as np
@@ -165,6 +166,9 @@ def test_trim_finds_the_tail_incidence_that_cancels_the_moment(tmp_path):
     t = trimmed.result.summary
     assert t["converged"] and t["solved"] == ["X", "M"]
     assert abs(t["residual"]["M"]) <= 1e-6 and abs(t["residual"]["X"]) <= 1e-5 and t["tail_moment"] == 0.0
+    # the reference chord and area, computed from the lattice the trim's hash covers, are the geometry summary's
+    geo = json.loads((tmp_path / case.case.name / "geometry" / "summary.json").read_text())
+    assert t["reference"]["chord"] == geo["mean_aerodynamic_chord"] and t["reference"]["area"] == geo["wing_area"]
     incidence = math.radians(t["tail_incidence_deg"])
     assert abs(incidence) > math.radians(0.1)  # the untrimmed tail (at 0 deg) does not cancel the moment
     check = run_aero(with_tail_incidence(case, t["tail_incidence_deg"]), velocity=t["velocity"],
