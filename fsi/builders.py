@@ -139,7 +139,8 @@ def case_skeleton(case, lattice: np.ndarray) -> dict:
     sk = build_skeleton([np.asarray(r.points, dtype=float) for r in rods], [r.elements for r in rods],
                         panel_centroids(lattice), panel_areas(lattice), case.structure.skin_areal_density)
     return {"nodes": sk.nodes, "elements": sk.elements, "element_rod": sk.element_rod,
-            "node_skin_mass": sk.node_skin_mass, "root_nodes": sk.root_nodes}
+            "node_skin_mass": sk.node_skin_mass, "root_nodes": sk.root_nodes, "skin_points": sk.skin_points,
+            "skin_mass": sk.skin_mass}
 
 
 def load_skeleton(path) -> dict:
@@ -163,15 +164,32 @@ def build_beam_model(case, skeleton: dict, warn=None) -> BeamModel:
     orientation = np.array([rods[r].orientation for r in element_rod], dtype=float)
     nodes = np.asarray(skeleton["nodes"], float)
     # the [structure] lumped masses at their own positions, attached rigidly to their nearest nodes (a mount); the
-    # skin on its nodes (structure.skeleton)
+    # skin moved with the lattice, or on its nodes (structure.skeleton)
     masses = [(float(m.mass), np.asarray(m.position, float)) for m in case.structure.lumped_masses]
     node_mass, (first, second) = attached_masses(nodes, [m for m, _ in masses], [p for _, p in masses])
-    node_mass = node_mass + np.asarray(skeleton["node_skin_mass"], float)
+    mapped = None
+    if case.structure.skin_mass == "nodes":
+        node_mass = node_mass + np.asarray(skeleton["node_skin_mass"], float)
+    elif np.any(np.asarray(skeleton["skin_mass"]) > 0.0):
+        mapped = skin_masses(case, nodes, skeleton)
     try:
         return build_model(nodes, skeleton["elements"], props, orientation=orientation, node_mass=node_mass, clamped=root,
-                           mass_moments=(first, second))
+                           mass_moments=(first, second), mapped_masses=mapped)
     except ValueError as error:
         raise UserError(f"structure.rods: cannot build the beam model: {error}") from None
+
+
+def skin_masses(case, nodes: np.ndarray, skeleton: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The skin's panels as mapped masses (structure.model.build_model): each panel's mass at its centroid, moved by
+    the load transfer's map of the nodal displacements and rotations ([coupling] RBF; coupling.transfer), the field
+    that moves the aerodynamic lattice. The skin then moves as the surface whose loads it carries, its inertia loads
+    reach the nodes as the aerodynamic loads do (the transpose), and under a rigid motion of the skeleton it moves
+    rigidly (the transfer reproduces rigid motions exactly), so its mass, first moment and inertia are exact."""
+    points = np.asarray(skeleton["skin_points"], float).reshape(-1, 3)
+    transfer = _rbf_transfer(case, nodes, points, None, "skin panel centroids",
+                             "and the skin moves with the RBF (structure.skin_mass = \"interpolated\")",
+                             ', or structure.skin_mass = "nodes"')
+    return np.asarray(skeleton["skin_mass"], float), points, transfer.operator.reshape(len(points), 3, -1)
 
 
 def _require_connected(skeleton: dict, root: np.ndarray, element_rod: np.ndarray, rods) -> None:
@@ -194,17 +212,24 @@ def build_transfer(case, model: BeamModel, lattice: np.ndarray):
     """The load and deflection transfer (coupling.transfer) between the beam model's nodes and the lattice vertices,
     of [coupling] rbf_kernel / rbf_radius; UserError naming the key when it cannot work. The root chord lies on the
     clamped root (structure.skeleton: root nodes at y <= 1e-6): it does not deflect."""
+    points = np.asarray(lattice, float).reshape(-1, 3)
+    return _rbf_transfer(case, model.nodes, points, points[:, 1] <= 1e-6, "lattice points",
+                         "and would not follow the wing's deformation")
+
+
+def _rbf_transfer(case, nodes: np.ndarray, points: np.ndarray, fixed, what: str, consequence: str, other: str = ""):
+    """coupling.transfer.Transfer of [coupling] from ``nodes`` to ``points``, or a UserError naming the key: an
+    impossible interpolation, or points (``what``) beyond a compact kernel's support (``consequence``; ``other``: a
+    second remedy)."""
     from coupling.transfer import Transfer
 
     cfg = case.coupling
-    points = np.asarray(lattice, float).reshape(-1, 3)
     try:
-        transfer = Transfer(model.nodes, points, cfg.rbf_kernel, cfg.rbf_radius, fixed=points[:, 1] <= 1e-6)
+        transfer = Transfer(nodes, points, cfg.rbf_kernel, cfg.rbf_radius, fixed=fixed)
     except ValueError as error:  # an impossible interpolation (too few or coincident skeleton nodes)
         raise UserError(f"coupling.rbf_kernel = {cfg.rbf_kernel!r}: {error}") from None
     if cfg.rbf_kernel == "wendland-c2" and transfer.uncovered:
-        raise UserError(f"coupling.rbf_radius = {cfg.rbf_radius:g} m: {transfer.uncovered} of {len(points)} lattice "
-                        "points lie farther than that from every skeleton node and would not follow the wing's "
-                        "deformation; give a radius of at least the largest distance from the skin to its nearest "
-                        "rod (about a chord)")
+        raise UserError(f"coupling.rbf_radius = {cfg.rbf_radius:g} m: {transfer.uncovered} of {len(points)} {what} "
+                        f"lie farther than that from every skeleton node {consequence}; give a radius of at least the "
+                        f"largest distance from the skin to its nearest rod (about a chord){other}")
     return transfer

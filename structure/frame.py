@@ -16,12 +16,14 @@ with E = [alpha]x + [omega]x^2 and c = a_O - g (g: gravity, optional):
 
 - F_frame = -(sum_ij E_ij G_ij + sum_k c_k H_k + sum_k alpha_k R_k): the
   consistent loads of the rigid field a(r) = E r + c on the translational
-  mass (the sections' centres of mass and the lumped masses), plus the rotary
-  inertia of the sections under alpha;
+  mass (the sections' centres of mass, the lumped masses, and the mapped masses
+  of BeamModel, whose displacement T_k q takes the load T_k^T m_k a(r_k)), plus
+  the rotary inertia of the sections under alpha;
 - K_in = sum_ij E_ij B_ij: the same field acting on the displacement u
   (Euler term alpha x u and the centrifugal softening omega x (omega x u));
-  B_ij = int m N_c^T e_i e_j^T N_c dx + lumped, the translational mass
-  split by global components (N_c: the translation of the centre of mass);
+  B_ij = int m N_c^T e_i e_j^T N_c dx + lumped + sum_k m_k T_k^T e_i e_j^T T_k,
+  the translational mass split by global components (N_c: the translation of
+  the centre of mass; T_k: a mapped mass's map);
 - C_cor = 2 sum_ij [omega]x_ij B_ij: Coriolis;
 - K_geo = sum_k q_k KG_k: geometric (centrifugal) stiffening by the axial
   forces of the rigid-field loads, q = (E_11, ..., E_33, c_1, c_2, c_3).
@@ -48,7 +50,7 @@ import scipy.sparse.linalg as spla
 
 from . import timoshenko as tim
 from .kernels import combine_rows
-from .model import DOF_PER_NODE, BeamModel, masses_off_nodes, node_block_positions
+from .model import DOF_PER_NODE, BeamModel, block_positions, mapped_dofs, masses_off_nodes, node_block_positions
 
 
 def skew(v) -> np.ndarray:
@@ -219,6 +221,10 @@ def _unit_field_loads(model: BeamModel) -> tuple[np.ndarray, np.ndarray, np.ndar
         for j in range(3):
             G[DOF_PER_NODE * off[:, None] + 3 + np.arange(3), i, j] += (
                 model.nodes[off, j][:, None] * np.cross(s[off], e) + np.cross(S[off, :, j], e))
+    # Mapped masses (displacement T_k q at r_k): the force m_k a(r_k) through T_k^T
+    T, m, r = model.mapped_map, model.mapped_mass, model.mapped_position
+    G += np.einsum("kia,k,kj->aij", T, m, r, optimize=True)
+    H += np.einsum("kia,k->ai", T, m, optimize=True)
     return G, H, R
 
 
@@ -267,6 +273,14 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
                 block[:, i, 3:] = se_j
                 block[:, 3:, j] = se_i
                 block[:, 3:, 3:] = skew(eye[i]) @ S[off] @ skew(eye[j]).T
+                np.add.at(B_data[3 * i + j], pos, block.ravel()[ok])
+    coupled = mapped_dofs(model.mapped_map)  # and the mapped masses, sum m_k T_k^T e_i e_j^T T_k
+    if coupled.size:
+        pos, ok = block_positions(pattern, coupled)
+        T = model.mapped_map[:, :, coupled]
+        for i in range(3):
+            for j in range(3):
+                block = np.einsum("ka,k,kb->ab", T[:, i], model.mapped_mass, T[:, j], optimize=True)
                 np.add.at(B_data[3 * i + j], pos, block.ravel()[ok])
     KG_data = np.zeros((12, pattern.nnz))
     if geometric:

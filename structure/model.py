@@ -110,11 +110,12 @@ class Pattern:
     """Sparsity pattern of element matrices on a subset of DOFs, for repeated fast assembly.
 
     dofs: (m, 12) global DOFs of each element; keep: (k,) the global DOFs kept
-    (in order; they become rows/columns 0..k-1); entries touching other DOFs are dropped.
-    The diagonal is always part of the pattern.
+    (in order; they become rows/columns 0..k-1); entries touching other DOFs are dropped;
+    coupled: global DOFs that all couple with each other (one dense block: those of the
+    mapped masses, :func:`build_model`), or None. The diagonal is always part of the pattern.
     """
 
-    def __init__(self, dofs: np.ndarray, n_dof: int, keep: np.ndarray):
+    def __init__(self, dofs: np.ndarray, n_dof: int, keep: np.ndarray, coupled: np.ndarray | None = None):
         keep = np.asarray(keep, int)
         self.size = int(keep.size)
         self.map = -np.ones(n_dof, dtype=np.int64)
@@ -126,7 +127,12 @@ class Pattern:
         n = self.size
         keys = rows[self._valid] * n + cols[self._valid]
         diag = np.arange(n, dtype=np.int64) * (n + 1)
-        self.keys, inverse = np.unique(np.concatenate([keys, diag]), return_inverse=True)
+        block = np.zeros(0, np.int64)
+        if coupled is not None:
+            c = self.map[np.asarray(coupled, np.int64)]
+            c = c[c >= 0]
+            block = (c[:, None] * n + c[None, :]).ravel()
+        self.keys, inverse = np.unique(np.concatenate([keys, diag, block]), return_inverse=True)
         self._inverse = inverse[: keys.size]
         self.nnz = int(self.keys.size)
         self.indices = (self.keys % n).astype(np.int32) if n else np.zeros(0, np.int32)
@@ -165,7 +171,8 @@ class BeamModel:
     free (nf,) free global DOFs; K, M full (6n x 6n) CSR; K_free, M_free reduced
     to the free DOFs (same ``pattern``); element matrices in global axes:
     k_el, mt_el (translational mass), mr_el (rotary mass), kg_el (geometric
-    stiffness per unit axial force).
+    stiffness per unit axial force); mapped_mass (p,) [kg], mapped_position (p, 3) [m],
+    mapped_map (p, 3, 6n): point masses whose displacement is mapped_map[k] @ q (build_model).
     """
 
     nodes: np.ndarray
@@ -187,6 +194,15 @@ class BeamModel:
     kg_el: np.ndarray
     node_first_moment: np.ndarray
     node_second_moment: np.ndarray
+    mapped_mass: np.ndarray | None = None
+    mapped_position: np.ndarray | None = None
+    mapped_map: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.mapped_mass is None:  # no mapped masses: empty arrays of the right shapes
+            object.__setattr__(self, "mapped_mass", np.zeros(0))
+            object.__setattr__(self, "mapped_position", np.zeros((0, 3)))
+            object.__setattr__(self, "mapped_map", np.zeros((0, 3, self.n_dof)))
 
     @property
     def n_nodes(self) -> int:
@@ -201,8 +217,8 @@ class BeamModel:
         return element_dofs(self.elements)
 
     def total_mass(self) -> float:
-        """Rod mass (sum of mass per length x L) plus lumped masses, kg."""
-        return float(self.rod_mass() + np.sum(self.node_mass))
+        """Rod mass (sum of mass per length x L) plus lumped and mapped masses, kg."""
+        return float(self.rod_mass() + np.sum(self.node_mass) + np.sum(self.mapped_mass))
 
     def rod_mass(self) -> float:
         """Mass of the beams alone (sum of mass per length x L), kg."""
@@ -260,6 +276,7 @@ def build_model(
     node_mass: np.ndarray | None = None,
     clamped: Sequence[int] = (),
     mass_moments: tuple[np.ndarray, np.ndarray] | None = None,
+    mapped_masses: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> BeamModel:
     """Assemble K and M (scipy.sparse CSR) of a skeleton of Timoshenko elements.
 
@@ -272,7 +289,12 @@ def build_model(
     None: every mass at its node. A point mass at r moves with u + theta x r =
     [I, -[r]x] q, so its node block of M is m [[I, -[r]x], [[r]x, |r|^2 I - r r^T]]
     (summed: [[m I, -[s]x], [[s]x, tr(S) I - S]] with s, S the moments); clamped: nodes
-    whose six DOFs are fixed (the root).
+    whose six DOFs are fixed (the root); mapped_masses: (masses (p,) [kg], positions (p, 3) [m],
+    maps (p, 3, 6n)), point masses whose displacement is a linear map of the nodal DOFs, x_k = maps[k] @ q
+    (a film skin moved with the interpolated field that moves the aerodynamic lattice: fsi.builders), so that
+    their kinetic energy 1/2 sum m_k |maps[k] q'|^2 gives M the consistent sum m_k maps[k]^T maps[k] (one
+    dense block over the DOFs the maps touch). A map that moves a point rigidly with its node,
+    [I, -[r]x] on that node's DOFs, is the rigid attachment of ``mass_moments``.
     """
     nodes = np.asarray(nodes, float)
     elements = np.asarray(elements, np.int64)
@@ -294,6 +316,14 @@ def build_model(
         raise ValueError("mass_moments must be ((n, 3), (n, 3, 3))")
     if np.any(np.bincount(elements.ravel(), minlength=n) == 0):
         raise ValueError("every node must belong to an element")
+    if mapped_masses is None:
+        mapped = (np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, DOF_PER_NODE * n)))
+    else:
+        mapped = tuple(np.asarray(a, float) for a in mapped_masses)
+        k = mapped[0].shape[0]
+        if (mapped[0].shape != (k,) or mapped[1].shape != (k, 3) or mapped[2].shape != (k, 3, DOF_PER_NODE * n)
+                or np.any(mapped[0] < 0) or not all(np.all(np.isfinite(a)) for a in mapped)):
+            raise ValueError("mapped_masses must be finite ((p,) non-negative, (p, 3), (p, 3, 6n))")
     p = props
     lengths, frames = tim.local_frames(nodes[elements[:, 0]], nodes[elements[:, 1]], orientation)
     phi_y, phi_z = tim.shear_parameters(lengths, p.EIy, p.EIz, p.GAy, p.GAz)
@@ -311,8 +341,12 @@ def build_model(
     free = np.flatnonzero(~fixed)
     dofs = element_dofs(elements)
 
-    full = Pattern(dofs, n_dof, np.arange(n_dof))
-    red = Pattern(dofs, n_dof, free)
+    coupled = mapped_dofs(mapped[2])
+    full = Pattern(dofs, n_dof, np.arange(n_dof), coupled)
+    red = Pattern(dofs, n_dof, free, coupled)
+    maps = mapped[2][:, :, coupled]
+    mapped_block = np.einsum("kia,k,kib->ab", maps, mapped[0], maps, optimize=True)  # sum m maps^T maps
+    mapped_block = 0.5 * (mapped_block + mapped_block.T)  # symmetric to the last bit (the sum's order)
     translational = (DOF_PER_NODE * np.arange(n)[:, None] + np.arange(3)).ravel()
     lumped = np.repeat(node_mass, 3)
     offset_blocks = _offset_mass_blocks(first, second)  # (n, 6, 6): what the offsets add to m I
@@ -326,6 +360,9 @@ def build_model(
             if offset_nodes.size:
                 pos, ok = node_block_positions(pattern, offset_nodes)
                 np.add.at(data, pos, offset_blocks[offset_nodes].ravel()[ok])
+            if coupled.size:
+                pos, ok = block_positions(pattern, coupled)
+                np.add.at(data, pos, mapped_block.ravel()[ok])
         return pattern.matrix(data)
 
     m_el = mt_el + mr_el
@@ -349,7 +386,22 @@ def build_model(
         kg_el=kg_el,
         node_first_moment=first,
         node_second_moment=second,
+        mapped_mass=mapped[0],
+        mapped_position=mapped[1],
+        mapped_map=mapped[2],
     )
+
+
+def mapped_dofs(maps: np.ndarray) -> np.ndarray:
+    """The global DOFs (c,) that mapped masses with ``maps`` (p, 3, 6n) move with (build_model)."""
+    return np.flatnonzero(np.any(maps != 0.0, axis=(0, 1)))
+
+
+def block_positions(pattern: Pattern, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Data positions of the dense block ``dofs`` x ``dofs`` (row-major) in a pattern made with them coupled, and the
+    mask of the entries it keeps (Pattern.positions)."""
+    rows, cols = np.broadcast_arrays(dofs[:, None], dofs[None, :])
+    return pattern.positions(rows.ravel(), cols.ravel())
 
 
 def masses_off_nodes(first: np.ndarray, second: np.ndarray) -> np.ndarray:

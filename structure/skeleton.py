@@ -7,11 +7,13 @@ segments in proportion to their lengths (at least one per segment). Where rods
 meet — an end of one rod on another rod, or two rods crossing at a polyline
 vertex — they share a node, so the skeleton is one connected frame.
 
-The film skin carries no stiffness; its mass (areal density x area) is lumped
-at the skeleton nodes: the mass of each aerodynamic panel goes to the node
-nearest to the panel centroid, which conserves the total skin mass exactly, not
-its first moment and inertia about the nodes (what that costs, and why panels
-rigidly attached at their centroids were not adopted: docs/verification.md,
+The film skin carries no stiffness. Its mass (areal density x area) is kept per
+aerodynamic panel, at the panel centroid (``skin_points``, ``skin_mass``): the
+pipeline moves it with the field that moves the lattice (fsi.builders, [structure]
+skin_mass = "interpolated"). It is also lumped at the skeleton nodes
+(``node_skin_mass``: each panel's mass to the node nearest to its centroid, which
+conserves the total skin mass exactly, not its first moment and inertia about the
+nodes), the cruder option (skin_mass = "nodes"; what it costs: docs/verification.md,
 "Skin mass").
 """
 
@@ -33,6 +35,7 @@ class Skeleton:
     element_rod: (m,) index of the rod (in the case's order) each element belongs to.
     node_skin_mass: (n,) skin mass lumped at each node, kg.
     root_nodes: (k,) nodes on the root (y = 0), clamped to the flapping hinge.
+    skin_points: (p, 3) the skin panels' centroids, m; skin_mass: (p,) their masses, kg.
     """
 
     nodes: np.ndarray
@@ -40,6 +43,8 @@ class Skeleton:
     element_rod: np.ndarray
     node_skin_mass: np.ndarray
     root_nodes: np.ndarray
+    skin_points: np.ndarray
+    skin_mass: np.ndarray
 
     def element_lengths(self) -> np.ndarray:
         """Length of every element (m)."""
@@ -149,7 +154,7 @@ def build_skeleton(
     skin_areal_density: float,
     root_tolerance: float = 1e-6,
 ) -> Skeleton:
-    """Mesh the rods and lump the skin mass.
+    """Mesh the rods; keep the skin's panels (centroid and mass) and lump their masses at the nodes.
 
     Root nodes are those with y <= root_tolerance (m): they sit on the hinge
     line and are driven by the prescribed flapping.
@@ -157,4 +162,6 @@ def build_skeleton(
     nodes, connectivity, element_rod = mesh_rods(rods, elements)
     skin = lump_skin_mass(nodes, panel_centroids, panel_areas, skin_areal_density)
     root = np.flatnonzero(nodes[:, 1] <= root_tolerance)
-    return Skeleton(nodes=nodes, elements=connectivity, element_rod=element_rod, node_skin_mass=skin, root_nodes=root)
+    return Skeleton(nodes=nodes, elements=connectivity, element_rod=element_rod, node_skin_mass=skin, root_nodes=root,
+                    skin_points=np.asarray(panel_centroids, float).reshape(-1, 3),
+                    skin_mass=skin_areal_density * np.asarray(panel_areas, float).reshape(-1))

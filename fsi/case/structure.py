@@ -50,7 +50,7 @@ class RodSection(Section):
         description="rotary inertia of bending per unit length about the centre of mass, [i_y', i_z'] (general; default [0, 0]) [kg m]")
     cg_offset: list[Annotated[float, Field(ge=-POSITION_LIMIT, le=POSITION_LIMIT)]] = Field(
         [0.0, 0.0], min_length=2, max_length=2,
-        description="centre of mass from the elastic axis (the rod line) in the local [y', z'] axes (general) [m]")
+        description="centre of mass from the elastic axis (the rod line) in the local [y', z'] axes (general): x' runs from the rod's first point to its next, y' = orientation x x' and z' = x' x y', so with the default orientation a rod listed root to tip has y' aft and z' down (listed tip to root, y' forward) [m]")
 
     @model_validator(mode="after")
     def _dimensions(self):
@@ -128,6 +128,8 @@ class Structure(Section):
     model: Literal["rigid", "beam"] = Field("rigid", description="rigid wing, or Timoshenko-beam skeleton with a film skin")
     rods: list[Rod] = Field([], description="skeleton rods (model 'beam')")
     skin_areal_density: float = Field(0.0, ge=0.0, le=100.0, description="skin mass per unit area [kg/m^2]")
+    skin_mass: Literal["interpolated", "nodes"] = Field(
+        "interpolated", description="how the skin's mass moves: 'interpolated', each panel's mass at its centroid moved with the lattice by the [coupling] RBF transfer of the nodes' displacements and rotations (its mass, first moment and inertia exact), or 'nodes', each panel's mass on its nearest node (cruder)")
     damping: float = Field(0.0, ge=0.0, lt=1.0, description="structural damping ratio (Rayleigh, on the first two modes)")
     lumped_masses: list[LumpedMass] = Field([], description="point masses on the skeleton (model 'beam')")
     modes: int = Field(10, ge=1, le=500, description="natural modes computed by the `modes` stage (model 'beam')")

@@ -265,7 +265,7 @@ STAGE = Stage(
     # 3: the perturbed runs fly the geometry stage's lattice (before: one rebuilt from [wing])
     # 4: a refinement that did not bring the scatter down with the tolerance is the last; 5: as aero 4;
     # 6: a flexible wing's runs take gravity at the trim attitude (the w-series' alpha turned it)
-    version="6",
+    version="7",  # 7: the flexible wing's skin moved with the lattice (structure.skin_mass)
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

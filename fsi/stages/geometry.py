@@ -106,5 +106,6 @@ def _plan_view(ctx, right, left, hinge, hinge_left, skeleton, tail=None) -> None
     save_figure(fig, ctx.dir / "plan.png")
 
 
-STAGE = Stage(name="geometry", reads=("wing", "tail", "structure.rods", "structure.skin_areal_density"), needs=(), version="1",
+# version 2: skeleton.npz keeps the skin panels (skin_points, skin_mass)
+STAGE = Stage(name="geometry", reads=("wing", "tail", "structure.rods", "structure.skin_areal_density"), needs=(), version="2",
               func=run)

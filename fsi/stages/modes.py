@@ -101,7 +101,8 @@ def run(ctx: StageContext) -> dict:
         "flapping_rms_rate": rate,
         "mass": model.total_mass(),
         "rod_mass": model.rod_mass(),
-        "lumped_mass": float(np.sum(model.node_mass)),
+        "lumped_mass": float(np.sum(model.node_mass)),  # on the nodes: [structure] lumped masses (and the skin with "nodes")
+        "skin_mass": float(np.sum(model.mapped_mass)),  # moved with the lattice (structure.skin_mass = "interpolated")
         "dof": int(nf),
         "nodes": model.n_nodes,
         "elements": int(len(model.elements)),
@@ -186,9 +187,10 @@ def _plot(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.nda
 
 STAGE = Stage(
     name="modes",
-    reads=("structure", "kinematics", "wing.root_position", "wing.semi_span"),
+    reads=("structure", "coupling.rbf_kernel", "coupling.rbf_radius", "kinematics", "wing.root_position", "wing.semi_span"),
     needs=("geometry",),
-    version="2",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses)
+    version="3",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
+    # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -36,7 +36,7 @@ from .base import Stage, StageContext
 # coupled and read what fsi.fsi_runs builds the structure and the coupling from (Stage.flexible_reads):
 # not structure.modes, the modes stage's count, which a coupled run never uses.
 AERO_SECTIONS = ("flight", "vehicle", "wing", "tail", "kinematics", "aero", "drag", "structure.model")
-FLEXIBLE_SECTIONS = ("structure.rods", "structure.skin_areal_density", "structure.damping", "structure.lumped_masses",
+FLEXIBLE_SECTIONS = ("structure.rods", "structure.skin_areal_density", "structure.skin_mass", "structure.damping", "structure.lumped_masses",
                      "coupling")
 GEOMETRY_FILES = {"geometry": ("lattice.npz",)}
 FLEXIBLE_FILES = {"geometry": ("lattice.npz", "skeleton.npz")}
@@ -208,7 +208,7 @@ STAGE = Stage(
     parallel=True,
     # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin; 3: the tail
     # incidence balances M at every flight point (stability/trim.py _TailBalance); 4: as aero 4; 5: as fsi 4
-    version="5",
+    version="6",  # 6: the flexible wing's skin moved with the lattice (structure.skin_mass)
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

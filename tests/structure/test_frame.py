@@ -264,3 +264,58 @@ def test_frame_loads_and_mass_split_of_masses_off_their_nodes():
             expected = sum(m * np.vstack([np.eye(3), skew(p)]) @ np.outer(np.eye(3)[i], np.eye(3)[j])
                            @ np.hstack([np.eye(3), -skew(p)]) for m, p in zip(masses, positions))
             np.testing.assert_allclose(R.T @ (B @ R), expected, rtol=0, atol=1e-15)
+
+
+def test_frame_loads_and_mass_split_of_mapped_masses():
+    """Mapped masses (build_model's mapped_masses: displacement T_k q), here moved by blends of rigid links to three
+    nodes (as the skin by the load transfer, fsi.builders.skin_masses): the rigid field loads them with -m a(p) at
+    their positions, so the frame loads' resultant force and moment are -sum m a(p) and -sum p x m a(p), and the
+    split mass's rigid-body part is sum m [I; [p]x] e_i e_j^T [I, -[p]x]; and masses mapped by the rigid link to
+    their nearest node have the frame operators of the rigidly attached masses (mass_moments). All to round-off."""
+    from structure.frame import skew
+    from structure.model import attached_masses, nearest_nodes
+
+    bent = _bent_frame(clamped=())
+    rng = np.random.default_rng(5)
+    masses = rng.uniform(1e-4, 4e-4, 4)
+    positions = bent.nodes[[2, 4, 6, 8]] + rng.uniform(-0.02, 0.02, (4, 3))
+
+    def maps_of(links):
+        maps = np.zeros((len(positions), 3, 6 * len(bent.nodes)))
+        for k, (p, pairs) in enumerate(zip(positions, links)):
+            for node, w in pairs:
+                maps[k, :, 6 * node:6 * node + 3] += w * np.eye(3)
+                maps[k, :, 6 * node + 3:6 * node + 6] -= w * skew(p - bent.nodes[node])
+        return maps
+
+    blended = []
+    for p in positions:
+        near = np.argsort(np.linalg.norm(bent.nodes - p, axis=1))[:3]
+        w = rng.uniform(0.2, 1.0, 3)
+        blended.append(list(zip(near, w / w.sum())))
+    bare = build_model(bent.nodes, bent.elements, bent.props)
+    model = build_model(bent.nodes, bent.elements, bent.props, mapped_masses=(masses, positions, maps_of(blended)))
+    ops, ops_bare = frame_operators(model, geometric=False), frame_operators(bare, geometric=False)
+    state = FrameState(omega=rng.normal(size=3) * 30.0, alpha=rng.normal(size=3) * 2e3, accel=rng.normal(size=3) * 50.0)
+    E, c = state.field()
+    R = bare.rigid_body_vectors()
+    added = R.T @ (ops.load(state) - ops_bare.load(state))
+    a = positions @ E.T + c
+    np.testing.assert_allclose(added[:3], -(masses[:, None] * a).sum(axis=0), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(added[3:], -np.cross(positions, masses[:, None] * a).sum(axis=0), rtol=0, atol=1e-14)
+    for i in range(3):
+        for j in range(3):
+            B = ops.pattern.matrix(ops.B_data[3 * i + j]) - ops_bare.pattern.matrix(ops_bare.B_data[3 * i + j])
+            expected = sum(m * np.vstack([np.eye(3), skew(p)]) @ np.outer(np.eye(3)[i], np.eye(3)[j])
+                           @ np.hstack([np.eye(3), -skew(p)]) for m, p in zip(masses, positions))
+            np.testing.assert_allclose(R.T @ (B @ R), expected, rtol=0, atol=1e-15)
+    # the rigid link to the nearest node is the attached mass: the same operators
+    node_mass, moments = attached_masses(bent.nodes, masses, positions)
+    attached = frame_operators(build_model(bent.nodes, bent.elements, bent.props, node_mass=node_mass,
+                                           mass_moments=moments), geometric=False)
+    linked = frame_operators(build_model(bent.nodes, bent.elements, bent.props, mapped_masses=(
+        masses, positions, maps_of([[(n, 1.0)] for n in nearest_nodes(bent.nodes, positions)]))), geometric=False)
+    np.testing.assert_allclose(linked.load(state), attached.load(state), rtol=0, atol=1e-12)
+    for k in range(9):
+        np.testing.assert_allclose(linked.pattern.matrix(linked.B_data[k]).toarray(),
+                                   attached.pattern.matrix(attached.B_data[k]).toarray(), rtol=0, atol=1e-16)

@@ -158,3 +158,65 @@ def test_an_attached_mass_is_a_mass_on_a_rigid_arm():
     f = [np.sqrt(solve_modes(m.K_free, m.M_free, 6).eigenvalues) for m in (attached, arm, on_node)]
     np.testing.assert_allclose(f[0], f[1], rtol=1e-4)
     assert np.abs(f[2] / f[1] - 1.0).max() > 0.03
+
+
+def _link_maps(nodes, positions, links):
+    """Maps (p, 3, 6n) of points moved by a blend of rigid links to nodes: x_p = sum_n w_pn (u_n + theta_n x
+    (p - x_n)), ``links`` a list per point of (node, weight) pairs whose weights sum to one (as the load transfer's
+    rows, coupling.transfer): any rigid motion of the nodes moves the points rigidly."""
+    maps = np.zeros((len(positions), 3, 6 * len(nodes)))
+    for k, (p, pairs) in enumerate(zip(positions, links)):
+        for node, w in pairs:
+            r = p - nodes[node]
+            maps[k, :, 6 * node:6 * node + 3] += w * np.eye(3)
+            maps[k, :, 6 * node + 3:6 * node + 6] -= w * np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    return maps
+
+
+def test_a_mapped_mass_moved_with_its_node_is_the_attached_mass():
+    """Point masses given as mapped masses (build_model's mapped_masses) whose map is the rigid link to their nearest
+    node, [I, -[r]x], are the rigidly attached masses of mass_moments (a second code path for the same kinetic
+    energy): M, M_free and the natural frequencies agree to round-off."""
+    from structure.model import nearest_nodes
+
+    sk = _skeleton()
+    props = ElementProperties.from_sections([circular(2e-3, 0.3)] * 3, [CARBON] * 3, sk.element_rod)
+    masses, positions = _point_masses()
+    node_mass, moments = attached_masses(sk.nodes, masses, positions)
+    attached = build_model(sk.nodes, sk.elements, props, node_mass=node_mass, mass_moments=moments,
+                           clamped=sk.root_nodes)
+    nearest = nearest_nodes(sk.nodes, positions)
+    maps = _link_maps(sk.nodes, positions, [[(n, 1.0)] for n in nearest])
+    mapped = build_model(sk.nodes, sk.elements, props, clamped=sk.root_nodes, mapped_masses=(masses, positions, maps))
+    scale = abs(attached.M).max()
+    assert abs(mapped.M - attached.M).max() < 1e-13 * scale and abs(mapped.M_free - attached.M_free).max() < 1e-13 * scale
+    assert mapped.total_mass() == pytest.approx(attached.total_mass(), rel=1e-14)
+    f = [solve_modes(m.K_free, m.M_free, 8).eigenvalues for m in (attached, mapped)]
+    np.testing.assert_allclose(f[1], f[0], rtol=1e-10)
+
+
+def test_masses_mapped_by_blended_rigid_links_keep_their_mass_centre_and_inertia():
+    """Point masses moved by a blend of rigid links to several nodes (the skin moved with the interpolated field,
+    fsi.builders.skin_masses): a rigid motion of the skeleton moves them rigidly, so the model's rigid-body mass
+    matrix about any point has their exact mass, first moment and inertia (against the direct sum, to round-off),
+    and M is symmetric, its added part positive semidefinite."""
+    sk = _skeleton()
+    props = ElementProperties.from_sections([circular(2e-3, 0.3)] * 3, [CARBON] * 3, sk.element_rod)
+    masses, positions = _point_masses()
+    rng = np.random.default_rng(3)
+    links = []
+    for p in positions:
+        near = np.argsort(np.linalg.norm(sk.nodes - p, axis=1))[:3]
+        w = rng.uniform(0.2, 1.0, 3)
+        links.append(list(zip(near, w / w.sum())))
+    bare = build_model(sk.nodes, sk.elements, props)
+    model = build_model(sk.nodes, sk.elements, props, mapped_masses=(masses, positions,
+                                                                      _link_maps(sk.nodes, positions, links)))
+    for origin in ((0.0, 0.0, 0.0), (-0.03, 0.12, 0.01)):
+        R = bare.rigid_body_vectors(origin)
+        added = R.T @ (model.M @ R) - R.T @ (bare.M @ R)
+        np.testing.assert_allclose(added, _rigid_mass_matrix(masses, positions - np.asarray(origin)), rtol=0, atol=1e-14)
+    added = (model.M - bare.M).toarray()
+    assert np.abs(added - added.T).max() == 0.0 and np.linalg.eigvalsh(added).min() > -1e-15
+    with pytest.raises(ValueError, match="mapped_masses"):
+        build_model(sk.nodes, sk.elements, props, mapped_masses=(masses, positions, np.zeros((5, 3, 7))))

@@ -1,0 +1,66 @@
+"""The skin's mass on the flexible wing ([structure] skin_mass, fsi.builders.skin_masses): each panel's mass at its
+centroid, moved by the load transfer's map of the skeleton's displacements and rotations (the field that moves the
+aerodynamic lattice), against the cruder lumping of each panel on its nearest node."""
+
+import tomllib
+
+import numpy as np
+import pytest
+
+from casedata import CASES
+from fsi.builders import build_beam_model, case_skeleton, wing_lattice
+from fsi.case import parse_case
+from fsi.errors import UserError
+from structure.frame import skew
+from structure.modal import solve_modes
+
+
+def _bird(**structure):
+    data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+    data["structure"].update(structure)
+    return parse_case(data, CASES / "flexible-bird-wing.toml")
+
+
+def _panels_rigid_mass(masses, points):
+    """6 x 6 rigid-body mass matrix about the origin of the panels as point masses at their centroids (direct sum)."""
+    out = np.zeros((6, 6))
+    for m, p in zip(masses, points):
+        T = np.hstack([np.eye(3), -skew(p)])
+        out += m * T.T @ T
+    return out
+
+
+def test_the_interpolated_skin_has_the_mass_centre_and_inertia_of_its_panels():
+    """Moved with the lattice, the skin moves rigidly under a rigid motion of the skeleton (the transfer reproduces
+    rigid motions exactly), so the model's rigid-body mass matrix gains the panels' exact mass, first moment and
+    inertia (to 1e-12 of the largest entry: round-off; the clamped root takes its share); on the nodes the total
+    mass is kept but not the rest (measured: 2.9e-3 of the largest entry off). The skin also changes the
+    modes above the third (measured on this wing: the lumped model's 9th and 10th modes, a batten's ends carrying
+    little mass, at 199 and 201 Hz against 79 and 83 Hz), not the first two, which bend and twist the spar."""
+    case, nodes_case, bare_case = _bird(), _bird(skin_mass="nodes"), _bird(skin_areal_density=0.0)
+    sk = case_skeleton(case, wing_lattice(case))
+    model, lumped, bare = (build_beam_model(c, sk if c is not bare_case else case_skeleton(c, wing_lattice(c)))
+                           for c in (case, nodes_case, bare_case))
+    assert bare.mapped_mass.size == 0 and lumped.mapped_mass.size == 0 and model.mapped_mass.size == 72
+    expected = _panels_rigid_mass(sk["skin_mass"], sk["skin_points"])
+    R = bare.rigid_body_vectors()
+    added = R.T @ (model.M @ R) - R.T @ (bare.M @ R)
+    np.testing.assert_allclose(added, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+    on_nodes = R.T @ (lumped.M @ R) - R.T @ (bare.M @ R)
+    assert on_nodes[0, 0] == pytest.approx(expected[0, 0], rel=1e-13)
+    assert np.abs(on_nodes - expected).max() > 1e-3 * np.abs(expected).max()
+    assert model.total_mass() == pytest.approx(lumped.total_mass(), rel=1e-13)
+    f = solve_modes(model.K_free, model.M_free, 10).frequencies_hz
+    f_nodes = solve_modes(lumped.K_free, lumped.M_free, 10).frequencies_hz
+    np.testing.assert_allclose(f[:2], f_nodes[:2], rtol=0.02)
+    assert f_nodes[8] > 2.0 * f[8]
+
+
+def test_a_support_that_leaves_skin_panels_unmoved_is_refused_with_the_keys():
+    """A compact RBF whose support leaves some skin centroids beyond every node cannot move the skin: the model is
+    refused naming coupling.rbf_radius and structure.skin_mass (the other remedy), before any run."""
+    data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+    data["coupling"]["rbf_radius"] = 0.005
+    case = parse_case(data, CASES / "flexible-bird-wing.toml")
+    with pytest.raises(UserError, match=r"coupling.rbf_radius = 0.005 m: \d+ of 72 skin panel centroids.*skin_mass"):
+        build_beam_model(case, case_skeleton(case, wing_lattice(case)))
