@@ -30,10 +30,25 @@ with E = [alpha]x + [omega]x^2 and c = a_O - g (g: gravity, optional):
   The axial forces are those of the quasi-static response to each unit field
   (axial modes are far above the flapping frequency), computed once.
 
-Neglected and why: the gyroscopic moments omega x (I omega) of the rod
-sections (of relative size (D/4)^2 / r^2 ~ 1e-5 against the centrifugal
-moments for a thin rod; a general section with a large torsional inertia
-i_x ~ m k^2 makes it (k / r)^2), the geometric stiffness of the elastic and aerodynamic axial
+The sections' rotary inertia J (per length, about the centre of mass) turned
+by the small rotation theta: from the kinetic energy 1/2 W^T J W of the
+section's angular velocity W = omega + omega x theta + 1/2 theta x (theta x
+omega) + theta' - 1/2 theta x theta' (to second order; Lagrange's equations,
+as the rest of the model, whose loads are conjugate to theta), the inertial
+moment per length is
+
+    J theta'' + (J[omega]x + [omega]x J - [J omega]x) theta'
+      + (J[alpha]x - 1/2 [J alpha]x + [omega]x J [omega]x + (omega.J omega) I
+         - 1/2 (J omega omega^T + omega omega^T J)) theta + J alpha + omega x J omega:
+
+the load J alpha (R) and omega x J omega (Gr, coefficients of E: omega_k omega_l
+= E_sym,kl - 1/2 tr(E) delta_kl), the gyroscopic matrix (skew) into C_cor and the rest
+into K_in, both on ``rotary_data`` (the coefficients of E and of 2[omega]x). For
+a rotation Omega about the chord of a thin section (inertia i_c about the wing
+normal and in torsion) the torsion stiffness falls by i_c Omega^2 per length
+(the propeller moment; tests/structure/test_frame.py).
+
+Neglected and why: the geometric stiffness of the elastic and aerodynamic axial
 forces (second order in the deflection), and torsion-axial geometric
 coupling.  With these terms the flapwise frequency of a rotating cantilever
 matches Hodges & Rutkowski (1981) (tests/structure/test_frame.py).
@@ -116,22 +131,28 @@ class PrescribedFrame:
 class FrameOperators:
     """Precomputed operators of the moving-frame terms on the free DOFs of a model.
 
-    G (nf, 9), H (nf, 3), R (nf, 3): load vectors of the unit fields;
+    G (nf, 9), H (nf, 3), R (nf, 3): load vectors of the unit fields (G on the translational mass);
     B_data (9, nnz), KG_data (12, nnz): data arrays on ``pattern`` of B_ij and KG_k.
     """
 
     G: np.ndarray
     H: np.ndarray
     R: np.ndarray
+    Gr: np.ndarray  # (nf, 9): omega x J omega of the sections' rotary inertia, coefficients E_ij (module docstring)
     B_data: np.ndarray
     KG_data: np.ndarray
     pattern: object
     geometric: bool
+    rotary_data: np.ndarray | None = None  # (18, nnz): the sections' rotary inertia, K_in (coefficients E_ij), C_cor
+    # (coefficients 2 [omega]x_ij) (module docstring)
 
     def __post_init__(self):
+        if self.rotary_data is None:
+            object.__setattr__(self, "rotary_data", np.zeros((18, self.B_data.shape[1])))
         # stacked forms: one product per step for the loads and one for both matrices
-        object.__setattr__(self, "_loads", np.ascontiguousarray(np.hstack([self.G, self.H, self.R])))
-        object.__setattr__(self, "_stack", np.ascontiguousarray(np.vstack([self.B_data, self.KG_data])))
+        object.__setattr__(self, "_loads", np.ascontiguousarray(np.hstack([self.G + self.Gr, self.H, self.R])))
+        object.__setattr__(self, "_stack", np.ascontiguousarray(np.vstack([self.B_data, self.KG_data,
+                                                                           self.rotary_data])))
 
     def load(self, state: FrameState) -> np.ndarray:
         """F_frame (nf,) [N, N m]: inertial loads of the rigid frame motion."""
@@ -141,12 +162,14 @@ class FrameOperators:
     def step_data(self, state: FrameState) -> tuple[np.ndarray, np.ndarray]:
         """Data (nnz,) of K_in + K_geo and of the Coriolis matrix C_cor at this state."""
         E, c = state.field()
-        coef = np.zeros((2, 21))
+        coef = np.zeros((2, 39))
         coef[0, :9] = E.ravel()
         if self.geometric:
             coef[0, 9:18] = E.ravel()
-            coef[0, 18:] = c
+            coef[0, 18:21] = c
         coef[1, :9] = 2.0 * skew(state.omega).ravel()
+        coef[0, 21:30] = E.ravel()
+        coef[1, 30:] = 2.0 * skew(state.omega).ravel()
         # most coefficients vanish for a rotation about a frame axis: combine only the others
         used = np.flatnonzero(np.any(coef != 0.0, axis=0))
         both = np.zeros((2, self._stack.shape[1]))
@@ -174,6 +197,18 @@ def _mass_quadrature(model: BeamModel):
         Nt = tim.translation_at_offset(Nt, Nr, p.cg)
         r = r + np.einsum("ma,mai->mi", p.cg, Rm[:, 1:, :])[:, None, :]  # + e_y' y_c + e_z' z_c
     return w, Nt, Nr, r
+
+
+def _rotary_loads(model: BeamModel) -> np.ndarray:
+    """Full-DOF load vectors (6n, 3, 3) int Nr^T c_kl dx of the sections' moment omega x J omega, as coefficients of
+    E_kl (omega_k omega_l = E_sym,kl - 1/2 tr(E) delta_kl; module docstring)."""
+    Rm = model.frames
+    w, _, Nr, _ = _mass_quadrature(model)
+    c = _rotary_coefficients(model)[0]  # (m, 3, 3, 3): the moment of E_kl = 1
+    local = np.einsum("mg,mgak,mai,mjli->mkjl", w, Nr, Rm, c, optimize=True)
+    out = np.zeros((model.n_dof, 9))
+    np.add.at(out, model.element_dofs.ravel(), tim.vector_to_global(local, Rm).reshape(-1, 9))
+    return out.reshape(model.n_dof, 3, 3)
 
 
 def _unit_field_loads(model: BeamModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -228,6 +263,57 @@ def _unit_field_loads(model: BeamModel) -> tuple[np.ndarray, np.ndarray, np.ndar
     return G, H, R
 
 
+def _rotary_coefficients(model: BeamModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The sections' rotary-inertia terms of the module docstring per element, in global components, as coefficients
+    of the frame's E_kl (moments (m, 3, 3, 3) [kl, vector] and stiffness matrices (m, 3, 3, 3, 3) [kl, 3 x 3]) and
+    of 2 [omega]x_kl (gyroscopic matrices (m, 3, 3, 3, 3))."""
+    Rm = model.frames
+    J = np.einsum("mai,ma,maj->mij", Rm, model.props.inertia, Rm)  # per length, global components
+    eye = np.eye(3)
+    ex = np.stack([skew(e) for e in eye])  # [e_k]x
+    Je = np.swapaxes(J, 1, 2)  # Je[m, k] = J e_k
+    Jex = np.stack([np.stack([skew(v) for v in row]) for row in Je])  # (m, 3, 3, 3): [J e_k]x
+    # omega x J omega = sum_kl w_k w_l (e_k x J e_l); alpha-linear J[a]x - 1/2 [J a]x = sum_k a_k A_k;
+    # omega-quadratic sum_kl w_k w_l Q_kl; gyroscopic sum_k w_k Y_k
+    cross = np.cross(eye[None, :, None, :], Je[:, None, :, :])  # (m, k, l, 3)
+    A = np.einsum("mij,kjl->mkil", J, ex) - 0.5 * Jex
+    Q = (np.einsum("kij,mjp,lpq->mkliq", ex, J, ex) + J[:, :, :, None, None] * eye[None, None, None]
+         - 0.5 * (np.einsum("mki,lj->mklij", Je, eye) + np.einsum("ki,mlj->mklij", eye, Je)))
+    Y = np.einsum("mij,kjl->mkil", J, ex) + np.einsum("kij,mjl->mkil", ex, J) - Jex
+
+    def from_quadratic(q):  # coefficients of E_kl from those of w_k w_l
+        sym = 0.5 * (q + np.swapaxes(q, 1, 2))
+        trace = np.einsum("mkk...->m...", q)
+        return sym - 0.5 * np.einsum("kl,m...->mkl...", eye, trace)
+
+    moments = from_quadratic(cross)
+    stiffness = from_quadratic(Q)
+    gyroscopic = np.zeros_like(stiffness)
+    # alpha = axial vector of E's antisymmetric part, omega = that of [omega]x: the pairs (kl) holding +-component
+    for comp, (k, l) in enumerate(((2, 1), (0, 2), (1, 0))):
+        stiffness[:, k, l] += 0.5 * A[:, comp]
+        stiffness[:, l, k] -= 0.5 * A[:, comp]
+        gyroscopic[:, k, l] += 0.25 * Y[:, comp]
+        gyroscopic[:, l, k] -= 0.25 * Y[:, comp]
+    return moments, stiffness, gyroscopic
+
+
+def _rotary_matrices(model: BeamModel) -> np.ndarray:
+    """Element matrices (18, m, 12, 12) in global DOFs of the rotary-inertia stiffness (9: coefficients E_kl) and
+    gyroscopic terms (9: coefficients 2 [omega]x_kl): int Nr^T X Nr dx of each coefficient matrix X."""
+    Rm = model.frames
+    w, _, Nr, _ = _mass_quadrature(model)
+    _, stiffness, gyroscopic = _rotary_coefficients(model)
+    out = np.empty((18,) + model.k_el.shape)
+    for n, X in enumerate((stiffness, gyroscopic)):
+        local = np.einsum("mai,mklij,mbj->mklab", Rm, X, Rm, optimize=True)  # R X R^T: local components
+        for k in range(3):
+            for l in range(3):
+                el = np.einsum("mg,mgap,mab,mgbq->mpq", w, Nr, local[:, k, l], Nr, optimize=True)
+                out[9 * n + 3 * k + l] = tim.to_global(el, Rm)
+    return out
+
+
 def _split_mass(model: BeamModel) -> np.ndarray:
     """Element matrices B_ij,e (9, m, 12, 12) in global DOFs: int m N_c^T e_i e_j^T N_c dx."""
     Rm = model.frames
@@ -252,6 +338,7 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
     pattern = model.pattern
     free = model.free
     G, H, R = _unit_field_loads(model)
+    Gr = _rotary_loads(model)
     B_el = _split_mass(model)
     B_data = np.stack([pattern.data(B_el[k]) for k in range(9)])
     nodes = np.arange(model.n_nodes)
@@ -286,18 +373,21 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
     if geometric:
         if model.clamped.size == 0:
             raise ValueError("the geometric stiffness of the frame loads needs a constrained (clamped) model")
-        loads = np.concatenate([G.reshape(model.n_dof, 9), H], axis=1)[free]  # unit fields, (nf, 12)
+        loads = np.concatenate([(G + Gr).reshape(model.n_dof, 9), H], axis=1)[free]  # unit fields, (nf, 12)
         u = np.zeros((model.n_dof, 12))
         u[free] = spla.splu(model.K_free.tocsc()).solve(-loads)  # response to the inertial force -m a
         for k in range(12):
             N = model.axial_forces(u[:, k].reshape(model.n_nodes, DOF_PER_NODE))
             KG_data[k] = pattern.data(N[:, None, None] * model.kg_el)
+    rotary_el = _rotary_matrices(model)
     return FrameOperators(
         G=G.reshape(model.n_dof, 9)[free],
         H=H[free],
         R=R[free],
+        Gr=Gr.reshape(model.n_dof, 9)[free],
         B_data=B_data,
         KG_data=KG_data,
         pattern=pattern,
         geometric=geometric,
+        rotary_data=np.stack([pattern.data(rotary_el[k]) for k in range(18)]),
     )

@@ -47,7 +47,7 @@ class RodSection(Section):
         None, ge=1e-15, le=1e6, description="torsional mass moment of inertia per unit length about the elastic axis, I_alpha (general) [kg m]")
     bending_inertia: Optional[list[Annotated[float, Field(ge=0.0, le=1e6)]]] = Field(
         None, min_length=2, max_length=2,
-        description="rotary inertia of bending per unit length about the centre of mass, [i_y', i_z'] (general; default [0, 0]) [kg m]")
+        description="rotary inertia of bending per unit length about the centre of mass, [i_y', i_z'] (general; default [0, 0]): a section spread along the chord has i_z', about the wing normal, close to its torsional inertia about the centre of mass, and with it the flapping rate's propeller moment softens the torsion (structure/frame.py) [kg m]")
     cg_offset: list[Annotated[float, Field(ge=-POSITION_LIMIT, le=POSITION_LIMIT)]] = Field(
         [0.0, 0.0], min_length=2, max_length=2,
         description="centre of mass from the elastic axis (the rod line) in the local [y', z'] axes (general): x' runs from the rod's first point to its next, y' = orientation x x' and z' = x' x y', so with the default orientation a rod listed root to tip has y' aft and z' down (listed tip to root, y' forward) [m]")

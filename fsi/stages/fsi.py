@@ -247,7 +247,7 @@ STAGE = Stage(
     # 2: cycle_scatter; 3: as aero 4 (LESP, the wake's far field), the cycle-corrected prediction; 4: the loose
     # scheme's first step takes no loads (not the impulsive start's spike); [structure] lumped masses at their
     # positions (structure.model.attached_masses)
-    version="5",  # 5: the skin moved with the lattice (structure.skin_mass)
+    version="5",  # 5: the skin moved with the lattice (structure.skin_mass); the sections' rotary inertia in the frame
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -190,7 +190,8 @@ STAGE = Stage(
     reads=("structure", "coupling.rbf_kernel", "coupling.rbf_radius", "kinematics", "wing.root_position", "wing.semi_span"),
     needs=("geometry",),
     version="3",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
-    # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary
+    # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
+    # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz)
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -319,3 +319,58 @@ def test_frame_loads_and_mass_split_of_mapped_masses():
     for k in range(9):
         np.testing.assert_allclose(linked.pattern.matrix(linked.B_data[k]).toarray(),
                                    attached.pattern.matrix(attached.B_data[k]).toarray(), rtol=0, atol=1e-16)
+
+
+def _spinning_spar(inertia_as: str, n: int = 32):
+    """A straight clamped spar along y (0.6 m, Goland-like resultants) whose sections carry a chordwise rotary inertia
+    i_c = 0.05 kg m (about the wing normal and in torsion, none about the chord): as the sections' rotary inertia
+    ("sections"), or as pairs of point masses 0.5 m ahead of and behind every node ("masses": the translational
+    frame terms, exact for point masses, carry it; the sections then only 1e-9)."""
+    from structure.model import attached_masses
+    from structure.sections import general
+
+    ic, m_line = 0.05, 3.0
+    nodes = np.column_stack([np.zeros(n + 1), np.linspace(0.0, 0.6, n + 1), np.zeros(n + 1)])
+    elements = np.column_stack([np.arange(n), np.arange(1, n + 1)])
+    if inertia_as == "sections":
+        section = general(EA=1e8, EIy=2e3, EIz=4e4, GJ=60.0, mass=m_line, torsional_inertia=ic, bending_inertia=(0.0, ic))
+        return build_model(nodes, elements, ElementProperties.from_section_properties([section], np.zeros(n, int)),
+                           clamped=[0])
+    d = 0.5
+    share = np.full(n + 1, 0.6 / n)
+    share[[0, -1]] *= 0.5  # each node's length
+    point = 0.5 * ic / d ** 2 * share  # two masses per node: 2 (m d^2) = i_c x length
+    section = general(EA=1e8, EIy=2e3, EIz=4e4, GJ=60.0, mass=m_line - ic / d ** 2, torsional_inertia=1e-9)
+    masses = np.concatenate([point, point])
+    positions = np.vstack([nodes + [d, 0.0, 0.0], nodes - [d, 0.0, 0.0]])
+    node_mass, moments = attached_masses(nodes, masses, positions)
+    return build_model(nodes, elements, ElementProperties.from_section_properties([section], np.zeros(n, int)),
+                       node_mass=node_mass, mass_moments=moments, clamped=[0])
+
+
+def _torsion_frequency(model, omega):
+    ops = frame_operators(model)
+    state = FrameState(omega=np.array([omega, 0.0, 0.0]), alpha=np.zeros(3), accel=np.zeros(3))
+    modes = solve_modes(model.K_free + ops.stiffness(state), model.M_free, 8)
+    return modes.omega[int(np.argmax(dof_fraction(model, modes.shapes, [4])))]  # the mode that twists (ry)
+
+
+def test_the_flapping_rate_softens_the_torsion_of_sections_with_chordwise_rotary_inertia():
+    """The propeller moment: a rate Omega about the chord (the flapping axis) turns a twisted section whose rotary
+    inertia lies along the chord back towards the flapping plane, a torsional stiffness of -i_c Omega^2 per length
+    (the sections' rotary-inertia terms of structure.frame). For a uniform spar in pure torsion the mode shape stays
+    and omega_t^2 = omega_t0^2 - Omega^2 (i_c = I_alpha) to round-off; the same inertia carried by point masses 0.5 m
+    ahead of and behind the nodes (whose frame terms are the translational ones) gives the same frequencies within
+    the lumping's 1e-3 (measured 2.0e-4 to 3.6e-4). Without these terms (before 2026-12-24) the sections' torsion did not
+    change with Omega at all. And the rotary gyroscopic matrix is skew, the rotary stiffness at alpha = 0 symmetric."""
+    sections, masses = _spinning_spar("sections"), _spinning_spar("masses")
+    w0 = _torsion_frequency(sections, 0.0)
+    for omega in (30.0, 60.0):
+        w = _torsion_frequency(sections, omega)
+        assert w ** 2 == pytest.approx(w0 ** 2 - omega ** 2, rel=1e-9)
+        assert w == pytest.approx(_torsion_frequency(masses, omega), rel=1e-3)
+    ops = frame_operators(sections)
+    rng = np.random.default_rng(2)
+    K, C = ops.step_data(FrameState(omega=rng.normal(size=3) * 30.0, alpha=np.zeros(3), accel=np.zeros(3)))
+    K, C = ops.pattern.matrix(K).toarray(), ops.pattern.matrix(C).toarray()
+    assert np.abs(C + C.T).max() < 1e-12 * np.abs(C).max() and np.abs(K - K.T).max() < 1e-12 * np.abs(K).max()
