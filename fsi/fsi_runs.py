@@ -20,9 +20,12 @@
 
 The structure starts at rest in its frame with the frame loads only: the impulsive start's
 added-mass spike of the first step (dGamma/dt = Gamma/dt at t = 0, an artefact of starting
-the flow from rest) is not applied to it. A steady pitch rate (the q-series) enters the
-aerodynamics as in the rigid runs; its inertial effect on the skeleton, of relative size
-(q / flapping rate)^2, is left out.
+the flow from rest) is not applied to it. A steady pitch rate q (the q-series) enters the
+aerodynamics as in the rigid runs, and the skeleton's frame as the steady pull-up it is: the body
+turns at q about the CG, which flies at the run's speed and accelerates by q x V (for q = 1 rad/s
+at 10 m/s about g), with the Coriolis and centrifugal terms of the turn on the flapping wing
+(``PrescribedFrame``'s body_rate; gravity at the held attitude, as the aerodynamics hold it).
+Before 2026-12-24 that inertial part was left out (a review found it).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from cfd.kinematics import freestream
 from coupling.acceleration import make_acceleration
 from coupling.beam import BeamStructure
 from coupling.fluid import FlappingWing
@@ -140,7 +144,7 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     damping = rayleigh_damping(model, a_r, b_r) if (a_r or b_r) else None
     g = case.flight.gravity
     theta = setup.angle_of_attack if attitude is None else float(attitude)
-    frame = PrescribedFrame(setup.kinematics.pose, gravity=(-g * np.sin(theta), 0.0, g * np.cos(theta)))
+    frame = skeleton_frame(setup, g, theta)
     # the flapping frame repeats every cycle: its step matrices are made in the first and reused
     integrator = Newmark.for_model(model, setup.dt, damping=damping, motion=frame, period_steps=setup.steps_per_cycle)
     transfer = build_transfer(case, model, setup.lattice)
@@ -168,6 +172,18 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
         elements=model.elements, tip_node=tip, nodal_displacement=u, nodal_velocity=v, nodal_loads=f,
         tip_deflection=-u[:, tip, 2], tip_twist=u[:, tip, 4], lattice_deflection=lattice_x, damping=(a_r, b_r),
         model=model)
+
+
+def skeleton_frame(setup: AeroSetup, g: float, attitude: float) -> PrescribedFrame:
+    """The skeleton's moving frame (module docstring): the flapping pose of ``setup``, gravity g [m/s^2] at the body's
+    pitch ``attitude`` [rad], and with the setup's pitch rate the steady pull-up (the body turning about the CG, the
+    moment reference, which flies at minus the freestream)."""
+    gravity = (-g * np.sin(attitude), 0.0, g * np.cos(attitude))
+    if setup.pitch_rate == 0.0:
+        return PrescribedFrame(setup.kinematics.pose, gravity=gravity)
+    return PrescribedFrame(setup.kinematics.pose, gravity=gravity, body_rate=(0.0, setup.pitch_rate, 0.0),
+                           rate_center=tuple(setup.moment_reference),
+                           center_velocity=tuple(-freestream(setup.velocity, setup.angle_of_attack)))
 
 
 class _MonitoredLog(IterationLog):

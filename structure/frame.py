@@ -108,23 +108,39 @@ class PrescribedFrame:
     law that also moves the aerodynamic lattice, so the skeleton and the lattice move
     identically). The body translates with constant velocity unless body_accel (callable
     t -> (3,) body-axis acceleration, m/s^2) is given; gravity (body-axis components,
-    m/s^2, e.g. [0, 0, 9.81] in level flight) is optional. Wing components are
-    v_w = R^T v_b.
+    m/s^2, e.g. [0, 0, 9.81] in level flight) is optional. With ``body_rate`` w (body
+    axes, rad/s) the body also turns steadily about the body point ``rate_center`` c, which
+    moves with the constant body-axis velocity ``center_velocity`` V_c (a steady pull-up:
+    c accelerates by w x V_c); the pose also needs ``origin`` and ``origin_velocity`` then,
+    and the frame has omega + w, alpha + w x omega and a_O + w x V_c + w x (w x (O - c))
+    + 2 w x O' (the relative-motion formula once more; gravity stays as given: the
+    attitude held). Wing components are v_w = R^T v_b.
     """
 
     pose: Callable[[float], object]
     gravity: tuple[float, float, float] | None = None
     body_accel: Optional[Callable[[float], np.ndarray]] = None
+    body_rate: tuple[float, float, float] | None = None
+    rate_center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    center_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __call__(self, t: float) -> FrameState:
         p = self.pose(t)
         a = np.asarray(p.origin_acceleration, float)
+        omega, alpha = np.asarray(p.omega, float), np.asarray(p.alpha, float)
+        if self.body_rate is not None:
+            w = np.asarray(self.body_rate, float)
+            arm = np.asarray(p.origin, float) - np.asarray(self.rate_center, float)
+            a = (a + np.cross(w, np.asarray(self.center_velocity, float)) + np.cross(w, np.cross(w, arm))
+                 + 2.0 * np.cross(w, np.asarray(p.origin_velocity, float)))
+            alpha = alpha + np.cross(w, omega)
+            omega = omega + w
         if self.body_accel is not None:
             a = a + np.asarray(self.body_accel(t), float)
         if self.gravity is not None:
             a = a - np.asarray(self.gravity, float)
         Rt = np.asarray(p.rotation, float).T
-        return FrameState(omega=Rt @ np.asarray(p.omega, float), alpha=Rt @ np.asarray(p.alpha, float), accel=Rt @ a)
+        return FrameState(omega=Rt @ omega, alpha=Rt @ alpha, accel=Rt @ a)
 
 
 @dataclass(frozen=True)

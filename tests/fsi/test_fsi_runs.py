@@ -184,3 +184,30 @@ def test_gravity_on_the_wing_follows_the_attitude_not_the_incidence(monkeypatch)
     assert flexible != FlightJob(case, 5.0, alpha, 0.0, lattice, skeleton).fingerprint()
     rigid = parse_case({**spar_wing_case(), "structure": {"model": "rigid"}})
     assert FlightJob(rigid, 5.0, alpha, attitude=theta).fingerprint() == FlightJob(rigid, 5.0, alpha).fingerprint()
+
+
+def test_a_pitch_rate_run_flies_the_skeleton_in_the_steady_pull_up():
+    """The q-series on a flexible wing (run_fsi with pitch_rate): the skeleton's frame turns with the body at q about
+    the CG, which flies at the run's speed, so the frame's angular velocity gains q about the body's y axis and the
+    CG accelerates by q x V, a pull-up (upwards, -z, by q U cos alpha: 7 m/s^2 here); without a pitch rate neither
+    (fsi_runs.skeleton_frame against the flapping pose itself, gravity held)."""
+    from fsi.aero_runs import AeroSetup
+    from fsi.fsi_runs import skeleton_frame
+
+    case = parse_case(spar_wing_case())
+    q, alpha = 0.7, np.radians(4.0)
+    setup = AeroSetup.from_case(case, velocity=10.0, angle_of_attack=alpha, pitch_rate=q)
+    frame, still = skeleton_frame(setup, 9.81, alpha), skeleton_frame(AeroSetup.from_case(
+        case, velocity=10.0, angle_of_attack=alpha), 9.81, alpha)
+    cg = setup.moment_reference
+    for t in (0.0, 0.013, 0.031):
+        pose = setup.kinematics.pose(t)
+        R = pose.rotation
+        turned, plain = frame(t), still(t)
+        np.testing.assert_allclose(R @ (turned.omega - plain.omega), [0.0, q, 0.0], rtol=0, atol=1e-12)
+        E, c = turned.field()
+        E0, c0 = plain.field()
+        x_cg = R.T @ (cg - pose.origin)  # the CG in wing components
+        pull_up = R @ ((E - E0) @ x_cg + c - c0)  # the CG's added acceleration, body axes
+        np.testing.assert_allclose(pull_up, q * 10.0 * np.array([np.sin(alpha), 0.0, -np.cos(alpha)]), rtol=0,
+                                   atol=1e-9)

@@ -374,3 +374,36 @@ def test_the_flapping_rate_softens_the_torsion_of_sections_with_chordwise_rotary
     K, C = ops.step_data(FrameState(omega=rng.normal(size=3) * 30.0, alpha=np.zeros(3), accel=np.zeros(3)))
     K, C = ops.pattern.matrix(K).toarray(), ops.pattern.matrix(C).toarray()
     assert np.abs(C + C.T).max() < 1e-12 * np.abs(C).max() and np.abs(K - K.T).max() < 1e-12 * np.abs(K).max()
+
+
+def test_prescribed_frame_of_a_pitching_body_is_the_second_derivative_of_its_points():
+    """A body turning steadily at q about its CG c while c flies at a constant body-axis velocity V_c (the steady
+    pull-up of the q-derivatives' runs; PrescribedFrame's body_rate): the field a(r) = E r + c equals the second
+    derivative of the wing points' inertial positions C(t) + R_b(t) (O(t) + R(t) X_w - c), R_b = R_y(q t) and
+    C' = R_b V_c, in wing components R^T R_b^T, with flapping and feathering about an axis behind an off-body
+    hinge (fourth-order differences, h = 1e-4 s, as above)."""
+    kin = WingKinematics(FourierMotion.sinusoid(10.0, np.radians(35.0)),
+                         FourierMotion.sinusoid(10.0, np.radians(20.0), np.radians(3.0), phase=1.1),
+                         pitch_axis_x=-0.03, root_position=(0.01, 0.02, -0.005))
+    q, c, V = 3.0, np.array([-0.04, 0.0, 0.01]), np.array([9.9, 0.0, 0.7])
+    frame = PrescribedFrame(kin.pose, body_rate=(0.0, q, 0.0), rate_center=tuple(c), center_velocity=tuple(V))
+    points = np.array([[0.0, 0.0, 0.0], [-0.03, 0.1, 0.0], [0.02, 0.25, -0.01], [-0.08, 0.18, 0.004]])
+
+    def turn(t):
+        return np.array([[np.cos(q * t), 0.0, np.sin(q * t)], [0.0, 1.0, 0.0], [-np.sin(q * t), 0.0, np.cos(q * t)]])
+
+    def inertial(t):
+        p = kin.pose(t)
+        travel = np.array([[np.sin(q * t), 0.0, 1.0 - np.cos(q * t)], [0.0, q * t, 0.0],
+                           [np.cos(q * t) - 1.0, 0.0, np.sin(q * t)]]) @ V / q
+        return c + travel + (p.origin + points @ p.rotation.T - c) @ turn(t).T
+
+    h = 1e-4
+    for t in np.linspace(0.0, 0.1, 9)[:-1]:
+        second = (-inertial(t + 2 * h) + 16 * inertial(t + h) - 30 * inertial(t) + 16 * inertial(t - h)
+                  - inertial(t - 2 * h)) / (12 * h * h)
+        expected = second @ turn(t) @ kin.pose(t).rotation  # R^T R_b^T a for every row
+        E, cf = frame(t).field()
+        field = points @ E.T + cf
+        assert np.abs(field).max() > 100.0
+        np.testing.assert_allclose(field, expected, rtol=0, atol=3e-5)
