@@ -12,7 +12,11 @@ solve, against 0.27 ms for SuperLU's factorisation of the same matrix.
 
 Storage (LAPACK's): entry (i, j) of the permuted matrix at row kl + ku + i - j of column j
 of a Fortran-ordered array (2 kl + ku + 1, n), the first kl rows left for the fill of the
-pivoting.
+pivoting. A pattern whose band stays wide after the ordering (a film skin whose mass moves
+with an interpolated field couples every node: structure.model's mapped masses) is
+factorised dense instead (LAPACK dgetrf / dgetrs, blocked: measured on the 252 DOF of the
+flexible bird wing with its skin, 0.57 ms per factorisation and 0.03 ms per solve, against
+1.9 ms and 0.06 ms banded with kl = ku = 251).
 """
 
 from __future__ import annotations
@@ -45,6 +49,7 @@ class BandedPattern:
         self.kl = int(max(0, np.max(r - c)))
         self.ku = int(max(0, np.max(c - r)))
         self.n = n
+        self.dense = self.kl + self.ku + 1 > n // 2  # a band this wide costs more than the dense LU
         self._ldab = 2 * self.kl + self.ku + 1
         self._S = self._band(S.indptr, S.indices, S.data)
         p_rows = np.repeat(np.arange(n), np.diff(pattern.indptr))
@@ -55,11 +60,14 @@ class BandedPattern:
         self._piv = None
 
     def _flat(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Positions in the (flattened) storage: the band's, or a dense Fortran-ordered (n, n) array's."""
         r, c = self.inverse[rows], self.inverse[cols]
+        if self.dense:
+            return c * self.n + r
         return c * self._ldab + (self.kl + self.ku + r - c)
 
     def _band(self, indptr, indices, data) -> np.ndarray:
-        band = np.zeros(self._ldab * self.n)
+        band = np.zeros(self.n * self.n if self.dense else self._ldab * self.n)
         rows = np.repeat(np.arange(self.n), np.diff(indptr))
         np.add.at(band, self._flat(rows, indices), data)
         return band
@@ -68,10 +76,14 @@ class BandedPattern:
         """LU of S + D, D given by its data on the pattern (CSR order); returns it (for :meth:`use`)."""
         band = self._S.copy()
         band[self._positions] += data
-        lu, piv, info = lapack.dgbtrf(band.reshape((self._ldab, self.n), order="F"), self.kl, self.ku,
-                                      overwrite_ab=1)
+        if self.dense:
+            lu, piv, info = lapack.dgetrf(band.reshape((self.n, self.n), order="F"), overwrite_a=1)
+        else:
+            lu, piv, info = lapack.dgbtrf(band.reshape((self._ldab, self.n), order="F"), self.kl, self.ku,
+                                          overwrite_ab=1)
         if info != 0:
-            raise np.linalg.LinAlgError(f"singular moving-frame step matrix (LAPACK dgbtrf info {info})")
+            raise np.linalg.LinAlgError(f"singular moving-frame step matrix (LAPACK {'dgetrf' if self.dense else 'dgbtrf'}"
+                                        f" info {info})")
         self._lu, self._piv = lu, piv
         return lu, piv
 
@@ -81,7 +93,11 @@ class BandedPattern:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """x of (S + D) x = b with the last factorisation."""
-        x, info = lapack.dgbtrs(self._lu, self.kl, self.ku, np.asarray(b, dtype=float)[self.perm], self._piv)
+        b = np.asarray(b, dtype=float)[self.perm]
+        if self.dense:
+            x, info = lapack.dgetrs(self._lu, self._piv, b)
+        else:
+            x, info = lapack.dgbtrs(self._lu, self.kl, self.ku, b, self._piv)
         if info != 0:
-            raise np.linalg.LinAlgError(f"banded solve failed (LAPACK dgbtrs info {info})")
+            raise np.linalg.LinAlgError(f"solve failed (LAPACK {'dgetrs' if self.dense else 'dgbtrs'} info {info})")
         return x[self.inverse]

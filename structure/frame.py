@@ -165,10 +165,14 @@ class FrameOperators:
     def __post_init__(self):
         if self.rotary_data is None:
             object.__setattr__(self, "rotary_data", np.zeros((18, self.B_data.shape[1])))
-        # stacked forms: one product per step for the loads and one for both matrices
+        # stacked forms: one product per step for the loads and one for both matrices; the rows of the rods alone
+        # (geometric stiffness, rotary inertia) on the pattern's entries they touch, which are few when mapped masses
+        # (a skin moved with the lattice) make the pattern dense
         object.__setattr__(self, "_loads", np.ascontiguousarray(np.hstack([self.G + self.Gr, self.H, self.R])))
-        object.__setattr__(self, "_stack", np.ascontiguousarray(np.vstack([self.B_data, self.KG_data,
-                                                                           self.rotary_data])))
+        rods = np.vstack([self.KG_data, self.rotary_data])
+        support = np.flatnonzero(np.any(rods != 0.0, axis=0))
+        object.__setattr__(self, "_support", support)
+        object.__setattr__(self, "_stacks", (np.ascontiguousarray(self.B_data), np.ascontiguousarray(rods[:, support])))
 
     def load(self, state: FrameState) -> np.ndarray:
         """F_frame (nf,) [N, N m]: inertial loads of the rigid frame motion."""
@@ -187,9 +191,12 @@ class FrameOperators:
         coef[0, 21:30] = E.ravel()
         coef[1, 30:] = 2.0 * skew(state.omega).ravel()
         # most coefficients vanish for a rotation about a frame axis: combine only the others
-        used = np.flatnonzero(np.any(coef != 0.0, axis=0))
-        both = np.zeros((2, self._stack.shape[1]))
-        combine_rows(coef, self._stack, used, both)
+        split, (split_mass, rods) = self._support, self._stacks
+        both = np.zeros((2, split_mass.shape[1]))
+        combine_rows(coef[:, :9], split_mass, np.flatnonzero(np.any(coef[:, :9] != 0.0, axis=0)), both)
+        part = np.zeros((2, split.size))
+        combine_rows(coef[:, 9:], rods, np.flatnonzero(np.any(coef[:, 9:] != 0.0, axis=0)), part)
+        both[:, split] += part
         return both[0], both[1]
 
     def stiffness(self, state: FrameState) -> sp.csr_matrix:

@@ -1,4 +1,4 @@
-"""Stage `modes`: natural modes of the wing skeleton (Timoshenko beams, skin as nodal mass).
+"""Stage `modes`: natural modes of the wing skeleton (Timoshenko beams, the skin's mass as [structure] skin_mass says).
 
 Reads the skeleton meshed by the geometry stage (geometry/skeleton.npz), turns
 the case's rod sections and materials into element properties, clamps the
@@ -9,7 +9,8 @@ Writes
 - summary.json: frequencies_hz (ascending), the same with the centrifugal
   stiffening/softening of a steady rotation about the hinge axis at the RMS
   flapping rate (frequencies_flapping_hz: a quasi-steady indicator, Coriolis
-  left out; signed, negative = softened to static instability), mass (one wing: rods + skin + lumped, kg), dof
+  left out; signed, negative = softened to static instability), mass (one wing: rods + skin + lumped, kg),
+  skin_mass (kg) and lumped_mass (on the nodes: [structure] lumped_masses, and the skin with "nodes"), dof
   (free DOFs), effective-mass fractions of the flapping (z) direction, and the
   Rayleigh coefficients of the damping ratio on the first two modes;
 - modes.h5: frequencies, mass-normalised mode shapes (mode, node, 6) in the
@@ -102,7 +103,7 @@ def run(ctx: StageContext) -> dict:
         "mass": model.total_mass(),
         "rod_mass": model.rod_mass(),
         "lumped_mass": float(np.sum(model.node_mass)),  # on the nodes: [structure] lumped masses (and the skin with "nodes")
-        "skin_mass": float(np.sum(model.mapped_mass)),  # moved with the lattice (structure.skin_mass = "interpolated")
+        "skin_mass": float(np.sum(skeleton["skin_mass"])),  # moved with the lattice, or in lumped_mass with "nodes"
         "dof": int(nf),
         "nodes": model.n_nodes,
         "elements": int(len(model.elements)),

@@ -48,6 +48,27 @@ def test_banded_solve_matches_sparse_direct_solve():
         np.testing.assert_allclose(banded.solve(b), spsolve(A, b), rtol=1e-12, atol=1e-12 * np.abs(b).max())
 
 
+def test_a_pattern_that_stays_wide_is_factorised_dense():
+    """A pattern that couples every DOF (a skin moved with an interpolated field, structure.model's mapped masses)
+    keeps its band after the ordering: factorised dense (LAPACK dgetrf), with the same solutions as the direct
+    sparse solve; the chain's narrow band stays banded."""
+    S, pattern = _scrambled_chain(60, 3)
+    rng = np.random.default_rng(4)
+    coupling = rng.normal(size=(60, 5))
+    S = (S + sp.csr_matrix(0.05 * coupling @ coupling.T)).tocsr()  # SPD, every DOF coupled with every other
+    full = sp.csr_matrix(np.ones((60, 60)))
+    dense = BandedPattern(S, full)
+    assert dense.dense and not BandedPattern(*_scrambled_chain(60, 3)).dense
+    b = rng.normal(size=60)
+    for scale in (0.0, 1.0, -0.7):
+        data = scale * rng.normal(size=full.nnz) * 0.01
+        dense.factorize(data)
+        A = (S + sp.csr_matrix((data, full.indices, full.indptr), shape=S.shape)).tocsc()
+        np.testing.assert_allclose(dense.solve(b), spsolve(A, b), rtol=1e-12, atol=1e-12 * np.abs(b).max())
+    with pytest.raises(np.linalg.LinAlgError):
+        BandedPattern(sp.csr_matrix((60, 60)), full).factorize(np.zeros(full.nnz))
+
+
 def test_banded_refuses_a_singular_matrix():
     S = sp.identity(6, format="csr")
     banded = BandedPattern(S, S)

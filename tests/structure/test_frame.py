@@ -324,8 +324,8 @@ def test_frame_loads_and_mass_split_of_mapped_masses():
 def _spinning_spar(inertia_as: str, n: int = 32):
     """A straight clamped spar along y (0.6 m, Goland-like resultants) whose sections carry a chordwise rotary inertia
     i_c = 0.05 kg m (about the wing normal and in torsion, none about the chord): as the sections' rotary inertia
-    ("sections"), or as pairs of point masses 0.5 m ahead of and behind every node ("masses": the translational
-    frame terms, exact for point masses, carry it; the sections then only 1e-9)."""
+    ("sections"), or as pairs of point masses 0.5 m ahead of and behind every node ("masses", rigidly attached: the
+    translational frame terms carry it; the sections then only 1e-9)."""
     from structure.model import attached_masses
     from structure.sections import general
 
@@ -361,8 +361,12 @@ def test_the_flapping_rate_softens_the_torsion_of_sections_with_chordwise_rotary
     (the sections' rotary-inertia terms of structure.frame). For a uniform spar in pure torsion the mode shape stays
     and omega_t^2 = omega_t0^2 - Omega^2 (i_c = I_alpha) to round-off; the same inertia carried by point masses 0.5 m
     ahead of and behind the nodes (whose frame terms are the translational ones) gives the same frequencies within
-    the lumping's 1e-3 (measured 2.0e-4 to 3.6e-4). Without these terms (before 2026-12-24) the sections' torsion did not
-    change with Omega at all. And the rotary gyroscopic matrix is skew, the rotary stiffness at alpha = 0 symmetric."""
+    the lumping's 1e-3 (measured 2.0e-4 to 3.6e-4). That holds for a rate along the masses' arms, as here: across
+    them, a rigid arm's second-order kinematics add a prestress stiffness (sym(r f^T) - (f.r) I for the inertial
+    force f at r) that the linear attachment leaves out, where the sections' formula, from second-order kinematics,
+    keeps it (measured, a rate of 60 rad/s about the spar: torsion 90.7 rad/s as sections, 68.0 as masses). Without
+    these terms (before 2026-12-24) the sections' torsion did not change with Omega at all. And the rotary gyroscopic
+    matrix is skew, the rotary stiffness at alpha = 0 symmetric."""
     sections, masses = _spinning_spar("sections"), _spinning_spar("masses")
     w0 = _torsion_frequency(sections, 0.0)
     for omega in (30.0, 60.0):
@@ -407,3 +411,82 @@ def test_prescribed_frame_of_a_pitching_body_is_the_second_derivative_of_its_poi
         field = points @ E.T + cf
         assert np.abs(field).max() > 100.0
         np.testing.assert_allclose(field, expected, rtol=0, atol=3e-5)
+
+
+def _rotary_formula(J, omega, alpha):
+    """The sections' rotary-inertia terms of structure/frame.py's docstring, per length: (load J alpha + omega x J
+    omega, gyroscopic matrix, stiffness)."""
+    from structure.frame import skew
+
+    W, Jw, Ja = skew(omega), J @ omega, J @ alpha
+    C = J @ W + W @ J - skew(Jw)
+    K = (J @ skew(alpha) - 0.5 * skew(Ja) + W @ J @ W + (omega @ Jw) * np.eye(3)
+         - 0.5 * (np.outer(Jw, omega) + np.outer(omega, Jw)))
+    return Ja + np.cross(omega, Jw), C, K
+
+
+def test_the_rotary_terms_linearise_a_rigid_body_and_are_assembled_as_such():
+    """The formula: a rigid body of inertia J (random, positive definite) turned by the rotation vector theta in a
+    frame of angular velocity omega and acceleration alpha has the inertial moment conjugate to theta
+    T(theta)^T (J W' + W x J W), W = R(theta)^T omega(t) + T(theta) theta' (its body angular velocity; T the rotation
+    vector's rate map): its derivatives in theta'', theta', theta at rest (central differences) are J, the
+    gyroscopic matrix and the stiffness of the formula, and its value the load (1e-6: the differences' error). The
+    code: on a bent beam of sections with that kind of inertia (and a negligible mass), the frame operators'
+    stiffness, Coriolis matrix and load projected on rigid rotations are the formula summed over the elements'
+    J L (their own axes), to round-off; a sign flipped in any of the four terms fails one of these."""
+    from scipy.spatial.transform import Rotation
+
+    from structure.frame import skew
+    from structure.sections import general
+
+    rng = np.random.default_rng(1)
+    A = rng.normal(size=(3, 3))
+    J = A @ A.T + np.eye(3)
+    omega, alpha = rng.normal(size=3) * 3.0, rng.normal(size=3) * 5.0
+
+    def rate_map(th):
+        t, S = np.linalg.norm(th), skew(th)
+        if t < 1e-8:
+            return np.eye(3) - 0.5 * S + S @ S / 6.0
+        return np.eye(3) - (1.0 - np.cos(t)) / t ** 2 * S + (t - np.sin(t)) / t ** 3 * S @ S
+
+    def moment(th, thd, thdd, h=1e-3):
+        def W(t):
+            th_t, thd_t = th + thd * t + 0.5 * thdd * t * t, thd + thdd * t
+            return Rotation.from_rotvec(th_t).as_matrix().T @ (omega + alpha * t) + rate_map(th_t) @ thd_t
+        Wd = (-W(2 * h) + 8 * W(h) - 8 * W(-h) + W(-2 * h)) / (12 * h)
+        return rate_map(th).T @ (J @ Wd + np.cross(W(0.0), J @ W(0.0)))
+
+    def derivative(which, e=1e-4):
+        cols = []
+        for k in range(3):
+            d = np.zeros((3, 3))
+            d[which, k] = e
+            cols.append((moment(*d) - moment(*(-d))) / (2 * e))
+        return np.array(cols).T
+
+    load, C, K = _rotary_formula(J, omega, alpha)
+    zero = np.zeros(3)
+    np.testing.assert_allclose(moment(zero, zero, zero), load, rtol=0, atol=1e-6 * np.abs(load).max())
+    for which, expected in ((2, J), (1, C), (0, K)):
+        np.testing.assert_allclose(derivative(which), expected, rtol=0, atol=1e-6 * np.abs(expected).max())
+
+    # the code's assembly, on a bent three-element beam
+    nodes = np.array([[0.0, 0.0, 0.0], [0.02, 0.1, 0.01], [0.05, 0.18, -0.01], [0.04, 0.3, 0.02]])
+    elements = np.array([[0, 1], [1, 2], [2, 3]])
+    sections = [general(EA=1e6, EIy=10.0, EIz=20.0, GJ=5.0, mass=1e-9, torsional_inertia=0.3 + 0.1 * k,
+                        bending_inertia=(0.2 + 0.05 * k, 0.5)) for k in range(3)]
+    model = build_model(nodes, elements, ElementProperties.from_section_properties(sections, np.arange(3)),
+                        orientation=np.array([[0.3, -0.2, 1.0], [0.0, 0.4, 1.0], [-0.2, 0.1, 1.0]]))
+    ops = frame_operators(model, geometric=False)
+    state = FrameState(omega=omega, alpha=alpha, accel=np.zeros(3))
+    Kd, Cd = (ops.pattern.matrix(d).toarray() for d in ops.step_data(state))
+    Rr = model.rigid_body_vectors()[:, 3:]  # rigid rotations about the origin
+    expected = [np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3))]
+    for e in range(3):
+        Je = model.frames[e].T @ np.diag(model.props.inertia[e]) @ model.frames[e]
+        for k, term in enumerate(_rotary_formula(Je, omega, alpha)):
+            expected[k] += model.lengths[e] * term
+    got = (-(Rr.T @ ops.load(state)), Rr.T @ Cd @ Rr, Rr.T @ Kd @ Rr)
+    for g, x in zip(got, expected):
+        np.testing.assert_allclose(g, x, rtol=0, atol=1e-7 * np.abs(x).max())
