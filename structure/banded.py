@@ -26,6 +26,8 @@ import scipy.sparse as sp
 from scipy.linalg import lapack
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from .kernels import scatter_add
+
 
 class BandedPattern:
     """Banded LU of S + D for a constant sparse S and data D on the CSR pattern ``pattern`` (same shape)."""
@@ -75,7 +77,7 @@ class BandedPattern:
     def factorize(self, data: np.ndarray):
         """LU of S + D, D given by its data on the pattern (CSR order); returns it (for :meth:`use`)."""
         band = self._S.copy()
-        band[self._positions] += data
+        scatter_add(band, self._positions, np.asarray(data, dtype=float))
         if self.dense:
             lu, piv, info = lapack.dgetrf(band.reshape((self.n, self.n), order="F"), overwrite_a=1)
         else:

@@ -64,7 +64,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import timoshenko as tim
-from .kernels import combine_rows
+from .kernels import combine_rows, scatter_add
 from .model import DOF_PER_NODE, BeamModel, block_positions, mapped_dofs, masses_off_nodes, node_block_positions
 
 
@@ -196,7 +196,8 @@ class FrameOperators:
         combine_rows(coef[:, :9], split_mass, np.flatnonzero(np.any(coef[:, :9] != 0.0, axis=0)), both)
         part = np.zeros((2, split.size))
         combine_rows(coef[:, 9:], rods, np.flatnonzero(np.any(coef[:, 9:] != 0.0, axis=0)), part)
-        both[:, split] += part
+        scatter_add(both[0], split, part[0])
+        scatter_add(both[1], split, part[1])
         return both[0], both[1]
 
     def stiffness(self, state: FrameState) -> sp.csr_matrix:

@@ -65,6 +65,14 @@ def combine_rows(coef, stack, used, out):
 
 
 @njit(cache=True)
+def scatter_add(out, positions, values):
+    """out[positions[k]] += values[k] (positions distinct): a loop, where numpy's fancy-indexed += gathers, adds and
+    scatters with checks (measured on 63,504 entries: 1.3 ms against 0.05 ms)."""
+    for k in range(positions.size):
+        out[positions[k]] += values[k]
+
+
+@njit(cache=True)
 def scatter3(free, u, v, a, out):
     """out[0, free] = u, out[1, free] = v, out[2, free] = a (out zeroed by the caller)."""
     for k in range(free.size):
