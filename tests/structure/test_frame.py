@@ -234,24 +234,13 @@ def test_prescribed_frame_is_the_second_derivative_of_the_feathering_flapping_po
         np.testing.assert_allclose(field, expected, rtol=0, atol=3e-5)
 
 
-def test_frame_loads_and_mass_split_of_masses_off_their_nodes():
-    """Point masses attached off their nodes (structure.model.attached_masses): the rigid field a(r) = E r + c
-    loads them with -m a(p) at their own positions p, so the frame loads' resultant force and moment about the
-    origin (R^T F of the rigid-body vectors, less the rods' own) are -sum m a(p) and -sum p x m a(p); and the
-    split mass B_ij, whose contractions give the Euler, centrifugal and Coriolis terms, is sum m T_p^T e_i e_j^T T_p
-    with T_p = [I, -[p]x] the points' rigid motion. Both to round-off against direct sums over the masses."""
+def _assert_point_mass_frame_terms(model, bare, masses, positions, state):
+    """The frame terms ``model`` adds to ``bare`` are those of point masses at ``positions``: the loads' resultant
+    force and moment -sum m a(p), -sum p x m a(p), and the split mass's rigid-body part
+    sum m [I; [p]x] e_i e_j^T [I, -[p]x] (direct sums, to round-off)."""
     from structure.frame import skew
-    from structure.model import attached_masses
 
-    bent = _bent_frame(clamped=())
-    rng = np.random.default_rng(11)
-    masses = rng.uniform(1e-4, 4e-4, 4)
-    positions = bent.nodes[[2, 4, 6, 8]] + rng.uniform(-0.02, 0.02, (4, 3))
-    node_mass, moments = attached_masses(bent.nodes, masses, positions)
-    bare = build_model(bent.nodes, bent.elements, bent.props)
-    model = build_model(bent.nodes, bent.elements, bent.props, node_mass=node_mass, mass_moments=moments)
     ops, ops_bare = frame_operators(model, geometric=False), frame_operators(bare, geometric=False)
-    state = FrameState(omega=rng.normal(size=3) * 30.0, alpha=rng.normal(size=3) * 2e3, accel=rng.normal(size=3) * 50.0)
     E, c = state.field()
     R = bare.rigid_body_vectors()
     added = R.T @ (ops.load(state) - ops_bare.load(state))
@@ -264,6 +253,25 @@ def test_frame_loads_and_mass_split_of_masses_off_their_nodes():
             expected = sum(m * np.vstack([np.eye(3), skew(p)]) @ np.outer(np.eye(3)[i], np.eye(3)[j])
                            @ np.hstack([np.eye(3), -skew(p)]) for m, p in zip(masses, positions))
             np.testing.assert_allclose(R.T @ (B @ R), expected, rtol=0, atol=1e-15)
+
+
+def test_frame_loads_and_mass_split_of_masses_off_their_nodes():
+    """Point masses attached off their nodes (structure.model.attached_masses): the rigid field a(r) = E r + c
+    loads them with -m a(p) at their own positions p, so the frame loads' resultant force and moment about the
+    origin (R^T F of the rigid-body vectors, less the rods' own) are -sum m a(p) and -sum p x m a(p); and the
+    split mass B_ij, whose contractions give the Euler, centrifugal and Coriolis terms, is sum m T_p^T e_i e_j^T T_p
+    with T_p = [I, -[p]x] the points' rigid motion. Both to round-off against direct sums over the masses."""
+    from structure.model import attached_masses
+
+    bent = _bent_frame(clamped=())
+    rng = np.random.default_rng(11)
+    masses = rng.uniform(1e-4, 4e-4, 4)
+    positions = bent.nodes[[2, 4, 6, 8]] + rng.uniform(-0.02, 0.02, (4, 3))
+    node_mass, moments = attached_masses(bent.nodes, masses, positions)
+    bare = build_model(bent.nodes, bent.elements, bent.props)
+    model = build_model(bent.nodes, bent.elements, bent.props, node_mass=node_mass, mass_moments=moments)
+    state = FrameState(omega=rng.normal(size=3) * 30.0, alpha=rng.normal(size=3) * 2e3, accel=rng.normal(size=3) * 50.0)
+    _assert_point_mass_frame_terms(model, bare, masses, positions, state)
 
 
 def test_frame_loads_and_mass_split_of_mapped_masses():
@@ -295,20 +303,8 @@ def test_frame_loads_and_mass_split_of_mapped_masses():
         blended.append(list(zip(near, w / w.sum())))
     bare = build_model(bent.nodes, bent.elements, bent.props)
     model = build_model(bent.nodes, bent.elements, bent.props, mapped_masses=(masses, positions, maps_of(blended)))
-    ops, ops_bare = frame_operators(model, geometric=False), frame_operators(bare, geometric=False)
     state = FrameState(omega=rng.normal(size=3) * 30.0, alpha=rng.normal(size=3) * 2e3, accel=rng.normal(size=3) * 50.0)
-    E, c = state.field()
-    R = bare.rigid_body_vectors()
-    added = R.T @ (ops.load(state) - ops_bare.load(state))
-    a = positions @ E.T + c
-    np.testing.assert_allclose(added[:3], -(masses[:, None] * a).sum(axis=0), rtol=0, atol=1e-13)
-    np.testing.assert_allclose(added[3:], -np.cross(positions, masses[:, None] * a).sum(axis=0), rtol=0, atol=1e-14)
-    for i in range(3):
-        for j in range(3):
-            B = ops.pattern.matrix(ops.B_data[3 * i + j]) - ops_bare.pattern.matrix(ops_bare.B_data[3 * i + j])
-            expected = sum(m * np.vstack([np.eye(3), skew(p)]) @ np.outer(np.eye(3)[i], np.eye(3)[j])
-                           @ np.hstack([np.eye(3), -skew(p)]) for m, p in zip(masses, positions))
-            np.testing.assert_allclose(R.T @ (B @ R), expected, rtol=0, atol=1e-15)
+    _assert_point_mass_frame_terms(model, bare, masses, positions, state)
     # the rigid link to the nearest node is the attached mass: the same operators
     node_mass, moments = attached_masses(bent.nodes, masses, positions)
     attached = frame_operators(build_model(bent.nodes, bent.elements, bent.props, node_mass=node_mass,
