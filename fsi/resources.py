@@ -4,7 +4,8 @@ The UVLM's memory is dominated by its dense influence matrix and LU factors, 2 x
 panels it solves (the right halves with symmetry: wing and tail), and by the wake: per vertex row
 (ns + 1) x 3 coordinates plus the regularisations, tree and scratch arrays of the velocity sums (taken as 10
 doubles per vertex), kept for every step of the last cycle when ParaView frames are written. The run's
-histories add 8 bytes per panel and step over max_cycles. The figures are upper bounds to about a factor 2;
+histories add 8 bytes per panel and step over max_cycles. A flexible wing whose skin moves with the lattice keeps
+a dense step matrix of its skeleton per phase of the cycle (8 n^2 bytes each, n = 6 per node). The figures are upper bounds to about a factor 2;
 what matters is the order of magnitude against the machine's memory. They are per run: local worker processes
 running several at once need that many times as much, and a run on a Dask scheduler is checked against this
 machine's memory, not the workers' (neither is estimated).
@@ -38,10 +39,11 @@ class Estimate:
     influence: float  # dense influence matrix and its LU factors
     wake: float  # wake vertices and the arrays of its velocity sums (every frame with vtk)
     histories: float  # per-step records of the run
+    structure: float = 0.0  # a flexible wing's step matrices: dense when its skin moves with the lattice
 
     @property
     def total(self) -> float:
-        return self.influence + self.wake + self.histories
+        return self.influence + self.wake + self.histories + self.structure
 
 
 def _lattices(case) -> tuple[int, list[tuple[int, int]]]:
@@ -66,7 +68,18 @@ def memory_estimate(case) -> Estimate:
     frames = a.steps_per_cycle if a.vtk else 1
     steps = a.steps_per_cycle * cycles
     return Estimate(influence=2.0 * 8.0 * bound**2, wake=8.0 * 10.0 * wake_vertices * frames,
-                    histories=8.0 * bound * steps)
+                    histories=8.0 * bound * steps, structure=_structure_bytes(case))
+
+
+def _structure_bytes(case) -> float:
+    """A flexible wing whose skin moves with the lattice ([structure] skin_mass = "interpolated"): the skin couples
+    every DOF of the skeleton (6 per node, at most sum(elements + 1) nodes), so the moving frame's step matrix of every
+    phase of the cycle is kept as a dense LU, beside the frame's 39 operator rows and M, K, C on the dense pattern."""
+    st = case.structure
+    if st.model != "beam" or st.skin_mass != "interpolated" or st.skin_areal_density <= 0.0:
+        return 0.0
+    dof = 6.0 * sum(rod.elements + 1 for rod in st.rods)
+    return 8.0 * dof**2 * (case.aero.steps_per_cycle + 39 + 3)
 
 
 def machine_memory() -> float | None:
@@ -88,7 +101,10 @@ def memory_problem(case, available: float | None = None) -> str | None:
     parts = [("the influence matrix of the bound panels", e.influence,
               "wing.chordwise_panels x wing.spanwise_panels (and [tail]'s), aero.symmetry"),
              ("the wake", e.wake, "aero.steps_per_cycle x aero.wake_length_cycles x the spanwise panels, aero.vtk"),
-             ("the histories", e.histories, "the panels x aero.steps_per_cycle x aero.max_cycles")]
+             ("the histories", e.histories, "the panels x aero.steps_per_cycle x aero.max_cycles"),
+             ("the skeleton's dense step matrices", e.structure,
+              'the rods\' elements x aero.steps_per_cycle with structure.skin_mass = "interpolated" ("nodes" keeps '
+              "them banded)")]
     worst = max(parts, key=lambda p: p[1])
     return (f"the runs would need about {e.total / GIB:.3g} GiB of memory, this machine has {available / GIB:.3g} GiB; "
             f"most of it ({worst[1] / GIB:.3g} GiB) is {worst[0]}, set by {worst[2]}")
