@@ -30,7 +30,8 @@ from .kernels import scatter_add
 
 
 class BandedPattern:
-    """Banded LU of S + D for a constant sparse S and data D on the CSR pattern ``pattern`` (same shape)."""
+    """Banded LU (dense where the band stays wide: ``dense``) of S + D for a constant sparse S and data D on the CSR
+    pattern ``pattern`` (same shape)."""
 
     def __init__(self, S, pattern):
         S = sp.csr_matrix(S)
