@@ -6,9 +6,9 @@ panels it solves (the right halves with symmetry: wing and tail), and by the wak
 doubles per vertex), kept for every step of the last cycle when ParaView frames are written. The run's
 histories add 8 bytes per panel and step over max_cycles. A flexible wing whose skin moves with the lattice keeps
 a dense step matrix of its skeleton per phase of the cycle (8 n^2 bytes each, n = 6 per node). The figures are
-upper bounds to about a factor 2; what matters is the order of magnitude against the machine's memory. They are per run: local worker processes
-running several at once need that many times as much, and a run on a Dask scheduler is checked against this
-machine's memory, not the workers' (neither is estimated).
+upper bounds to about a factor 2; what matters is the order of magnitude against the machine's memory. They are
+per run: local worker processes running several at once need that many times as much, and a run on a Dask
+scheduler is checked against this machine's memory, not the workers' (neither is estimated).
 """
 
 from __future__ import annotations
