@@ -28,7 +28,9 @@ with E = [alpha]x + [omega]x^2 and c = a_O - g (g: gravity, optional):
 - K_geo = sum_k q_k KG_k: geometric (centrifugal) stiffening by the axial
   forces of the rigid-field loads, q = (E_11, ..., E_33, c_1, c_2, c_3).
   The axial forces are those of the quasi-static response to each unit field
-  (axial modes are far above the flapping frequency), computed once.
+  (axial modes are far above the flapping frequency), computed once; and the
+  rigid-field loads of masses on rigid arms, turned with their arms
+  (:func:`_add_arm_stiffness`).
 
 The sections' rotary inertia J (per length, about the centre of mass) turned
 by the small rotation theta: from the kinetic energy 1/2 W^T J W of the
@@ -353,6 +355,35 @@ def _split_mass(model: BeamModel) -> np.ndarray:
     return out
 
 
+def _add_arm_stiffness(model: BeamModel, KG_data: np.ndarray) -> None:
+    """The geometric stiffness of the rigid-field loads on masses rigidly attached off their nodes, added to KG_data
+    (coefficients E_ij, c_k). A mass m on a rigid arm r turned by theta sits at r + theta x r + 1/2 theta x (theta x
+    r); its inertial force -f, f = m a(x_n + r), does work on the second-order part, which gives the node's rotations
+    the stiffness sym(r f^T) - (f.r) I (the first-order link u + theta x r alone misses it: a mass spun about the
+    normal to its arm would soften the arm's in-plane turn by m Omega^2 r^2, where the centrifugal force, along the
+    arm, turns with it and makes no moment). Summed over a node's masses with their moments s = sum m r and
+    S = sum m r r^T: for E_ij, t = x_n,j s + S[:, j] in 1/2 (t e_i^T + e_i t^T) - t_i I; for c_k, s in
+    1/2 (s e_k^T + e_k s^T) - s_k I. (The skin moved with the lattice keeps the transfer's linear map, as the lattice
+    does: no such term.)"""
+    s, S = model.node_first_moment, model.node_second_moment
+    off = masses_off_nodes(s, S)
+    if off.size == 0:
+        return
+    pos, ok = node_block_positions(model.pattern, off)
+    eye = np.eye(3)
+    for k in range(12):
+        if k < 9:
+            i, j = divmod(k, 3)
+            t = model.nodes[off, j][:, None] * s[off] + S[off, :, j]
+            e = eye[i]
+        else:
+            t, e = s[off], eye[k - 9]
+        block = np.zeros((off.size, DOF_PER_NODE, DOF_PER_NODE))
+        block[:, 3:, 3:] = (0.5 * (t[:, :, None] * e[None, None, :] + e[None, :, None] * t[:, None, :])
+                            - (t @ e)[:, None, None] * eye)
+        np.add.at(KG_data[k], pos, block.ravel()[ok])
+
+
 def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
     """Build the moving-frame operators of a model (see the module docstring).
 
@@ -403,6 +434,7 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
         for k in range(12):
             N = model.axial_forces(u[:, k].reshape(model.n_nodes, DOF_PER_NODE))
             KG_data[k] = pattern.data(N[:, None, None] * model.kg_el)
+        _add_arm_stiffness(model, KG_data)
     rotary_el = _rotary_matrices(model)
     return FrameOperators(
         G=G.reshape(model.n_dof, 9)[free],

@@ -345,8 +345,10 @@ def _spinning_spar(inertia_as: str, n: int = 32):
 
 
 def _torsion_frequency(model, omega):
+    """The torsion mode's frequency [rad/s] of ``model`` spinning at ``omega`` (a rate about x, or a vector)."""
     ops = frame_operators(model)
-    state = FrameState(omega=np.array([omega, 0.0, 0.0]), alpha=np.zeros(3), accel=np.zeros(3))
+    omega = np.array([omega, 0.0, 0.0]) if np.isscalar(omega) else np.asarray(omega, float)
+    state = FrameState(omega=omega, alpha=np.zeros(3), accel=np.zeros(3))
     modes = solve_modes(model.K_free + ops.stiffness(state), model.M_free, 8)
     return modes.omega[int(np.argmax(dof_fraction(model, modes.shapes, [4])))]  # the mode that twists (ry)
 
@@ -357,18 +359,20 @@ def test_the_flapping_rate_softens_the_torsion_of_sections_with_chordwise_rotary
     (the sections' rotary-inertia terms of structure.frame). For a uniform spar in pure torsion the mode shape stays
     and omega_t^2 = omega_t0^2 - Omega^2 (i_c = I_alpha) to round-off; the same inertia carried by point masses 0.5 m
     ahead of and behind the nodes (whose frame terms are the translational ones) gives the same frequencies within
-    the lumping's 1e-3 (measured 2.0e-4 to 3.6e-4). That holds for a rate along the masses' arms, as here: across
-    them, a rigid arm's second-order kinematics add a prestress stiffness (sym(r f^T) - (f.r) I for the inertial
-    force f at r) that the linear attachment leaves out, where the sections' formula, from second-order kinematics,
-    keeps it (measured, a rate of 60 rad/s about the spar: torsion 90.7 rad/s as sections, 68.0 as masses). Without
-    these terms (before 2026-12-24) the sections' torsion did not change with Omega at all. And the rotary gyroscopic
-    matrix is skew, the rotary stiffness at alpha = 0 symmetric."""
+    the lumping's 1e-3 (measured 2.0e-4 to 3.6e-4), for rates about the spar and the wing normal too, where the
+    masses' rigid arms turn their centrifugal forces (structure.frame._add_arm_stiffness; without it, 60 rad/s about
+    the spar gave 68.0 rad/s as masses against 90.7 as sections, which spinning about its own axis leaves alone).
+    Without the rotary terms (before 2026-12-24) the sections' torsion did not change with Omega at all. And the
+    rotary gyroscopic matrix is skew, the rotary stiffness at alpha = 0 symmetric."""
     sections, masses = _spinning_spar("sections"), _spinning_spar("masses")
     w0 = _torsion_frequency(sections, 0.0)
     for omega in (30.0, 60.0):
         w = _torsion_frequency(sections, omega)
         assert w ** 2 == pytest.approx(w0 ** 2 - omega ** 2, rel=1e-9)
         assert w == pytest.approx(_torsion_frequency(masses, omega), rel=1e-3)
+    for rate in ((0.0, 60.0, 0.0), (0.0, 0.0, 30.0)):
+        assert _torsion_frequency(sections, rate) == pytest.approx(_torsion_frequency(masses, rate), rel=1e-3)
+    assert _torsion_frequency(sections, (0.0, 60.0, 0.0)) == pytest.approx(w0, rel=1e-9)
     ops = frame_operators(sections)
     rng = np.random.default_rng(2)
     K, C = ops.step_data(FrameState(omega=rng.normal(size=3) * 30.0, alpha=np.zeros(3), accel=np.zeros(3)))
