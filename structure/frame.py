@@ -161,12 +161,10 @@ class FrameOperators:
     KG_data: np.ndarray
     pattern: object
     geometric: bool
-    rotary_data: np.ndarray | None = None  # (18, nnz): the sections' rotary inertia, K_in (coefficients E_ij), C_cor
+    rotary_data: np.ndarray  # (18, nnz): the sections' rotary inertia, K_in (coefficients E_ij), C_cor
     # (coefficients 2 [omega]x_ij) (module docstring)
 
     def __post_init__(self):
-        if self.rotary_data is None:
-            object.__setattr__(self, "rotary_data", np.zeros((18, self.B_data.shape[1])))
         # stacked forms: one product per step for the loads and one for both matrices; the rows of the rods alone
         # (geometric stiffness, rotary inertia) on the pattern's entries they touch, which are few when mapped masses
         # (a skin moved with the lattice) make the pattern dense
@@ -225,12 +223,12 @@ def _mass_quadrature(model: BeamModel):
     return w, Nt, Nr, r
 
 
-def _rotary_loads(model: BeamModel) -> np.ndarray:
+def _rotary_loads(model: BeamModel, c: np.ndarray) -> np.ndarray:
     """Full-DOF load vectors (6n, 3, 3) int Nr^T c_kl dx of the sections' moment omega x J omega, as coefficients of
-    E_kl (omega_k omega_l = E_sym,kl - 1/2 tr(E) delta_kl; module docstring)."""
+    E_kl (omega_k omega_l = E_sym,kl - 1/2 tr(E) delta_kl; module docstring), from its per-element moments ``c``
+    (m, 3, 3, 3) of a unit E_kl (_rotary_coefficients)."""
     Rm = model.frames
     w, _, Nr, _ = _mass_quadrature(model)
-    c = _rotary_coefficients(model)[0]  # (m, 3, 3, 3): the moment of E_kl = 1
     local = np.einsum("mg,mgak,mai,mjli->mkjl", w, Nr, Rm, c, optimize=True)
     out = np.zeros((model.n_dof, 9))
     np.add.at(out, model.element_dofs.ravel(), tim.vector_to_global(local, Rm).reshape(-1, 9))
@@ -324,12 +322,12 @@ def _rotary_coefficients(model: BeamModel) -> tuple[np.ndarray, np.ndarray, np.n
     return moments, stiffness, gyroscopic
 
 
-def _rotary_matrices(model: BeamModel) -> np.ndarray:
+def _rotary_matrices(model: BeamModel, stiffness: np.ndarray, gyroscopic: np.ndarray) -> np.ndarray:
     """Element matrices (18, m, 12, 12) in global DOFs of the rotary-inertia stiffness (9: coefficients E_kl) and
-    gyroscopic terms (9: coefficients 2 [omega]x_kl): int Nr^T X Nr dx of each coefficient matrix X."""
+    gyroscopic terms (9: coefficients 2 [omega]x_kl): int Nr^T X Nr dx of each coefficient matrix X
+    (_rotary_coefficients)."""
     Rm = model.frames
     w, _, Nr, _ = _mass_quadrature(model)
-    _, stiffness, gyroscopic = _rotary_coefficients(model)
     out = np.empty((18,) + model.k_el.shape)
     for n, X in enumerate((stiffness, gyroscopic)):
         local = np.einsum("mai,mklij,mbj->mklab", Rm, X, Rm, optimize=True)  # R X R^T: local components
@@ -393,7 +391,8 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
     pattern = model.pattern
     free = model.free
     G, H, R = _unit_field_loads(model)
-    Gr = _rotary_loads(model)
+    rotary_moments, rotary_stiffness, rotary_gyroscopic = _rotary_coefficients(model)
+    Gr = _rotary_loads(model, rotary_moments)
     B_el = _split_mass(model)
     B_data = np.stack([pattern.data(B_el[k]) for k in range(9)])
     nodes = np.arange(model.n_nodes)
@@ -435,7 +434,7 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
             N = model.axial_forces(u[:, k].reshape(model.n_nodes, DOF_PER_NODE))
             KG_data[k] = pattern.data(N[:, None, None] * model.kg_el)
         _add_arm_stiffness(model, KG_data)
-    rotary_el = _rotary_matrices(model)
+    rotary_el = _rotary_matrices(model, rotary_stiffness, rotary_gyroscopic)
     return FrameOperators(
         G=G.reshape(model.n_dof, 9)[free],
         H=H[free],

@@ -40,3 +40,26 @@ def eb_cantilever_modes(count):
         s = (np.cosh(bl) + np.cos(bl)) / (np.sinh(bl) + np.sin(bl))
         out.append((bl, lambda x, bl=bl, s=s: np.cosh(bl * x) - np.cos(bl * x) - s * (np.sinh(bl * x) - np.sin(bl * x))))
     return out
+
+
+def link_maps(nodes, positions, links):
+    """Maps (p, 3, 6n) of points moved by a blend of rigid links to nodes: x_p = sum_n w_pn (u_n + theta_n x
+    (p - x_n)), ``links`` a list per point of (node, weight) pairs whose weights sum to one (as the load transfer's
+    rows, coupling.transfer): any rigid motion of the nodes moves the points rigidly."""
+    maps = np.zeros((len(positions), 3, 6 * len(nodes)))
+    for k, (p, pairs) in enumerate(zip(positions, links)):
+        for node, w in pairs:
+            r = p - nodes[node]
+            maps[k, :, 6 * node:6 * node + 3] += w * np.eye(3)
+            maps[k, :, 6 * node + 3:6 * node + 6] -= w * np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    return maps
+
+
+def blended_links(nodes, positions, rng):
+    """Per point, random positive weights summing to one on its three nearest nodes (for :func:`link_maps`)."""
+    links = []
+    for p in positions:
+        near = np.argsort(np.linalg.norm(nodes - p, axis=1))[:3]
+        w = rng.uniform(0.2, 1.0, 3)
+        links.append(list(zip(near, w / w.sum())))
+    return links

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from beams import dof_fraction, eb_cantilever_modes, straight_rod
+from beams import blended_links, dof_fraction, eb_cantilever_modes, link_maps, straight_rod
 from cfd.kinematics import FourierMotion, WingKinematics
 from structure.frame import FrameState, PrescribedFrame, frame_operators, rotation_x
 from structure.modal import solve_modes
@@ -280,7 +280,6 @@ def test_frame_loads_and_mass_split_of_mapped_masses():
     their positions, so the frame loads' resultant force and moment are -sum m a(p) and -sum p x m a(p), and the
     split mass's rigid-body part is sum m [I; [p]x] e_i e_j^T [I, -[p]x]; and masses mapped by the rigid link to
     their nearest node have the frame operators of the rigidly attached masses (mass_moments). All to round-off."""
-    from structure.frame import skew
     from structure.model import attached_masses, nearest_nodes
 
     bent = _bent_frame(clamped=())
@@ -288,21 +287,9 @@ def test_frame_loads_and_mass_split_of_mapped_masses():
     masses = rng.uniform(1e-4, 4e-4, 4)
     positions = bent.nodes[[2, 4, 6, 8]] + rng.uniform(-0.02, 0.02, (4, 3))
 
-    def maps_of(links):
-        maps = np.zeros((len(positions), 3, 6 * len(bent.nodes)))
-        for k, (p, pairs) in enumerate(zip(positions, links)):
-            for node, w in pairs:
-                maps[k, :, 6 * node:6 * node + 3] += w * np.eye(3)
-                maps[k, :, 6 * node + 3:6 * node + 6] -= w * skew(p - bent.nodes[node])
-        return maps
-
-    blended = []
-    for p in positions:
-        near = np.argsort(np.linalg.norm(bent.nodes - p, axis=1))[:3]
-        w = rng.uniform(0.2, 1.0, 3)
-        blended.append(list(zip(near, w / w.sum())))
     bare = build_model(bent.nodes, bent.elements, bent.props)
-    model = build_model(bent.nodes, bent.elements, bent.props, mapped_masses=(masses, positions, maps_of(blended)))
+    model = build_model(bent.nodes, bent.elements, bent.props, mapped_masses=(masses, positions, link_maps(
+        bent.nodes, positions, blended_links(bent.nodes, positions, rng))))
     state = FrameState(omega=rng.normal(size=3) * 30.0, alpha=rng.normal(size=3) * 2e3, accel=rng.normal(size=3) * 50.0)
     _assert_point_mass_frame_terms(model, bare, masses, positions, state)
     # the rigid link to the nearest node is the attached mass: the same operators
@@ -310,7 +297,8 @@ def test_frame_loads_and_mass_split_of_mapped_masses():
     attached = frame_operators(build_model(bent.nodes, bent.elements, bent.props, node_mass=node_mass,
                                            mass_moments=moments), geometric=False)
     linked = frame_operators(build_model(bent.nodes, bent.elements, bent.props, mapped_masses=(
-        masses, positions, maps_of([[(n, 1.0)] for n in nearest_nodes(bent.nodes, positions)]))), geometric=False)
+        masses, positions, link_maps(bent.nodes, positions, [[(n, 1.0)] for n in nearest_nodes(bent.nodes, positions)]))),
+        geometric=False)
     np.testing.assert_allclose(linked.load(state), attached.load(state), rtol=0, atol=1e-12)
     for k in range(9):
         np.testing.assert_allclose(linked.pattern.matrix(linked.B_data[k]).toarray(),

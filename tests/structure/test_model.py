@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from beams import straight_rod
+from beams import blended_links, link_maps, straight_rod
 from structure.modal import solve_modes
 from structure.model import (ElementProperties, attached_masses, build_model, element_dofs, modal_damping,
                              rayleigh_coefficients, rayleigh_damping)
@@ -160,19 +160,6 @@ def test_an_attached_mass_is_a_mass_on_a_rigid_arm():
     assert np.abs(f[2] / f[1] - 1.0).max() > 0.03
 
 
-def _link_maps(nodes, positions, links):
-    """Maps (p, 3, 6n) of points moved by a blend of rigid links to nodes: x_p = sum_n w_pn (u_n + theta_n x
-    (p - x_n)), ``links`` a list per point of (node, weight) pairs whose weights sum to one (as the load transfer's
-    rows, coupling.transfer): any rigid motion of the nodes moves the points rigidly."""
-    maps = np.zeros((len(positions), 3, 6 * len(nodes)))
-    for k, (p, pairs) in enumerate(zip(positions, links)):
-        for node, w in pairs:
-            r = p - nodes[node]
-            maps[k, :, 6 * node:6 * node + 3] += w * np.eye(3)
-            maps[k, :, 6 * node + 3:6 * node + 6] -= w * np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
-    return maps
-
-
 def test_a_mapped_mass_moved_with_its_node_is_the_attached_mass():
     """Point masses given as mapped masses (build_model's mapped_masses) whose map is the rigid link to their nearest
     node, [I, -[r]x], are the rigidly attached masses of mass_moments (a second code path for the same kinetic
@@ -186,7 +173,7 @@ def test_a_mapped_mass_moved_with_its_node_is_the_attached_mass():
     attached = build_model(sk.nodes, sk.elements, props, node_mass=node_mass, mass_moments=moments,
                            clamped=sk.root_nodes)
     nearest = nearest_nodes(sk.nodes, positions)
-    maps = _link_maps(sk.nodes, positions, [[(n, 1.0)] for n in nearest])
+    maps = link_maps(sk.nodes, positions, [[(n, 1.0)] for n in nearest])
     mapped = build_model(sk.nodes, sk.elements, props, clamped=sk.root_nodes, mapped_masses=(masses, positions, maps))
     scale = abs(attached.M).max()
     assert abs(mapped.M - attached.M).max() < 1e-13 * scale and abs(mapped.M_free - attached.M_free).max() < 1e-13 * scale
@@ -204,14 +191,10 @@ def test_masses_mapped_by_blended_rigid_links_keep_their_mass_centre_and_inertia
     props = ElementProperties.from_sections([circular(2e-3, 0.3)] * 3, [CARBON] * 3, sk.element_rod)
     masses, positions = _point_masses()
     rng = np.random.default_rng(3)
-    links = []
-    for p in positions:
-        near = np.argsort(np.linalg.norm(sk.nodes - p, axis=1))[:3]
-        w = rng.uniform(0.2, 1.0, 3)
-        links.append(list(zip(near, w / w.sum())))
+    links = blended_links(sk.nodes, positions, rng)
     bare = build_model(sk.nodes, sk.elements, props)
     model = build_model(sk.nodes, sk.elements, props, mapped_masses=(masses, positions,
-                                                                      _link_maps(sk.nodes, positions, links)))
+                                                                      link_maps(sk.nodes, positions, links)))
     for origin in ((0.0, 0.0, 0.0), (-0.03, 0.12, 0.01)):
         R = bare.rigid_body_vectors(origin)
         added = R.T @ (model.M @ R) - R.T @ (bare.M @ R)
