@@ -6,8 +6,10 @@ every figure decoded and every table filled."""
 import json
 import math
 import os
+import re
 import shutil
 import tomllib
+from html import unescape as html_unescape
 from pathlib import Path
 
 import numpy as np
@@ -138,12 +140,23 @@ def test_the_comparison_report_renders_in_a_browser(study, tmp_path):
     trim = json.loads((results / "dove-flexible" / "trim" / "summary.json").read_text())
     derivatives = json.loads((results / "dove-rigid" / "derivatives" / "summary.json").read_text())
     modes = json.loads((results / "dove-flexible" / "stability" / "summary.json").read_text())["modes"]
+    # plan views, coefficients, snapshots, deflection, modes, scans, eigenvalues, loci: each stage's PNG is in the
+    # page; the message names the figures that are not, and the PNGs the stages left, should one be missing
+    embedded = re.findall(r'<img src="data:image/png;base64,[^"]*" alt="([^"]*)"', html)
+    stored = sorted(str(p.relative_to(results)) for p in results.glob("dove-*/*/*.png"))
+    assert len(embedded) >= 12, (embedded, stored)
     driver = _browser()
+    from selenium.webdriver.support.ui import WebDriverWait
+
     try:
         driver.get(alone.as_uri())
+        WebDriverWait(driver, 60).until(  # a large page on a slow machine: parsed and every figure decoded
+            lambda d: d.execute_script("return document.readyState === 'complete' && "
+                                       f"document.images.length >= {len(embedded)} && "
+                                       "Array.from(document.images).every(i => i.complete);"))
         images = driver.execute_script(
             "return Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight, i.alt]);")
-        assert len(images) >= 12, images  # plan views, coefficients, snapshots, modes, scans, eigenvalues, loci
+        assert [alt for *_, alt in images] == [html_unescape(a) for a in embedded], (images, embedded)
         assert all(complete and w > 100 and h > 100 for complete, w, h, _ in images), images
         headers = driver.execute_script(
             "return Array.from(document.querySelectorAll('th')).map(t => t.textContent);")
