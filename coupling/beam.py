@@ -101,7 +101,8 @@ class BeamStructure:
         it = self.integrator
         state = it.snapshot()
         self._saved = state
-        self._start = (self._x(it.u), self._x(it.v), self._x(it.a))
+        start = self._T_free @ np.stack([it.u, it.v, it.a], axis=1)  # one product for the three fields
+        self._start = tuple(start[:, k].reshape(-1, 3) for k in range(3))
         if self._stepped:  # the last advance was the accepted step's (the start at rest had no loads)
             self._loads.append(self._last_free)
             self._accepted += 1

@@ -27,7 +27,8 @@ the run's end, at most 1: fitted to 0.56 (6 x 12 run above, W = 1573) and 0.22 (
 cycles, W = 9025: 12.3 s against 56 s); 0.69 and 0.48 measured for the 4 x 8 and 8 x 24 runs, 0.68 and 0.40 by
 the fit."""
 COUPLED_COST = 4.5
-"""Time of a coupled run over the rigid run's (benchmarks/fsi.py: 4.3 on the flexible bird wing)."""
+"""Time of a coupled run over the rigid run's, on the high side (benchmarks/fsi.py on the flexible bird wing: 4.3
+when it was set, 2.6-2.8 on 2026-12-24; a softer wing or a faster flight takes more sub-iterations per step)."""
 WARN_SECONDS = 60.0
 """Estimated stage time above which fsi check and fsi run say how long the case may take."""
 

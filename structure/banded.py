@@ -53,6 +53,8 @@ class BandedPattern:
         self.ku = int(max(0, np.max(c - r)))
         self.n = n
         self.dense = self.kl + self.ku + 1 > n // 2  # a band this wide costs more than the dense LU
+        if self.dense:  # pivoting alone: no ordering to apply to every right-hand side
+            self.perm = self.inverse = np.arange(n, dtype=np.int64)
         self._ldab = 2 * self.kl + self.ku + 1
         self._S = self._band(S.indptr, S.indices, S.data)
         p_rows = np.repeat(np.arange(n), np.diff(pattern.indptr))
@@ -96,11 +98,10 @@ class BandedPattern:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """x of (S + D) x = b with the last factorisation."""
-        b = np.asarray(b, dtype=float)[self.perm]
         if self.dense:
-            x, info = lapack.dgetrs(self._lu, self._piv, b)
+            x, info = lapack.dgetrs(self._lu, self._piv, np.asarray(b, dtype=float))
         else:
-            x, info = lapack.dgbtrs(self._lu, self.kl, self.ku, b, self._piv)
+            x, info = lapack.dgbtrs(self._lu, self.kl, self.ku, np.asarray(b, dtype=float)[self.perm], self._piv)
         if info != 0:
             raise np.linalg.LinAlgError(f"solve failed (LAPACK {'dgetrs' if self.dense else 'dgbtrs'} info {info})")
-        return x[self.inverse]
+        return x if self.dense else x[self.inverse]

@@ -117,16 +117,28 @@ class Factorized:
 
 
 class CSR:
-    """CSR arrays of a sparse matrix for the numba product (pattern fixed, data replaceable)."""
+    """CSR arrays of a sparse matrix for the numba product (pattern fixed, data replaceable).
 
-    def __init__(self, A):
-        A = sp.csr_matrix(A)
+    ``fixed``: the data never change, so stored zeros are dropped (a beam's stiffness on the pattern it shares with
+    a mass matrix that couples every DOF: structure.model's mapped masses). A pattern that holds every entry in
+    row order is multiplied as the dense array it is (BLAS dgemv: measured on 252 DOF, 9 us against 68 us)."""
+
+    def __init__(self, A, fixed: bool = False):
+        A = sp.csr_matrix(A, copy=fixed)
+        if fixed:
+            A.eliminate_zeros()
         self.indptr = A.indptr.astype(np.int64)
         self.indices = A.indices.astype(np.int64)
         self.data = np.ascontiguousarray(A.data, dtype=np.float64)
         self.n = A.shape[0]
+        n = self.n
+        self.full = (A.shape == (n, n) and self.indices.size == n * n
+                     and np.array_equal(self.indices, np.tile(np.arange(n), n)))
 
     def dot(self, x: np.ndarray, out: np.ndarray | None = None, data: np.ndarray | None = None) -> np.ndarray:
         out = np.empty(self.n) if out is None else out
-        csr_matvec(self.indptr, self.indices, self.data if data is None else data, x, out)
+        data = self.data if data is None else data
+        if self.full:
+            return np.dot(data.reshape(self.n, self.n), x, out=out)
+        csr_matvec(self.indptr, self.indices, data, x, out)
         return out

@@ -143,9 +143,9 @@ class Newmark:
             S = S + self.cv * self.C
         # S alone is factorised once; in a moving frame S + D(t) is, per step (module docstring)
         self._lu = Factorized(S) if frame_ops is None else None
-        self._K = CSR(self.K)
-        self._M = CSR(self.M)
-        self._C = None if self.C is None else CSR(self.C)
+        self._K = CSR(self.K, fixed=True)
+        self._M = CSR(self.M, fixed=True)
+        self._C = None if self.C is None else CSR(self.C, fixed=True)
         self._P = None if frame_ops is None else CSR(frame_ops.pattern.matrix(np.zeros(frame_ops.pattern.nnz)))
         self._banded = None if frame_ops is None else BandedPattern(S, frame_ops.pattern.matrix(
             np.ones(frame_ops.pattern.nnz)))

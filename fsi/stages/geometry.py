@@ -2,8 +2,9 @@
 
 Writes lattice.npz (right-wing vertices in the wing frame and the hinge position),
 skeleton.npz (beam nodes/elements and skin masses, see structure.skeleton.Skeleton),
-vtk/lattice.vtu and vtk/skeleton.vtu (both wings, body axes at zero flapping angle)
-and plan.png (plan view).
+vtk/lattice.vtu (panel area and skin mass [m^2, kg]) and vtk/skeleton.vtu (each rod, and the
+skin's mass lumped on the nearest node [kg]), both wings in body axes at zero flapping angle,
+and plan.png (plan view). The summary's areas, panels and masses are the wing pair's.
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ def run(ctx: StageContext) -> dict:
     pair = np.vstack([right.reshape(-1, 3) + hinge, left.reshape(-1, 3) + hinge_left])
     cells = np.vstack([lattice_cells(right, 0), lattice_cells(left, right.shape[0] * right.shape[1])])
     pair_areas = np.concatenate([areas.reshape(-1), panel_areas(left).reshape(-1)])
-    write_vtu(ctx.dir / "vtk" / "lattice.vtu", pair, [("quad", cells)], cell_data={"area": [pair_areas]})
+    write_vtu(ctx.dir / "vtk" / "lattice.vtu", pair, [("quad", cells)],
+              cell_data={"area": [pair_areas], "skin_mass": [case.structure.skin_areal_density * pair_areas]})
     if skeleton is not None:
         n = len(skeleton.nodes)
         mirrored = skeleton.nodes * np.array([1.0, -1.0, 1.0])
@@ -50,7 +52,10 @@ def run(ctx: StageContext) -> dict:
             ctx.dir / "vtk" / "skeleton.vtu",
             np.vstack([skeleton.nodes + hinge, mirrored + hinge_left]),
             [("line", np.vstack([skeleton.elements, skeleton.elements + n]))],
-            point_data={"skin_mass": np.concatenate([skeleton.node_skin_mass] * 2)},
+            # the skin's panels lumped on their nearest nodes: the model's skin with skin_mass = "nodes"; with
+            # "interpolated" each panel's mass moves with the lattice (lattice.vtu's skin_mass) and this shows where
+            # it lies along the skeleton
+            point_data={"skin_mass_nearest_node": np.concatenate([skeleton.node_skin_mass] * 2)},
             cell_data={"rod": [np.concatenate([skeleton.element_rod] * 2)]},
         )
     tail = tail_lattice(case)
@@ -106,6 +111,7 @@ def _plan_view(ctx, right, left, hinge, hinge_left, skeleton, tail=None) -> None
     save_figure(fig, ctx.dir / "plan.png")
 
 
-# version 2: skeleton.npz keeps the skin panels (skin_points, skin_mass)
-STAGE = Stage(name="geometry", reads=("wing", "tail", "structure.rods", "structure.skin_areal_density"), needs=(), version="2",
+# version 2: skeleton.npz keeps the skin panels (skin_points, skin_mass); 3: the VTK files' skin masses named for
+# where they lie
+STAGE = Stage(name="geometry", reads=("wing", "tail", "structure.rods", "structure.skin_areal_density"), needs=(), version="3",
               func=run)
