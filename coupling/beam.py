@@ -32,6 +32,15 @@ what an extrapolation of its response would amplify: Newmark's average accelerat
 carries the undamped oscillation of the stiff modes (omega dt >> 1), which the loads do not.
 The step costs one substitution: a step's moving-frame factorisation and its load-independent
 right-hand side are made once and kept for its repeats (structure.newmark).
+
+With ``added_mass`` M_a (the fluid's apparent mass at the interface, cfd.apparent_mass) the step is solved
+with the structure's mass plus T^T M_a T (``Newmark.add_step_mass``) and loaded by the fluid's loads plus
+M_a a*(x), a*(x) the interface acceleration a+ above of the iterate x the fluid's loads were computed at (the
+``trial`` of :meth:`BeamStructure.advance`). At the coupled solution x is the step's own displacement, so a* is
+its acceleration and the two M_a terms cancel: the solution is that of the plain step. Before it, the fluid's
+loads respond to the iterate's acceleration roughly as -M_a a* and the structure no longer feels that response
+as a load it has to overcome: the fixed point loses the added-mass part of its gain (the scheme's gain without
+it is about 10 on the flexible bird wing, docs/verification.md).
 """
 
 from __future__ import annotations
@@ -59,13 +68,21 @@ class BeamStructure:
     arrays (``nodal``, ``last_loads``) are formed when asked for.
     """
 
-    def __init__(self, integrator: Newmark, transfer: Transfer):
+    def __init__(self, integrator: Newmark, transfer: Transfer, added_mass: np.ndarray | None = None):
         if integrator.model is None:
             raise ValueError("BeamStructure needs an integrator of a beam model (Newmark.for_model)")
         self.integrator = integrator
         self.transfer = transfer
         free = integrator.model.free
         self._T_free = np.ascontiguousarray(transfer.operator[:, free])  # (3m, nf): clamped DOFs do not move
+        self.added_mass = None  # (3m, 3m) [kg]: the fluid's apparent mass at the interface (module docstring)
+        if added_mass is not None:
+            added_mass = np.asarray(added_mass, dtype=float)
+            if added_mass.shape != (self._T_free.shape[0],) * 2:
+                raise ValueError(f"an added mass of shape {added_mass.shape} for {self._T_free.shape[0]} interface "
+                                 "values")
+            integrator.add_step_mass(self._T_free.T @ added_mass @ self._T_free)
+            self.added_mass = added_mass
         self._nodal = None
         self._saved = None
         self._start = None
@@ -112,12 +129,24 @@ class BeamStructure:
         self.integrator.restore(state)
         self._nodal = None
 
-    def advance(self, loads: np.ndarray) -> np.ndarray:
-        """One time step under interface loads (m, 3) [N]; returns the new interface displacement (m, 3)."""
+    def advance(self, loads: np.ndarray, trial: np.ndarray | None = None) -> np.ndarray:
+        """One time step under interface loads (m, 3) [N]; returns the new interface displacement (m, 3). With an
+        ``added_mass`` the iterate ``trial`` (m, 3) that the loads were computed at is needed too (module docstring);
+        without one it is not used."""
         self._interface_loads = np.array(loads, dtype=float).reshape(-1, 3)  # a copy: last_loads is formed later
         self._last_loads = None
-        self._last_free = self._interface_loads.reshape(-1) @ self._T_free
-        self.integrator.step_free(self._last_free)
+        it = self.integrator
+        aero = self._interface_loads.reshape(-1) @ self._T_free
+        if self.added_mass is None:
+            self._last_free = aero
+            it.step_free(aero)
+        else:
+            if trial is None:
+                raise ValueError("a step with the fluid's added mass needs the iterate its loads were computed at")
+            balance = (self.added_mass @ self._acceleration(trial).reshape(-1)) @ self._T_free
+            it.step_free(aero, balance)
+            # what the prediction extrapolates: the whole right-hand side as one load (a predicted step is undone)
+            self._last_free = aero + balance * ((1.0 - it.alpha_m) / (1.0 - it.alpha_f))
         self._nodal = None
         self._stepped = True
         return self._x(self.integrator.u)
@@ -129,13 +158,20 @@ class BeamStructure:
     def velocity(self, x: np.ndarray) -> np.ndarray:
         """The end-of-step interface velocity of a trial displacement x (module docstring), from the state
         of the last snapshot()."""
+        _, v_n, a_n = self._start_state()
+        return v_n + self.integrator.dt * ((1.0 - self.integrator.gamma) * a_n + self.integrator.gamma * self._acceleration(x))
+
+    def _start_state(self):
         if self._start is None:
-            raise RuntimeError("velocity() needs the step's snapshot() first")
-        x_n, v_n, a_n = self._start
+            raise RuntimeError("a trial step needs the step's snapshot() first")
+        return self._start
+
+    def _acceleration(self, x: np.ndarray) -> np.ndarray:
+        """a+ of a trial displacement x (module docstring)."""
+        x_n, v_n, a_n = self._start_state()
         it = self.integrator
-        dt, beta, gamma = it.dt, it.beta, it.gamma
-        a_new = (np.asarray(x, dtype=float).reshape(x_n.shape) - x_n - dt * v_n - dt * dt * (0.5 - beta) * a_n) / (beta * dt * dt)
-        return v_n + dt * ((1.0 - gamma) * a_n + gamma * a_new)
+        dt, beta = it.dt, it.beta
+        return (np.asarray(x, dtype=float).reshape(x_n.shape) - x_n - dt * v_n - dt * dt * (0.5 - beta) * a_n) / (beta * dt * dt)
 
     def predict(self) -> np.ndarray:
         """The predicted interface displacement of the step being made, from the state of the last snapshot()

@@ -21,6 +21,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from cfd.apparent_mass import apparent_mass
 from cfd.uvlm import StepResult, UVLMSolver
 
 
@@ -68,3 +69,16 @@ class FlappingWing:
 
     def commit(self) -> None:
         self.solver.commit()
+
+    def apparent_mass(self, t: float = 0.0) -> np.ndarray:
+        """The undeformed wing's apparent mass (cfd.apparent_mass) at the interface (3 m, 3 m) [kg], wing frame: the
+        lattice posed at time t, the other surfaces (the image wing, a tail) in the solver taking part; the loads
+        -M_a a that an acceleration a (m, 3) of the vertices makes through the unsteady pressure term."""
+        zero = np.zeros(self.lattice.shape)
+        xb, vb = self.state(t, zero, zero)
+        vertices, _ = self.surfaces(xb, vb)
+        opt = self.solver.options
+        body = apparent_mass(vertices, opt.density, opt.symmetry)
+        R = np.asarray(self.rotation(t), dtype=float)  # wing -> solver axes: a_b = R a_w, F_w = R^T F_b
+        m = self.points.shape[0]
+        return np.einsum("ai,paqb,bj->piqj", R, body.reshape(m, 3, m, 3), R).reshape(3 * m, 3 * m)

@@ -8,8 +8,9 @@ from the fluid. A scheme (``coupling.schemes``, ``coupling.periodic``) only call
   interface state, repeatable until ``commit()`` accepts the last solve (the wake is shed
   and convected once per step);
 - :class:`Structure`: ``snapshot()`` / ``restore(state)`` around a trial step,
-  ``advance(loads)`` one time step under those loads (returns the new interface
-  displacement), ``velocity(x)`` the interface velocity that the time integrator gives a
+  ``advance(loads, trial)`` one time step under those loads (returns the new interface
+  displacement; ``trial``: the iterate x the fluid computed them at, for a structure that takes
+  the fluid's added mass into its step, ``coupling.beam``; a loose or periodic scheme gives none), ``velocity(x)`` the interface velocity that the time integrator gives a
   displacement x at the end of the step being made, ``predict()`` an extrapolated guess of
   that displacement, ``interface()`` the present (x, x').
 
@@ -38,7 +39,7 @@ class Structure(Protocol):
 
     def restore(self, state: Any) -> None: ...
 
-    def advance(self, loads: np.ndarray) -> np.ndarray: ...
+    def advance(self, loads: np.ndarray, trial: np.ndarray | None = None) -> np.ndarray: ...
 
     def velocity(self, x: np.ndarray) -> np.ndarray: ...
 

@@ -57,7 +57,7 @@ def strong_step(fluid: Fluid, structure: Structure, step: int, acceleration, tol
     for iteration in range(1, max_iterations + 1):
         structure.restore(saved)
         loads = fluid.solve(step, x, structure.velocity(x))
-        x_tilde = structure.advance(loads)
+        x_tilde = structure.advance(loads, x)  # x: where the loads were computed (an added mass's iterate)
         r = x_tilde - x
         norm_r = float(np.linalg.norm(r))
         scale = float(np.linalg.norm(x_tilde))

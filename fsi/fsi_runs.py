@@ -148,7 +148,6 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     # the flapping frame repeats every cycle: its step matrices are made in the first and reused
     integrator = Newmark.for_model(model, setup.dt, damping=damping, motion=frame, period_steps=setup.steps_per_cycle)
     transfer = build_transfer(case, model, setup.lattice)
-    structure = BeamStructure(integrator, transfer)
     solver = setup.solver()
 
     def extra(x, v, result):  # the skin friction loads the structure too
@@ -156,6 +155,9 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
 
     fluid = FlappingWing(solver, setup.lattice, setup.dt, lambda t: setup.kinematics.pose(t).rotation,
                          setup.wing_state, setup.surfaces, None if setup.friction_model == "none" else extra)
+    # the strong scheme's steps take the air's apparent mass (coupling.beam): the loose and periodic ones give no iterate
+    added = fluid.apparent_mass() if cfg.scheme == "strong" and cfg.added_mass == "apparent" else None
+    structure = BeamStructure(integrator, transfer, added_mass=added)
     tip = tip_node(model)
     history = StructureHistory(structure, setup.lattice.shape, setup.steps_per_cycle)
 

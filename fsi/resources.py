@@ -4,8 +4,9 @@ The UVLM's memory is dominated by its dense influence matrix and LU factors, 2 x
 panels it solves (the right halves with symmetry: wing and tail), and by the wake: per vertex row
 (ns + 1) x 3 coordinates plus the regularisations, tree and scratch arrays of the velocity sums (taken as 10
 doubles per vertex), kept for every step of the last cycle when ParaView frames are written. The run's
-histories add 8 bytes per panel and step over max_cycles. A flexible wing whose skin moves with the lattice keeps
-a dense step matrix of its skeleton per phase of the cycle (8 n^2 bytes each, n = 6 per node). The figures are
+histories add 8 bytes per panel and step over max_cycles. A flexible wing whose skin moves with the lattice, or
+whose strong coupling takes the air's apparent mass into its steps, keeps a dense step matrix of its skeleton per
+phase of the cycle (8 n^2 bytes each, n = 6 per node). The figures are
 upper bounds to about a factor 2; what matters is the order of magnitude against the machine's memory. They are
 per run: local worker processes running several at once need that many times as much, and a run on a Dask
 scheduler is checked against this machine's memory, not the workers' (neither is estimated).
@@ -73,11 +74,15 @@ def memory_estimate(case) -> Estimate:
 
 
 def _structure_bytes(case) -> float:
-    """A flexible wing whose skin moves with the lattice ([structure] skin_mass = "interpolated"): the skin couples
-    every DOF of the skeleton (6 per node, at most sum(elements + 1) nodes), so the moving frame's step matrix of every
-    phase of the cycle is kept as a dense LU, beside the frame's 39 operator rows and M, K, C on the dense pattern."""
+    """A flexible wing whose skin moves with the lattice ([structure] skin_mass = "interpolated") or whose strong
+    coupling takes the air's apparent mass into the structure's steps ([coupling] added_mass = "apparent"): either
+    couples every DOF of the skeleton (6 per node, at most sum(elements + 1) nodes) through the transfer, so the moving
+    frame's step matrix of every phase of the cycle is kept as a dense LU, beside the frame's 39 operator rows and
+    M, K, C on the dense pattern."""
     st = case.structure
-    if st.model != "beam" or st.skin_mass != "interpolated" or st.skin_areal_density <= 0.0:
+    skin = st.skin_mass == "interpolated" and st.skin_areal_density > 0.0
+    air = case.coupling.scheme == "strong" and case.coupling.added_mass == "apparent"
+    if st.model != "beam" or not (skin or air):
         return 0.0
     dof = 6.0 * sum(rod.elements + 1 for rod in st.rods)
     return 8.0 * dof**2 * (case.aero.steps_per_cycle + 39 + 3)
@@ -104,8 +109,8 @@ def memory_problem(case, available: float | None = None) -> str | None:
              ("the wake", e.wake, "aero.steps_per_cycle x aero.wake_length_cycles x the spanwise panels, aero.vtk"),
              ("the histories", e.histories, "the panels x aero.steps_per_cycle x aero.max_cycles"),
              ("the skeleton's dense step matrices", e.structure,
-              'the rods\' elements x aero.steps_per_cycle with structure.skin_mass = "interpolated" ("nodes" keeps '
-              "them banded)")]
+              'the rods\' elements x aero.steps_per_cycle with structure.skin_mass = "interpolated" or '
+              'coupling.added_mass = "apparent" ("nodes" and "none" keep them banded)')]
     worst = max(parts, key=lambda p: p[1])
     return (f"the runs would need about {e.total / GIB:.3g} GiB of memory, this machine has {available / GIB:.3g} GiB; "
             f"most of it ({worst[1] / GIB:.3g} GiB) is {worst[0]}, set by {worst[2]}")

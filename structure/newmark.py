@@ -142,6 +142,7 @@ class Newmark:
         if self.C is not None:
             S = S + self.cv * self.C
         # S alone is factorised once; in a moving frame S + D(t) is, per step (module docstring)
+        self._S = S
         self._lu = Factorized(S) if frame_ops is None else None
         self._K = CSR(self.K, fixed=True)
         self._M = CSR(self.M, fixed=True)
@@ -177,6 +178,27 @@ class Newmark:
         self.f = f  # total load (external + frame) at t_n
         if self.period_steps is not None:
             self._check_period()
+
+    def add_step_mass(self, mass) -> None:
+        """Solve every later step with S + (1 - a_m) M_x, M_x = ``mass`` (free DOFs (n, n), dense or sparse), instead
+        of S: a mass that is not the structure's, whose force the caller puts on the other side, M_x a* for an
+        estimate a* of the step's acceleration (``step_free``'s ``step_mass_load``; the fluid's apparent mass in a
+        partitioned coupling: coupling.beam). The step's solution is the structure's own wherever a* is that solution's
+        acceleration. The equation of motion, the energy and the frame's loads are unchanged; the factorisations made
+        so far (per phase of a periodic frame) are dropped."""
+        extra = sp.csr_matrix(mass) * (1.0 - self.alpha_m)
+        if extra.shape != (self.n, self.n):
+            raise ValueError(f"a step mass of shape {extra.shape} for {self.n} DOFs")
+        S = self._S + extra
+        self._S = S
+        if self.frame_ops is None:
+            self._lu = Factorized(S)
+        else:
+            pattern = self.frame_ops.pattern.matrix(np.ones(self.frame_ops.pattern.nnz))
+            self._banded = BandedPattern(S, pattern)
+        self._phases = {}
+        self._frame_cache = None
+        self._base = None
 
     @classmethod
     def for_model(
@@ -297,14 +319,20 @@ class Newmark:
         shape = (self.model.n_nodes, 6)
         return full[0].reshape(shape), full[1].reshape(shape), full[2].reshape(shape)
 
-    def step_free(self, f_external: np.ndarray) -> None:
+    def step_free(self, f_external: np.ndarray, step_mass_load: np.ndarray | None = None) -> None:
         """Advance one step under the external load at t_{n+1} given on the free DOFs (nf,); the new state is
-        in ``u``, ``v``, ``a`` (free DOFs). A step made again from a restored snapshot reuses the part of the
-        step that does not depend on the load (:meth:`_step_base`): one substitution per repeat."""
+        in ``u``, ``v``, ``a`` (free DOFs). ``step_mass_load``: M_x a* of a step mass (:meth:`add_step_mass`), which
+        balances it and is no load of the structure (not kept in ``f``). A step made again from a restored snapshot
+        reuses the part of the step that does not depend on the load (:meth:`_step_base`): one substitution per
+        repeat."""
         dt, af, beta, gamma = self.dt, self.alpha_f, self.beta, self.gamma
         t1, u_pred, v_pred, frame_load, rhs0, solve = self._step_base()
-        # rhs = (1 - a_f) f_n+1 + a_f f_n - K u_p - a_m M a_n - C v_p - D(u_p, v_p), f_n+1 = external + frame
-        a1 = solve(rhs0 + (1.0 - af) * f_external)
+        # rhs = (1 - a_f) f_n+1 + a_f f_n - K u_p - a_m M a_n - C v_p - D(u_p, v_p), f_n+1 = external + frame; with a
+        # step mass, (1 - a_m) M_x a* (its part of the mass term, (1 - a_m) M a_n+1)
+        rhs = rhs0 + (1.0 - af) * f_external
+        if step_mass_load is not None:
+            rhs = rhs + (1.0 - self.alpha_m) * step_mass_load
+        a1 = solve(rhs)
         self.u = u_pred + beta * dt * dt * a1
         self.v = v_pred + gamma * dt * a1
         self.a = a1

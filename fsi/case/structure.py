@@ -158,6 +158,11 @@ class Coupling(Section):
     rbf_kernel: Literal["wendland-c2", "thin-plate", "gaussian"] = Field("wendland-c2", description="radial basis function")
     rbf_radius: float = Field(0.05, gt=0.0, description="support radius of the RBF (Wendland), shape length (Gaussian) [m]")
     acceleration: Literal["none", "constant", "aitken", "iqn-ils"] = Field("iqn-ils", description="convergence acceleration (coupling/acceleration.py)")
+    added_mass: Literal["apparent", "none"] = Field(
+        "apparent", description="'apparent': the strong scheme's structure steps take the lattice's apparent mass, "
+                                "balanced by its load at the iterate (cfd/apparent_mass.py, coupling/beam.py): the "
+                                "same coupled solution in fewer sub-iterations; 'none': the plain fixed point. The "
+                                "loose and periodic schemes do not use it")
     relaxation: float = Field(0.5, gt=0.0, le=1.0, description="(initial) relaxation factor")
     tolerance: float = Field(1e-4, gt=0.0, lt=1.0, description="relative residual of the coupling iteration (interface displacement)")
     max_iterations: int = Field(

@@ -265,8 +265,9 @@ STAGE = Stage(
     # 3: the perturbed runs fly the geometry stage's lattice (before: one rebuilt from [wing])
     # 4: a refinement that did not bring the scatter down with the tolerance is the last; 5: as aero 4;
     # 6: a flexible wing's runs take gravity at the trim attitude (the w-series' alpha turned it)
-    version="7",  # 7: the flexible wing's skin moved with the lattice (structure.skin_mass), the sections' rotary
-    # inertia in the flapping frame, the q-series' pull-up on the skeleton
+    # 7: the flexible wing's skin moved with the lattice (structure.skin_mass), the sections' rotary inertia in the
+    # flapping frame, the q-series' pull-up on the skeleton
+    version="8",  # 8: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

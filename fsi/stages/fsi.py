@@ -247,7 +247,8 @@ STAGE = Stage(
     # 2: cycle_scatter; 3: as aero 4 (LESP, the wake's far field), the cycle-corrected prediction; 4: the loose
     # scheme's first step takes no loads (not the impulsive start's spike); [structure] lumped masses at their
     # positions (structure.model.attached_masses)
-    version="5",  # 5: the skin moved with the lattice (structure.skin_mass); the sections' rotary inertia in the frame
+    # 5: the skin moved with the lattice (structure.skin_mass); the sections' rotary inertia in the frame
+    version="6",  # 6: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -208,8 +208,9 @@ STAGE = Stage(
     parallel=True,
     # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin; 3: the tail
     # incidence balances M at every flight point (stability/trim.py _TailBalance); 4: as aero 4; 5: as fsi 4
-    version="6",  # 6: the flexible wing's skin moved with the lattice (structure.skin_mass), the sections' rotary
-    # inertia in the flapping frame
+    # 6: the flexible wing's skin moved with the lattice (structure.skin_mass), the sections' rotary inertia in the
+    # flapping frame
+    version="7",  # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

@@ -77,6 +77,22 @@ def test_added_mass_loose_diverges_strong_converges_and_the_accelerations_rank()
         np.testing.assert_allclose(motions[name], motions["iqn-ils"], rtol=0, atol=1e-4 * scale)
 
 
+def test_the_apparent_mass_in_the_structures_step_keeps_the_motion_and_speeds_the_fixed_point():
+    """The same light spar with the lattice's apparent mass in the structure's step and its load at the iterate on
+    the other side (coupling.beam, cfd.apparent_mass): the coupled motion is the one without it (1e-4 of its size,
+    the tolerance 1e-5 on each step: the two cancel at the solution), and the plain fixed point (no relaxation)
+    takes fewer iterations per step (measured: 5.9 against 10.3; IQN-ILS 4.75 and 4.5 on this wing: the flexible
+    bird wing's counts are in tests/fsi/test_fsi_runs.py). A loose step, which has no iterate, is refused."""
+    model = spar_model(density=200.0)
+    reference, alone = _march(FlappingSparWing(model), "strong", 25, make_acceleration("none", 1.0), tolerance=1e-5)
+    motion, iterations = _march(FlappingSparWing(model, added_mass=True), "strong", 25, make_acceleration("none", 1.0),
+                                tolerance=1e-5)
+    np.testing.assert_allclose(motion, reference, rtol=0, atol=1e-4 * np.abs(reference).max())
+    assert np.mean(iterations) < 0.7 * np.mean(alone), (np.mean(iterations), np.mean(alone))
+    with pytest.raises(ValueError, match="iterate"):
+        _march(FlappingSparWing(model, added_mass=True), "loose", 3)
+
+
 def test_the_beam_structure_keeps_its_loads_and_predicts_from_its_snapshot():
     """BeamStructure keeps a copy of the interface loads it advanced under (its nodal loads are formed later, when
     asked for: a caller reusing its buffer must not change them), and its prediction starts from the step's

@@ -36,7 +36,7 @@ class FlappingSparWing:
     """The coupled pieces of a small flapping wing (rectangle SPAN x CHORD, 3 x 6 panels)."""
 
     def __init__(self, model, velocity=5.0, alpha=np.radians(4.0), frequency=10.0, amplitude=0.5, rho=1.225,
-                 steps_per_cycle=20, damping=0.02, wake="prescribed", nc=3, ns=6, kinematics=None):
+                 steps_per_cycle=20, damping=0.02, wake="prescribed", nc=3, ns=6, kinematics=None, added_mass=False):
         self.lattice = build_wing_lattice("rectangle", SPAN, CHORD, nc, ns, "uniform", "uniform")
         self.kinematics = kinematics or WingKinematics.sinusoid(frequency, amplitude)
         self.dt = self.kinematics.period / steps_per_cycle
@@ -59,7 +59,9 @@ class FlappingSparWing:
         points = self.lattice.reshape(-1, 3)
         self.transfer = Transfer(model.nodes, points, "wendland-c2", 0.06, fixed=points[:, 1] <= 1e-9)
         self.integrator = Newmark.for_model(model, self.dt, damping=self.damping_matrix, motion=self.frame)
-        self.structure = BeamStructure(self.integrator, self.transfer)
+        # added_mass: the structure's steps take the lattice's apparent mass (coupling.beam)
+        self.structure = BeamStructure(self.integrator, self.transfer,
+                                       added_mass=self.fluid.apparent_mass() if added_mass else None)
 
     def structure_only(self) -> Newmark:
         """A second integrator of the same skeleton and frame motion, without aerodynamic loads."""

@@ -149,7 +149,8 @@ def test_a_case_too_large_for_the_machine_is_refused_before_it_runs(tmp_path, ca
         case = load_case(case_path)
         assert memory_problem(case, available=8 * GIB) is None, case_path
         assert memory_estimate(case).total < GIB
-    # a fine skeleton whose skin moves with the lattice: a dense step matrix per phase (the skin couples every DOF)
+    # a fine skeleton whose skin moves with the lattice, or whose strong coupling takes the air's apparent mass: a dense
+    # step matrix per phase (either couples every DOF)
     from fsi.case import parse_case
 
     flexible = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
@@ -157,8 +158,13 @@ def test_a_case_too_large_for_the_machine_is_refused_before_it_runs(tmp_path, ca
         rod["elements"] = 400
     problem = memory_problem(parse_case(flexible, CASES / "flexible-bird-wing.toml"), available=8 * GIB)
     assert problem is not None and 'structure.skin_mass = "interpolated"' in problem
+    assert 'coupling.added_mass = "apparent"' in problem
     flexible["structure"]["skin_mass"] = "nodes"
+    assert memory_problem(parse_case(flexible, CASES / "flexible-bird-wing.toml"), available=8 * GIB) is not None
+    flexible["coupling"]["added_mass"] = "none"
     assert memory_problem(parse_case(flexible, CASES / "flexible-bird-wing.toml"), available=8 * GIB) is None
+    flexible["structure"]["skin_mass"] = "interpolated"
+    assert memory_problem(parse_case(flexible, CASES / "flexible-bird-wing.toml"), available=8 * GIB) is not None
 
 
 def test_a_full_disk_is_a_user_error_and_leaves_no_temporary_file(tmp_path, capsys, monkeypatch):

@@ -47,6 +47,37 @@ def test_the_three_schemes_agree_on_the_periodic_solution():
     assert min(periodic.iterations.structure_cycles) >= 2
 
 
+def test_the_bird_wings_strong_coupling_with_the_apparent_mass():
+    """The bundled flexible bird wing (its skeleton and skin as heavy as the air its apparent mass carries in heave:
+    2.54 g and 2.48 g), two cycles: with [coupling] added_mass = "apparent" (the default; coupling.beam) the plain
+    fixed point, which diverges in the first step without it, converges, IQN-ILS takes fewer sub-iterations per step
+    (measured: 2.75 against 3.28 over these two cycles, 2.63 against 3.06 over the case's three; the plain fixed
+    point 3.24 and 3.25), and the cycle means are the same within the
+    coupling tolerance's reach: the case's 1e-3 on each step's deflection moves them by a few 1e-3 (measured over
+    two cycles: lift 0.6443 (plain) and 0.6465 against 0.6476 N, thrust -0.0736 and -0.0732 against -0.0737 N;
+    asserted within 1 % and 2 mN)."""
+    import tomllib
+
+    from casedata import CASES
+
+    def run(added_mass, acceleration):
+        data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+        data["coupling"].update(added_mass=added_mass, acceleration=acceleration, relaxation=0.5 if acceleration ==
+                                "iqn-ils" else 1.0)
+        data["aero"].update(max_cycles=2)
+        case = parse_case(data, CASES / "flexible-bird-wing.toml")
+        lattice = wing_lattice(case)
+        return run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+
+    with pytest.raises(CouplingFailed, match="step 1"):
+        run("none", "none")
+    plain = run("apparent", "none")
+    with_mass, alone = run("apparent", "iqn-ils"), run("none", "iqn-ils")
+    assert with_mass.iterations.mean_iterations() < 0.92 * alone.iterations.mean_iterations()
+    for r in (plain, with_mass):
+        assert r.lift == pytest.approx(alone.lift, rel=1e-2) and r.thrust == pytest.approx(alone.thrust, abs=2e-3)
+
+
 def test_a_stiff_wing_gives_the_rigid_forces():
     """A wing 1e4 times stiffer deflects 1e4 times less: its coupled forces are the rigid wing's (run_aero on
     the same case) within 0.1 % of the force amplitude (measured: 3.2e-4 at worst over the cycle, 5e-6 on

@@ -192,6 +192,31 @@ def test_snapshot_restore_repeats_a_step_bit_for_bit():
             np.testing.assert_array_equal(x, y)
 
 
+@pytest.mark.parametrize("rho_inf", [None, 0.7])
+def test_a_step_mass_balanced_by_its_load_at_the_steps_acceleration_changes_nothing(rho_inf):
+    """Newmark.add_step_mass: steps solved with S + (1 - a_m) M_x and balanced by M_x a, a each step's own
+    acceleration (known here from the plain integrator), are the plain steps to round-off, step after step, in the
+    flapping frame, with Newmark's rule and with generalised-alpha (whose a_m and a_f differ, and whose next step
+    takes a_f of the last load: the balance is no load of the structure); unbalanced, a step is another."""
+    model, motion, loads = _flapping_rod()
+    rng = np.random.default_rng(8)
+    B = rng.normal(size=(model.free.size, model.free.size)) * 1e-5
+    extra = B @ B.T  # a dense symmetric mass [kg], as the air's apparent mass through the transfer
+    plain = Newmark.for_model(model, 1e-3, motion=motion, rho_inf=rho_inf)
+    heavy = Newmark.for_model(model, 1e-3, motion=motion, rho_inf=rho_inf)
+    heavy.add_step_mass(extra)
+    f = model.restrict(loads)
+    for _ in range(15):
+        plain.step_free(f)
+        saved = heavy.snapshot()
+        heavy.step_free(f)
+        assert np.abs(heavy.a - plain.a).max() > 1e-6 * np.abs(plain.a).max()  # unbalanced: another step
+        heavy.restore(saved)
+        heavy.step_free(f, extra @ plain.a)
+        for x, y in ((heavy.u, plain.u), (heavy.v, plain.v), (heavy.a, plain.a), (heavy.f, plain.f)):
+            np.testing.assert_allclose(x, y, rtol=0.0, atol=1e-9 * np.abs(y).max())
+
+
 def test_a_step_repeated_after_steps_elsewhere_uses_its_own_matrices():
     """A snapshot restored after later steps (which factorised their own moving-frame matrices) steps as it
     did the first time, bit for bit: a step's kept load-independent part and the factorisation it is solved with
