@@ -38,9 +38,14 @@ with the structure's mass plus T^T M_a T (``Newmark.add_step_mass``) and loaded 
 M_a a*(x), a*(x) the interface acceleration a+ above of the iterate x the fluid's loads were computed at (the
 ``trial`` of :meth:`BeamStructure.advance`). At the coupled solution x is the step's own displacement, so a* is
 its acceleration and the two M_a terms cancel: the solution is that of the plain step. Before it, the fluid's
-loads respond to the iterate's acceleration roughly as -M_a a* and the structure no longer feels that response
-as a load it has to overcome: the fixed point loses the added-mass part of its gain (the scheme's gain without
-it is about 10 on the flexible bird wing, docs/verification.md).
+loads respond to the iterate's acceleration much as -M_a a* does (the UVLM's own discrete response is about
+0.75 M_a, its backward difference's 3/2 times Newmark's gamma, plus the Kutta-Joukowski forces' share; M_a itself
+converged best, scaled by 0.75 to 1.5: docs/verification.md), so the structure no longer has that response to
+overcome and the fixed point loses the added-mass part of its gain (about 10 on the flexible bird wing without it).
+The prediction then extrapolates the balanced loads, M_a a* included, so it extrapolates accelerations too: on the
+bird wing that changes nothing measurable, on the light test spar (3 x 6 panels) its error grows tenfold and
+IQN-ILS takes 4.75 sub-iterations per step against 4.5 without the apparent mass (a prediction that iterates the
+balance to the predicted step's own acceleration took 4.77, at a few more substitutions per step: not adopted).
 """
 
 from __future__ import annotations

@@ -296,6 +296,8 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
     below their tolerances end the iteration, else D_i+1 = acceleration(D_i, D~_i) on the whole history.
     Without convergence in ``max_iterations`` cycles it raises CouplingError.
     """
+    if getattr(structure, "added_mass", None) is not None:
+        raise ValueError("the periodic scheme has no iterate to balance a structure's added mass (coupling.beam)")
     n = steps_per_cycle
     m = fluid.points.shape[0]
     D = np.zeros((2, n, m, 3))  # x and x' * time_scale, by phase

@@ -105,6 +105,8 @@ class CoupledMarch:
             raise ValueError(f"a time march is 'loose' or 'strong', got {scheme!r}")
         if scheme == "strong" and acceleration is None:
             raise ValueError("the strong scheme needs an acceleration")
+        if scheme == "loose" and getattr(structure, "added_mass", None) is not None:
+            raise ValueError("the loose scheme has no iterate to balance a structure's added mass (coupling.beam)")
         self.fluid, self.structure, self.scheme = fluid, structure, scheme
         self.acceleration, self.tolerance, self.max_iterations = acceleration, tolerance, max_iterations
         self.log = log

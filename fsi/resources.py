@@ -77,15 +77,17 @@ def _structure_bytes(case) -> float:
     """A flexible wing whose skin moves with the lattice ([structure] skin_mass = "interpolated") or whose strong
     coupling takes the air's apparent mass into the structure's steps ([coupling] added_mass = "apparent"): either
     couples every DOF of the skeleton (6 per node, at most sum(elements + 1) nodes) through the transfer, so the moving
-    frame's step matrix of every phase of the cycle is kept as a dense LU, beside the frame's 39 operator rows and
-    M, K, C on the dense pattern."""
+    frame's step matrix of every phase of the cycle is kept as a dense LU; the skin also puts the frame's 39 operator
+    rows and M, K, C on the dense pattern, the air its apparent mass over the lattice's vertices."""
     st = case.structure
     skin = st.skin_mass == "interpolated" and st.skin_areal_density > 0.0
     air = case.coupling.scheme == "strong" and case.coupling.added_mass == "apparent"
     if st.model != "beam" or not (skin or air):
         return 0.0
     dof = 6.0 * sum(rod.elements + 1 for rod in st.rods)
-    return 8.0 * dof**2 * (case.aero.steps_per_cycle + 39 + 3)
+    # the apparent mass itself: (3 p)^2 for the p lattice vertices of a wing
+    apparent = 8.0 * (3.0 * (case.wing.chordwise_panels + 1) * (case.wing.spanwise_panels + 1)) ** 2 if air else 0.0
+    return 8.0 * dof**2 * (case.aero.steps_per_cycle + (39 + 3 if skin else 1)) + apparent
 
 
 def machine_memory() -> float | None:

@@ -133,6 +133,7 @@ class CSR:
         self.n = A.shape[0]
         n = self.n
         self.full = (A.shape == (n, n) and self.indices.size == n * n
+                     and np.array_equal(self.indptr, n * np.arange(n + 1))
                      and np.array_equal(self.indices, np.tile(np.arange(n), n)))
 
     def dot(self, x: np.ndarray, out: np.ndarray | None = None, data: np.ndarray | None = None) -> np.ndarray:

@@ -7,6 +7,7 @@ import pytest
 from coupling.acceleration import make_acceleration
 from coupling.beam import BeamStructure
 from coupling.interfaces import CouplingError, IterationLog
+from coupling.periodic import PeriodicityTest, periodic_scheme
 from coupling.schemes import CoupledMarch
 from structure.newmark import Newmark
 from wings import SPAN, FlappingSparWing, spar_model
@@ -82,15 +83,45 @@ def test_the_apparent_mass_in_the_structures_step_keeps_the_motion_and_speeds_th
     the other side (coupling.beam, cfd.apparent_mass): the coupled motion is the one without it (1e-4 of its size,
     the tolerance 1e-5 on each step: the two cancel at the solution), and the plain fixed point (no relaxation)
     takes fewer iterations per step (measured: 5.9 against 10.3; IQN-ILS 4.75 and 4.5 on this wing: the flexible
-    bird wing's counts are in tests/fsi/test_fsi_runs.py). A loose step, which has no iterate, is refused."""
+    bird wing's counts are in tests/fsi/test_fsi_runs.py). The loose and periodic schemes, which have no iterate,
+    are refused."""
     model = spar_model(density=200.0)
     reference, alone = _march(FlappingSparWing(model), "strong", 25, make_acceleration("none", 1.0), tolerance=1e-5)
     motion, iterations = _march(FlappingSparWing(model, added_mass=True), "strong", 25, make_acceleration("none", 1.0),
                                 tolerance=1e-5)
     np.testing.assert_allclose(motion, reference, rtol=0, atol=1e-4 * np.abs(reference).max())
     assert np.mean(iterations) < 0.7 * np.mean(alone), (np.mean(iterations), np.mean(alone))
+    wing = FlappingSparWing(model, added_mass=True)
+    with pytest.raises(ValueError, match="iterate"):  # refused before any step
+        CoupledMarch(wing.fluid, wing.structure, "loose", None, 1e-5, 10)
     with pytest.raises(ValueError, match="iterate"):
-        _march(FlappingSparWing(model, added_mass=True), "loose", 3)
+        periodic_scheme(wing.fluid, wing.structure, wing.steps_per_cycle, make_acceleration("iqn-ils", 0.5), 1e-3, 5,
+                        lambda step, loads: (0.0,), PeriodicityTest(1e-3, groups=None), 1.0)
+    with pytest.raises(ValueError, match="iterate"):  # and a structure stepped without one
+        wing.structure.snapshot()
+        wing.structure.advance(np.zeros((wing.lattice.shape[0] * wing.lattice.shape[1], 3)))
+
+
+def test_the_fluids_apparent_mass_is_the_lattices_own_in_the_wing_frame():
+    """FlappingWing.apparent_mass poses the lattice at t, computes M_a in the solver's axes and turns it into the
+    wing frame, M_w = R^T M_b R per vertex pair: for a lone wing (no image, no other surface) a flap-and-pitch
+    rotation must leave it the unrotated lattice's own, to round-off (the transposed turn is 74 % off)."""
+    from cfd.apparent_mass import apparent_mass
+    from cfd.uvlm import UVLMOptions, UVLMSolver
+    from coupling.fluid import FlappingWing
+
+    wing = FlappingSparWing(spar_model())
+    c, s = np.cos(0.6), np.sin(0.6)
+    R = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]) @ np.array([[np.cos(0.2), 0.0, np.sin(0.2)],
+                                                                         [0.0, 1.0, 0.0],
+                                                                         [-np.sin(0.2), 0.0, np.cos(0.2)]])
+    origin = np.array([0.01, 0.03, -0.02])
+    options = UVLMOptions(freestream=np.zeros(3), density=1.2, core_radius=1e-3, wake="prescribed", shed_fraction=0.25,
+                          far_field_theta=0.0, symmetry=False)
+    fluid = FlappingWing(UVLMSolver([(3, 6)], options), wing.lattice, wing.dt, lambda t: R,
+                         lambda t, d, r: (origin + (wing.lattice + d) @ R.T, r @ R.T), lambda x, v: ([x], [v]))
+    np.testing.assert_allclose(fluid.apparent_mass(), apparent_mass([wing.lattice], 1.2, False), rtol=0.0,
+                               atol=1e-12 * np.abs(apparent_mass([wing.lattice], 1.2, False)).max())
 
 
 def test_the_beam_structure_keeps_its_loads_and_predicts_from_its_snapshot():
