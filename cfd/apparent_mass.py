@@ -24,23 +24,27 @@ the fixed point (the added-mass idea of Banks, Henshaw & Schwendeman, J. Comput.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
 
 from .biot_savart import lattice_ring_influence
 from .geometry import panel_area_vectors
-from .linalg import solve_columns
 from .uvlm import collocation, ring_lattice
 
 
-def _collocation_weights(nc: int, ns: int) -> np.ndarray:
-    """(nc ns, (nc + 1)(ns + 1)): the collocation points as combinations of the vertices (cfd.uvlm.collocation:
-    the three-quarter-chord point of each panel's chordwise edges, averaged over its two sides)."""
-    w = np.zeros((nc, ns, nc + 1, ns + 1))
-    for i in range(nc):
-        for j in range(ns):
-            for jj in (j, j + 1):
-                w[i, j, i, jj] += 0.5 * 0.25
-                w[i, j, i + 1, jj] += 0.5 * 0.75
-    return w.reshape(nc * ns, (nc + 1) * (ns + 1))
+def _panel_vertex_weights(nc: int, ns: int, chordwise: tuple[float, float]) -> sp.csr_matrix:
+    """(nc ns, (nc + 1)(ns + 1)) sparse: a point of each panel as a combination of its four corners, ``chordwise``
+    the weights of its leading and trailing corners on each side (both sides weighed a half)."""
+    i, j = np.meshgrid(np.arange(nc), np.arange(ns), indexing="ij")
+    panel = (i * ns + j).ravel()
+    rows, cols, vals = [], [], []
+    for di, w in zip((0, 1), chordwise):
+        for dj in (0, 1):
+            rows.append(panel)
+            cols.append(((i + di) * (ns + 1) + j + dj).ravel())
+            vals.append(np.full(panel.size, 0.5 * w))
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(nc * ns, (nc + 1) * (ns + 1)))
 
 
 def apparent_mass(vertices: list[np.ndarray], density: float, symmetry: bool, surface: int = 0) -> np.ndarray:
@@ -61,20 +65,21 @@ def apparent_mass(vertices: list[np.ndarray], density: float, symmetry: bool, su
         columns.append(lattice_ring_influence(pts, nrm, x, y, z, r.shape[1], r.shape[0], 0.0, 0.0, False, symmetry))
     aic = np.concatenate(columns, axis=1)
     offsets = np.cumsum([0] + [(v.shape[0] - 1) * (v.shape[1] - 1) for v in vertices])
-    own = slice(offsets[surface], offsets[surface + 1])
+    own = np.arange(offsets[surface], offsets[surface + 1])
     v = vertices[surface]
     nc, ns = v.shape[0] - 1, v.shape[1] - 1
-    p = (nc + 1) * (ns + 1)
-    weights = _collocation_weights(nc, ns)
-    # N: the normal velocity at the surface's collocation points per vertex velocity component; rows of the others 0
-    N = np.zeros((pts.shape[0], p, 3))
-    N[own] = weights[:, :, None] * nrm[own][:, None, :]
-    dgamma = solve_columns(aic, N.reshape(pts.shape[0], 3 * p))[own]  # (nc ns, 3 p): dGamma/dt per unit acceleration
+    # the rings' strengths per unit normal velocity at the surface's own collocation points (the others' held)
+    unit = np.zeros((aic.shape[0], own.size))
+    unit[own, np.arange(own.size)] = 1.0
+    response = la.lu_solve(la.lu_factor(aic), unit)[own]  # (n, n): dGamma/dt per unit normal acceleration
+    # N (n, 3 p): the normal acceleration at the collocation points per vertex acceleration (cfd.uvlm.collocation:
+    # three quarters of each chordwise edge, both edges a half); L (3 p, n): a panel's force A_i / 4 on each corner
+    n_own = nrm[own]
+    at = _panel_vertex_weights(nc, ns, (0.25, 0.75))
+    N = sp.hstack([at.multiply(n_own[:, k:k + 1]) for k in range(3)]).tocsc()  # columns component-major
     area = panel_area_vectors(v).reshape(nc * ns, 3)
-    corners = np.zeros((nc, ns, nc + 1, ns + 1))
-    for i in range(nc):
-        for j in range(ns):
-            corners[i, j, i:i + 2, j:j + 2] = 0.25
-    corners = corners.reshape(nc * ns, p)
-    L = corners.T[:, None, :] * area.T[None, :, :]  # (p, 3, nc ns): a panel's force A_i / 4 on each corner
-    return -density * (L.reshape(3 * p, nc * ns) @ dgamma)
+    corners = _panel_vertex_weights(nc, ns, (0.5, 0.5))
+    L = sp.vstack([corners.T.multiply(area[:, k][None, :]) for k in range(3)]).tocsr()  # rows component-major
+    mass = -density * (L @ (N.T @ response.T).T)  # (3 p, 3 p), component-major
+    p = (nc + 1) * (ns + 1)
+    return mass.reshape(3, p, 3, p).transpose(1, 0, 3, 2).reshape(3 * p, 3 * p)  # vertex-major, as the lattice

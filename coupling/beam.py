@@ -86,7 +86,8 @@ class BeamStructure:
             if added_mass.shape != (self._T_free.shape[0],) * 2:
                 raise ValueError(f"an added mass of shape {added_mass.shape} for {self._T_free.shape[0]} interface "
                                  "values")
-            integrator.add_step_mass(self._T_free.T @ added_mass @ self._T_free)
+            self._balance = self._T_free.T @ added_mass  # (nf, 3m): the balancing load T^T M_a a* per a*
+            integrator.add_step_mass(self._balance @ self._T_free)
             self.added_mass = added_mass
         self._nodal = None
         self._saved = None
@@ -148,7 +149,7 @@ class BeamStructure:
         else:
             if trial is None:
                 raise ValueError("a step with the fluid's added mass needs the iterate its loads were computed at")
-            balance = (self.added_mass @ self._acceleration(trial).reshape(-1)) @ self._T_free
+            balance = self._balance @ self._acceleration(trial).reshape(-1)
             it.step_free(aero, balance)
             # what the prediction extrapolates: the whole right-hand side as one load (a predicted step is undone)
             self._last_free = aero + balance * ((1.0 - it.alpha_m) / (1.0 - it.alpha_f))
