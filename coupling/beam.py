@@ -165,7 +165,8 @@ class BeamStructure:
         """The end-of-step interface velocity of a trial displacement x (module docstring), from the state
         of the last snapshot()."""
         _, v_n, a_n = self._start_state()
-        return v_n + self.integrator.dt * ((1.0 - self.integrator.gamma) * a_n + self.integrator.gamma * self._acceleration(x))
+        dt, gamma = self.integrator.dt, self.integrator.gamma
+        return v_n + dt * ((1.0 - gamma) * a_n + gamma * self._acceleration(x))
 
     def _start_state(self):
         if self._start is None:
@@ -177,7 +178,8 @@ class BeamStructure:
         x_n, v_n, a_n = self._start_state()
         it = self.integrator
         dt, beta = it.dt, it.beta
-        return (np.asarray(x, dtype=float).reshape(x_n.shape) - x_n - dt * v_n - dt * dt * (0.5 - beta) * a_n) / (beta * dt * dt)
+        x = np.asarray(x, dtype=float).reshape(x_n.shape)
+        return (x - x_n - dt * v_n - dt * dt * (0.5 - beta) * a_n) / (beta * dt * dt)
 
     def predict(self) -> np.ndarray:
         """The predicted interface displacement of the step being made, from the state of the last snapshot()

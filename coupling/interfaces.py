@@ -9,8 +9,9 @@ from the fluid. A scheme (``coupling.schemes``, ``coupling.periodic``) only call
   and convected once per step);
 - :class:`Structure`: ``snapshot()`` / ``restore(state)`` around a trial step,
   ``advance(loads, trial)`` one time step under those loads (returns the new interface
-  displacement; ``trial``: the iterate x the fluid computed them at, for a structure that takes
-  the fluid's added mass into its step, ``coupling.beam``; a loose or periodic scheme gives none), ``velocity(x)`` the interface velocity that the time integrator gives a
+  displacement; ``trial``: the iterate x the fluid computed them at, for a structure that
+  takes the fluid's added mass into its step, ``coupling.beam``; the loose and periodic
+  schemes give none), ``velocity(x)`` the interface velocity that the time integrator gives a
   displacement x at the end of the step being made, ``predict()`` an extrapolated guess of
   that displacement, ``interface()`` the present (x, x').
 
