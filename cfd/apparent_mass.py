@@ -28,23 +28,15 @@ import scipy.linalg as la
 import scipy.sparse as sp
 
 from .biot_savart import lattice_ring_influence
-from .geometry import panel_area_vectors
+from .geometry import panel_area_vectors, panel_centroids
 from .uvlm import collocation, ring_lattice
 
 
-def _panel_vertex_weights(nc: int, ns: int, chordwise: tuple[float, float]) -> sp.csr_matrix:
-    """(nc ns, (nc + 1)(ns + 1)) sparse: a point of each panel as a combination of its four corners, ``chordwise``
-    the weights of its leading and trailing corners on each side (both sides weighed a half)."""
-    i, j = np.meshgrid(np.arange(nc), np.arange(ns), indexing="ij")
-    panel = (i * ns + j).ravel()
-    rows, cols, vals = [], [], []
-    for di, w in zip((0, 1), chordwise):
-        for dj in (0, 1):
-            rows.append(panel)
-            cols.append(((i + di) * (ns + 1) + j + dj).ravel())
-            vals.append(np.full(panel.size, 0.5 * w))
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(nc * ns, (nc + 1) * (ns + 1)))
+def _vertex_weights(point_map, nc: int, ns: int) -> sp.csr_matrix:
+    """(nc ns, (nc + 1)(ns + 1)) sparse: the panel points of ``point_map`` (a linear map of the vertices, e.g.
+    cfd.uvlm.collocation) as combinations of the vertices, read off its images of the unit vectors."""
+    p = (nc + 1) * (ns + 1)
+    return sp.csr_matrix(point_map(np.eye(p).reshape(nc + 1, ns + 1, p)).reshape(nc * ns, p))
 
 
 def apparent_mass(vertices: list[np.ndarray], density: float, symmetry: bool, surface: int = 0) -> np.ndarray:
@@ -72,13 +64,13 @@ def apparent_mass(vertices: list[np.ndarray], density: float, symmetry: bool, su
     unit = np.zeros((aic.shape[0], own.size))
     unit[own, np.arange(own.size)] = 1.0
     response = la.lu_solve(la.lu_factor(aic), unit)[own]  # (n, n): dGamma/dt per unit normal acceleration
-    # N (n, 3 p): the normal acceleration at the collocation points per vertex acceleration (cfd.uvlm.collocation:
-    # three quarters of each chordwise edge, both edges a half); L (3 p, n): a panel's force A_i / 4 on each corner
+    # N (n, 3 p): the normal acceleration at the collocation points per vertex acceleration; L (3 p, n): a panel's
+    # force on the vertices, a quarter to each corner as cfd.panel_loads lumps it (the centroid's weights transposed)
     n_own = nrm[own]
-    at = _panel_vertex_weights(nc, ns, (0.25, 0.75))
+    at = _vertex_weights(collocation, nc, ns)
     N = sp.hstack([at.multiply(n_own[:, k:k + 1]) for k in range(3)]).tocsc()  # columns component-major
     area = panel_area_vectors(v).reshape(nc * ns, 3)
-    corners = _panel_vertex_weights(nc, ns, (0.5, 0.5))
+    corners = _vertex_weights(panel_centroids, nc, ns)
     L = sp.vstack([corners.T.multiply(area[:, k][None, :]) for k in range(3)]).tocsr()  # rows component-major
     mass = -density * (L @ (N.T @ response.T).T)  # (3 p, 3 p), component-major
     p = (nc + 1) * (ns + 1)

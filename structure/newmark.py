@@ -148,8 +148,7 @@ class Newmark:
         self._M = CSR(self.M, fixed=True)
         self._C = None if self.C is None else CSR(self.C, fixed=True)
         self._P = None if frame_ops is None else CSR(frame_ops.pattern.matrix(np.zeros(frame_ops.pattern.nnz)))
-        self._banded = None if frame_ops is None else BandedPattern(S, frame_ops.pattern.matrix(
-            np.ones(frame_ops.pattern.nnz)))
+        self._banded = None if frame_ops is None else self._step_factors(S)
         self._buf = np.empty(self.n)
         self._free = None if model is None else model.free.astype(np.int64)
         self._frame_cache = None
@@ -179,6 +178,10 @@ class Newmark:
         if self.period_steps is not None:
             self._check_period()
 
+    def _step_factors(self, S) -> BandedPattern:
+        """The factorisations of S + D(t) on the frame's pattern (module docstring)."""
+        return BandedPattern(S, self.frame_ops.pattern.matrix(np.ones(self.frame_ops.pattern.nnz)))
+
     def add_step_mass(self, mass) -> None:
         """Solve every later step with S + (1 - a_m) M_x, M_x = ``mass`` (free DOFs (n, n), dense or sparse), instead
         of S: a mass that is not the structure's, whose force the caller puts on the other side, M_x a* for an
@@ -194,8 +197,7 @@ class Newmark:
         if self.frame_ops is None:
             self._lu = Factorized(S)
         else:
-            pattern = self.frame_ops.pattern.matrix(np.ones(self.frame_ops.pattern.nnz))
-            self._banded = BandedPattern(S, pattern)
+            self._banded = self._step_factors(S)
         self._phases = {}
         self._frame_cache = None
         self._base = None
