@@ -391,8 +391,9 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
         shown = grid if unknown == "velocity" else np.degrees(grid)
         above = bool(np.all(vals > 0))
         trend = "exceeds zero" if above else "stays below zero"
-        meaning = ("" if eq != "X" else " (thrust exceeds drag at every speed)" if above
-                   else " (drag exceeds thrust at every speed)")
+        where = "speed" if unknown == "velocity" else "angle of attack"
+        meaning = ("" if eq != "X" else f" (thrust exceeds drag at every {where})" if above
+                   else f" (drag exceeds thrust at every {where})")
         raise TrimError(
             f"trim: no equilibrium within the bounds: {name} {trend} for every {unknown} scanned in "
             f"[{shown[0]:.4g}, {shown[-1]:.4g}] {unit}{meaning}; "
