@@ -7,13 +7,29 @@ van Garrel 2003, ECN-C--03-079, eq. 30):
     v = Gamma / (4 pi) * (|r1| + |r2|) (r1 x r2)
         / ( |r1| |r2| (|r1| |r2| + r1 . r2) + eps ),   r1 = P - A, r2 = P - B,
 
-with the regularisation eps = rc^2 |B - A|^2 / 2. At a distance h from the middle of
-a long segment this gives v = Gamma/(2 pi) h / (h^2 + rc^2): the Scully (Kaufmann)
-vortex of core radius rc [m]. With rc = 0 (the wing's own segments at collocation points
-and bound-segment midpoints, which never come near another bound segment) the kernel
-is the exact Biot-Savart law; points on a segment's own line get zero velocity. The form
-has no branch: at an end point or on the segment the numerator vanishes and the
-denominator stays positive (rc > 0), so the inner loops vectorise (SIMD) without tests.
+with the regularisation eps = rc^2 |B - A|^2 / 2 (van Garrel's cut-off). At a distance h from
+the middle of a long segment this gives v = Gamma/(2 pi) h / (h^2 + rc^2): the Scully (Kaufmann)
+vortex of core radius rc [m]. Elsewhere along the segment the same eps is a narrower core: seen
+from an end point the denominator is |B - A|^2 (h^2 + rc^2 / 2), Scully's vortex of radius
+rc / sqrt(2), so on a chain of segments (a wake's vortex line, whose vertices are where the free
+wake is convected) the swirl at h = rc is 1.00-1.14 times Scully's between vertices and 1.34-1.44
+times at a vertex, for segments 100 to 5 core radii long (measured in a review, 2026-12-24). Tried
+the same day: Scully's factor on each segment, the exact kernel times |r1 x r2|^2 / (|r1 x r2|^2 +
+rc^2 |B - A|^2), which gives Scully's vortex at every point of any straight chain. Its inner loop
+took 15 % longer; its far field keeps a relative change of rc^2 / h^2 for a short segment seen
+from afar (this form's falls as rc^2 |B - A|^2 / h^4); the prescribed-wake time-step study of
+tests/cfd/test_invariance.py lost its monotone convergence in the lift (0.0792, 0.0795, 0.0792,
+0.0790 N at 20, 40, 80, 160 steps per cycle, against 0.0794, 0.0801, 0.0805, 0.0808 N: the
+core's broad tail reaches the last collocation points from the Kutta ring's chordwise
+segments), and the bird wing's slow flight with `lesp` (2 m/s, 25 degrees, 10 mm core) blew up
+at step 176 instead of 350. Not adopted: the core radius is a regularisation the user sizes
+(about a step's travel), and this form's is Scully's where the vortex line is resolved.
+
+With rc = 0 (the wing's own segments at collocation points and bound-segment midpoints, which
+never come near another bound segment) the kernel is the exact Biot-Savart law; points on a
+segment's own line get zero velocity. The form has no branch: at an end point or on the segment
+the numerator vanishes and the denominator stays positive (rc > 0), so the inner loops vectorise
+(SIMD) without tests.
 
 Two layouts: :func:`induced_velocity` takes any set of segments as structure-of-arrays
 (ax, ay, az, bx, by, bz and a strength per segment: the tests' independent reference); the solver's kernels

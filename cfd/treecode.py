@@ -24,8 +24,10 @@ relative to c; <> the mean along the segment)
 
 N_ij = M2_ijk R_k, t_i = M2_ijj, q_i = M2_ijk R_j R_k, (M1 R)_i = M1_ij R_j,
 W_ij = M3_ijkl R_k R_l, T_ij = M3_ijkk, Q_i = W_ij R_j, u_i = T_ij R_j, and the axial
-vector w(X)_a = eps_abc X_cb. The truncation error relative to the group's own velocity is
-O((a/R)^4) for a group of radius a (tests/cfd/test_treecode.py: the error falls as R^-6).
+vector w(X)_a = eps_abc X_cb. The truncation error falls as R^-6 (tests/cfd/test_treecode.py):
+relative to the group's own velocity O((a/R)^4) for a group of radius a with a monopole, O((a/R)^3)
+for closed rings, whose velocity falls as R^-3 (one ring at R = 4a: 1.0e-2, measured in a review
+2026-12-24).
 The octupole costs 7 % more time per step than the quadrupole alone at the same theta and
 divides the error by 3.6; at theta = 0.5 it is about as accurate as the quadrupole at 0.4
 (benchmark case: last-cycle forces within 6.6e-4 of the amplitude against 9.3e-4, cycle
@@ -39,7 +41,8 @@ regularised kernel. theta = 0 is the direct sum.
 
 Used for the velocity the wake induces (cfd/uvlm.py): at the wake vertices (convection),
 at the collocation points (the known wake's part of the no-penetration condition) and at
-the bound-segment midpoints (loads). The wing's own segments are always summed directly.
+the bound-segment midpoints (loads), where the wing's own segments are summed directly; the
+convection of the free vertices takes the wing's rows in the same tree as its wake (cfd/uvlm.py).
 The error this costs is measured in tests/cfd/test_treecode.py and benchmarks/uvlm.py.
 """
 

@@ -51,8 +51,10 @@ between two rings is evaluated once with the net circulation Gamma_left - Gamma_
 each vertex's distance to a target point once for the segments meeting there
 (``cfd.biot_savart``). The wake's far field may act through a multipole treecode
 (``options.far_field_theta``, ``cfd.treecode``) wherever the wake's velocity is needed;
-the wing's own segments are always summed directly, and the loads follow from the
-segment strengths (``cfd.panel_loads``).
+at the collocation points and bound-segment midpoints the wing's own segments are summed
+directly, and the loads follow from the segment strengths (``cfd.panel_loads``). The free
+vertices' convection sums every segment with the wake's core, the wing's rows in the same
+tree as its wake (opened for the young rows near the wing, expanded for the far wake).
 
 Symmetry: with ``options.symmetry`` only the right-hand surfaces are given; their
 images in y = 0 (the left wings) act through the image kernel and are included in the
@@ -100,8 +102,9 @@ class UVLMOptions:
 
     freestream: np.ndarray  # far-field air velocity [m/s]
     density: float  # air density [kg/m^3]
-    # Scully core radius [m] of the wake segments (at every point) and of all segments at wake
-    # vertices. The wing's own segments at collocation points and bound-segment midpoints use
+    # Scully core radius [m] of the wake segments (cfd.biot_savart: van Garrel's cut-off, Scully's rc at
+    # mid-segment, rc / sqrt(2) seen from a segment's ends) and of all segments at wake vertices.
+    # The wing's own segments at collocation points and bound-segment midpoints use
     # the exact kernel: those points never come near another bound segment, and a fixed core
     # as large as a small (tip) panel would smear that panel's self-influence away and make
     # the system ill-conditioned.
