@@ -45,6 +45,20 @@ def test_core_is_scully_vortex():
     assert np.all(on == 0.0)
 
 
+
+def test_core_seen_from_a_vertex_of_a_chain_is_narrower():
+    """Van Garrel's cut-off (module docstring): at a vertex of a straight chain (two long segments meeting at the
+    point's foot) the swirl is Scully's vortex of radius rc / sqrt(2), not rc: the model as it is, pinned so that a
+    change of it is deliberate (1e-5: the segments' finite length L changes it by h / L)."""
+    joint = np.zeros((1, 3))
+    a = np.array([[0.0, -1e4, 0.0], [0.0, 0.0, 0.0]])
+    b = np.array([[0.0, 0.0, 0.0], [0.0, 1e4, 0.0]])
+    rc = 0.01
+    for h in (0.0025, 0.01, 0.02):
+        v = induced_velocity(np.array([[h, 0.0, 0.0]]), *_soa(a, b), np.ones(2), rc, False)[0]
+        np.testing.assert_allclose(-v[2], h / (h * h + 0.5 * rc * rc) / (2 * np.pi), rtol=1e-5)
+    assert np.all(induced_velocity(joint, *_soa(a, b), np.ones(2), rc, False) == 0.0)
+
 def test_mirror_image_equals_explicit_image_segments():
     """mirror=True equals adding the y-reflected segments with reversed circulation (1e-13)."""
     rng = np.random.default_rng(3)
