@@ -29,7 +29,7 @@ from typing import Any, Callable, Optional, Sequence
 
 from . import __version__
 from .errors import StageError
-from .store import write_text
+from .store import refuse_link, write_text
 
 JOBS_FOLDER = "jobs"
 """The job store's folder inside a case's results folder."""
@@ -106,6 +106,7 @@ class JobStore:
     def save(self, key: str, func: Callable, job: Any, result: Sequence) -> None:
         label = _label(job)
         record = {"result": list(result), "function": f"{func.__module__}.{func.__qualname__}", "job": label}
+        refuse_link(self.folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         write_text(self.path(key), json.dumps(record) + "\n")  # NaN kept as NaN (a scatter after one cycle)
 

@@ -26,8 +26,8 @@ from .executor import WORKER_TIMEOUT_S, Executor, make_executor, single_blas_thr
 from .resources import WARN_SECONDS, memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
 from .store import (RESULTS_MARKER, FolderLocked, claim_results_folder, discard_stage_folders, folder_lock,
-                    fresh_stage_folder, install_stage_folder, recover_stage_folder, staging_folder, write_json,
-                    write_text)
+                    fresh_stage_folder, install_stage_folder, recover_stage_folder, result_files, staging_folder,
+                    write_json, write_text)
 
 
 @dataclass
@@ -169,6 +169,20 @@ def stage_hash(stage: Stage, case: Case, inputs: dict[str, StageResult]) -> str:
     return sections_hash(case, reads, extra={"stage": stage.name, "version": stage.version, "needs": upstream})
 
 
+def _say_damaged(name: str, stage_dir: Path) -> None:
+    """Tell why a stage whose summary is there is computed again: a file it wrote is gone or changed since."""
+    from .store import read_json
+
+    try:
+        summary = read_json(stage_dir / "summary.json")
+    except (OSError, ValueError):
+        return
+    damaged = StageResult.damaged(stage_dir, summary) if isinstance(summary, dict) else "summary.json"
+    if damaged is not None:
+        print(f"[{name}] {stage_dir / damaged} is missing or changed since the stage wrote it: computed again",
+              file=sys.stderr, flush=True)
+
+
 def _remove_new_folder(folder: Path) -> None:
     """Remove a results folder this run made and left with nothing but its marker, case.toml and lock (a user error
     found before anything was computed: 'nothing is written'); anything else in it keeps it."""
@@ -261,6 +275,8 @@ def run_pipeline(
                 if read_only is None:
                     recover_stage_folder(stage_dir)  # a run killed while it put a result in place
                 cached = StageResult.load(name, stage_dir)
+                if cached is None and not quiet:
+                    _say_damaged(name, stage_dir)
                 if cached is not None and cached.summary.get("inputs_hash") == digest and not (force and name in requested):
                     results[name] = cached
                     outcomes.append(StageOutcome(name, cached, computed=False))
@@ -344,6 +360,7 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
     summary["inputs_hash"] = digest
     summary["version"] = f"{__version__}/{stage.version}"
     summary["wall_time_s"] = time.perf_counter() - start
+    summary["result_files"] = result_files(work)
     try:
         write_json(work / "summary.json", summary)
     except ValueError as error:  # a NaN/inf in the figures: never written as a result, nor its files

@@ -430,7 +430,7 @@ def write_study_report(found: list[CaseResults], out: Path, only_if_changed: boo
     was written). With ``only_if_changed`` an existing report of the same :func:`report_key` is kept as it is
     (an up-to-date ``fsi run`` writes nothing)."""
     from .report_document import to_html, to_markdown
-    from .store import RESULTS_MARKER, claim_results_folder, read_json, write_json, write_text
+    from .store import RESULTS_MARKER, claim_results_folder, read_json, refuse_link, write_json, write_text
 
     for f in found:  # the report is written into fsi's own folders only, and reads results that exist
         if not (f.folder / RESULTS_MARKER).is_file():
@@ -438,6 +438,7 @@ def write_study_report(found: list[CaseResults], out: Path, only_if_changed: boo
             raise UserError(f"no results of case {f.case.case.name!r}: {f.folder} {state} (fsi run "
                             f"{f.case.source or 'CASE.toml'} --out {Path(out)} computes them)")
     where = report_folder(found, out)
+    refuse_link(where)
     if len(found) > 1:
         claim_results_folder(where)
     key = report_key(found)

@@ -262,6 +262,15 @@ STAGE_MARKER = ".fsi-stage"
 """The file that marks a stage's folder as made by fsi (the only folders it deletes)."""
 
 
+def result_files(folder: str | Path) -> dict[str, int]:
+    """Sizes [bytes] of the files a stage wrote into ``folder`` (paths relative to it), but its marker and summary: the
+    list its summary keeps, so that a result file deleted, truncated or replaced since makes the stage not up to date
+    (fsi.stages.base.StageResult.load) instead of failing the stages that read it."""
+    folder = Path(folder)
+    return {p.relative_to(folder).as_posix(): p.stat().st_size for p in sorted(folder.rglob("*"))
+            if p.is_file() and not p.is_symlink() and p.name not in (STAGE_MARKER, "summary.json")}
+
+
 def claim_results_folder(folder: str | Path) -> bool:
     """Make ``folder`` a results folder of fsi, or check that it is one: a new or empty folder (or one holding only
     the lock of a run starting beside this one) gets the marker;
@@ -296,8 +305,17 @@ def _retired_folder(folder: Path) -> Path:
     return folder.with_name(f".{folder.name}.old")
 
 
+def refuse_link(path: str | Path) -> None:
+    """A UserError naming ``path`` when it is a symbolic link: fsi follows no link inside its results folders, where a
+    link would send its writes and deletions to the folder it points to (another case's results, a user's files)."""
+    if Path(path).is_symlink():
+        raise UserError(f"{path} is a symbolic link: fsi does not follow links inside its results folders (its writes "
+                        "and deletions would land where the link points); remove the link")
+
+
 def _refuse_foreign(folder: Path, verb: str) -> None:
-    """A UserError naming ``folder`` unless fsi made it (STAGE_MARKER): it is not ``verb``."""
+    """A UserError naming ``folder`` unless fsi made it (STAGE_MARKER) and it is no link: it is not ``verb``."""
+    refuse_link(folder)
     if not (folder / STAGE_MARKER).is_file():
         raise UserError(f"{folder} was not made by fsi (no {STAGE_MARKER} in it): it is not {verb}; move it away")
 
@@ -306,6 +324,7 @@ def _remove_stage_folder(folder: Path) -> None:
     """Delete a stage folder fsi made (STAGE_MARKER); anything else there is refused (UserError naming it). The summary
     goes first (a folder without it is not up to date) and the marker last, so that a run killed while it deletes
     leaves a folder that no run takes for a result and the next one still knows for its own."""
+    refuse_link(folder)  # a link, dangling or not, is neither deleted through nor taken for a folder
     if folder.exists():
         _refuse_foreign(folder, "deleted")
         marker = folder / STAGE_MARKER
@@ -361,9 +380,12 @@ def recover_stage_folder(folder: str | Path) -> None:
     """After a run killed inside :func:`install_stage_folder`, between its renames: the new result in place when its
     summary was written (it is complete), else the old one back."""
     folder = Path(folder)
+    refuse_link(folder)
     if folder.exists():
         return
     staging, retired = staging_folder(folder), _retired_folder(folder)
+    refuse_link(staging)
+    refuse_link(retired)
     if (staging / STAGE_MARKER).is_file() and (staging / "summary.json").is_file():
         staging.rename(folder)
         _remove_stage_folder(retired)
@@ -380,7 +402,12 @@ def folder_lock(folder: str | Path, wait: bool = True) -> Iterator[None]:
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / ".lock", "a+") as handle:
+    try:  # not through a link (it would create or lock the file it points to)
+        handle = open(folder / ".lock", "a+", opener=lambda path, flags: os.open(path, flags | os.O_NOFOLLOW, 0o666))
+    except OSError:
+        refuse_link(folder / ".lock")
+        raise
+    with handle:
         try:
             fcntl.flock(handle.fileno(), fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:

@@ -127,10 +127,15 @@ def _file_problems(case: Case) -> list[str]:
     for key, value in named:
         if not value:
             continue
-        path = case.resolve_path(value)
-        if not path.exists():
+        try:
+            path = case.resolve_path(value)
+            found, regular = path.exists(), path.is_file()
+        except (OSError, ValueError) as error:  # a name too long for the file system, say
+            problems.append(f"{key}: not a usable path ({getattr(error, 'strerror', None) or error}): {value!r}")
+            continue
+        if not found:
             problems.append(f"{key}: file not found: {path}")
-        elif not path.is_file():
+        elif not regular:
             problems.append(f"{key}: not a regular file: {path}")
         else:
             problems += _content_problems(case, key, path)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 """A 3-vector [x, y, z] (its key gives the unit)."""
@@ -44,3 +44,13 @@ class Section(BaseModel):
 
 Direction3 = Annotated[list[Annotated[float, Field(ge=-1e3, le=1e3)]], Field(min_length=3, max_length=3)]
 """A direction [x, y, z] (any length; each component within +-1e3: 1e300 overflows its norm)."""
+
+
+def _no_nul(text: str) -> str:
+    if "\x00" in text:
+        raise ValueError("a path cannot hold a NUL character")
+    return text
+
+
+PathText = Annotated[str, AfterValidator(_no_nul)]
+"""A file or folder named in the case file: any text a file system takes (no NUL)."""

@@ -14,7 +14,7 @@ from typing import Literal, Optional
 import numpy as np
 from pydantic import Field, model_validator
 
-from .base import Section, Position3, Vector3
+from .base import PathText, Section, Position3, Vector3
 
 TRIANGLE_TOLERANCE = 1e-9
 """Relative slack of the triangle inequality I_a + I_b >= I_c: a thin plate or a rod meets it with equality."""
@@ -88,7 +88,7 @@ class Dynamics(Section):
     )
 
     loads: Literal["none", "table", "quasi-steady"] = Field("none", description="external (aerodynamic) load source [-]")
-    load_table: Optional[str] = Field(
+    load_table: Optional[PathText] = Field(
         None, description="CSV of body-axis loads against flap phase for loads 'table' (columns phase or phase_deg, and any of "
                           "Fx, Fy, Fz [N], Mx, My, Mz [N m]); relative to the case file [path]"
     )

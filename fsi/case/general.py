@@ -6,7 +6,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
-from .base import Section, Position3
+from .base import PathText, Section, Position3
 
 
 class CaseInfo(Section):
@@ -101,7 +101,7 @@ class Run(Section):
                           "case file (case files are shared like documents, and a scheduler exchanges pickled code)")
     cluster: Optional[Cluster] = Field(None, description="a batch-queue cluster of Dask workers, started with "
                                                          "--scheduler cluster (README: Running on a cluster)")
-    output_directory: str = Field("results", min_length=1, description="results folder (relative to the working directory)")
+    output_directory: PathText = Field("results", min_length=1, description="results folder (relative to the working directory)")
     stages: Optional[list[Literal["geometry", "modes", "aero", "fsi", "trim", "derivatives", "stability", "sweep", "dynamics"]]] = Field(
         None, min_length=1, description="stages `fsi run` runs (and what they need); default: every stage that applies to the case"
     )

@@ -35,6 +35,8 @@ def _model_of(annotation):
 
 
 def _type_name(annotation) -> str:
+    if typing.get_origin(annotation) is typing.Annotated:  # a constrained type (fsi.case.base.PathText): its base
+        return _type_name(typing.get_args(annotation)[0])
     if typing.get_origin(annotation) is typing.Literal:
         return " or ".join(f'"{a}"' for a in typing.get_args(annotation))
     args = [a for a in typing.get_args(annotation) if a is not type(None)]
@@ -42,6 +44,8 @@ def _type_name(annotation) -> str:
         return _type_name(args[0])
     if typing.get_origin(annotation) is list and args and typing.get_origin(args[0]) is typing.Literal:
         return "list of " + _type_name(args[0])
+    if typing.get_origin(annotation) is list and args and typing.get_origin(args[0]) is typing.Annotated:
+        return f"list[{_type_name(args[0])}]"
     text = str(annotation).replace("typing.", "").replace("<class '", "").replace("'>", "")
     return text.replace("Optional[", "").rstrip("]") if text.startswith("Optional[") else text
 

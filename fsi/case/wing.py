@@ -6,7 +6,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
-from .base import Section, Position3
+from .base import PathText, Section, Position3
 
 
 class Wing(Section):
@@ -27,7 +27,7 @@ class Wing(Section):
         [0.0, 0.0, 0.0],
         description="right-wing root leading edge (the hinge) in body axes [m]; [vehicle] cg is measured from its x and z, so only y (the roots' offset from the symmetry plane) changes the loads",
     )
-    mesh_file: Optional[str] = Field(None, description="surface file (STL/OBJ/PLY, wing frame, metres) for planform 'mesh'; relative to the case file")
+    mesh_file: Optional[PathText] = Field(None, description="surface file (STL/OBJ/PLY, wing frame, metres) for planform 'mesh'; relative to the case file")
     mesh_outline: Literal["rectangle", "ellipse", "quarter-ellipse"] = Field(
         "quarter-ellipse", description="outline whose lattice is projected onto the mesh surface"
     )

@@ -73,13 +73,35 @@ class StageResult:
 
     @classmethod
     def load(cls, name: str, folder: Path) -> Optional["StageResult"]:
+        """The stored result in ``folder``, or None: no summary, one that does not read back as a JSON object, or a file
+        the stage wrote that is gone or changed size since (:meth:`damaged`): such a stage is not up to date."""
         summary_path = folder / "summary.json"
         if not summary_path.is_file():
             return None
         try:
-            return cls(name, folder, read_json(summary_path))
+            summary = read_json(summary_path)
         except (OSError, ValueError):
             return None
+        if not isinstance(summary, dict) or cls.damaged(folder, summary) is not None:
+            return None
+        return cls(name, folder, summary)
+
+    @staticmethod
+    def damaged(folder: Path, summary: dict) -> Optional[str]:
+        """The first of the files listed in ``summary['result_files']`` (fsi.store.result_files) that is missing,
+        not a plain file or of another size in ``folder``, or None (all there; a summary without the list, written
+        by an earlier version, is taken as it is)."""
+        files = summary.get("result_files")
+        if not isinstance(files, dict):
+            return None
+        for name, size in files.items():
+            path = folder / name
+            try:
+                if path.is_symlink() or not path.is_file() or path.stat().st_size != size:
+                    return name
+            except (OSError, ValueError):  # a name no file system takes
+                return name
+        return None
 
 
 @dataclass

@@ -10,7 +10,9 @@
 """
 
 import os
+import shutil
 import stat
+import tomllib
 
 import tomli_w
 
@@ -57,6 +59,65 @@ def test_a_stage_folder_fsi_did_not_make_is_not_deleted(tmp_path, capsys):
     assert main(["aero", str(case), "-q"]) == 2
     assert "not made by fsi" in capsys.readouterr().err and (notes / "notes.txt").read_text() == "mine"
 
+
+
+def test_links_inside_a_results_folder_are_not_followed(tmp_path, capsys):
+    """A stage folder or the lock that is a symbolic link is refused (exit 2, naming it), a report folder that is one
+    is not written (a warning naming it), and what they point to is left alone: through a link a rerun would empty another case's stage folder or write beside a user's
+    files (found in a review: the other folder was emptied, marker and all)."""
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"))
+    (tmp_path / "other").mkdir()
+    other = _case(tmp_path / "other", output_directory=str(tmp_path / "elsewhere"))
+    assert main(["geometry", str(case), "-q"]) == 0 and main(["geometry", str(other), "-q"]) == 0
+    folder, theirs = tmp_path / "out" / "myproject", tmp_path / "elsewhere" / "myproject" / "geometry"
+    before = sorted(p.name for p in theirs.iterdir())
+    for name in ("geometry", ".lock", "report"):
+        target = theirs if name == "geometry" else tmp_path / f"victim{name}"
+        path = folder / name
+        if path.is_dir():
+            shutil.rmtree(path)
+        else:
+            path.unlink(missing_ok=True)
+        path.symlink_to(target)
+        # the report is written after the stages: a run whose report is refused warns and keeps its exit status
+        assert main(["run" if name == "report" else "geometry", str(case), "-q", "--force"]) == (
+            0 if name == "report" else 2), name
+        assert f"{path} is a symbolic link" in capsys.readouterr().err
+        assert sorted(p.name for p in theirs.iterdir()) == before and not (tmp_path / f"victim{name}").exists()
+        path.unlink()
+
+
+def test_a_result_file_gone_or_changed_makes_its_stage_run_again(tmp_path, capsys):
+    """A file a stage wrote that was deleted or replaced since (its size is in the summary), or a summary that is
+    not a JSON object, makes that stage not up to date: it is computed again, with a note naming the file, instead
+    of failing the stages that read it with an internal error (found in a review)."""
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"))
+    assert main(["aero", str(case), "-q"]) == 0
+    geometry = tmp_path / "out" / "myproject" / "geometry"
+    (geometry / "lattice.npz").unlink()
+    assert main(["aero", str(case)]) == 0
+    err = capsys.readouterr().err
+    assert f"{geometry / 'lattice.npz'} is missing or changed since the stage wrote it: computed again" in err
+    assert (geometry / "lattice.npz").is_file()
+    (geometry / "lattice.npz").write_bytes(b"junk")
+    (tmp_path / "out" / "myproject" / "aero" / "summary.json").write_text("[]")
+    assert main(["aero", str(case), "-q"]) == 0
+    assert main(["aero", str(case), "-v"]) == 0  # both computed again: now up to date
+    out = capsys.readouterr().out
+    assert "[geometry] up to date" in out and "[aero] up to date" in out
+
+
+def test_paths_no_file_system_takes_are_refused_naming_the_key(tmp_path, capsys):
+    """A NUL in a path key, or a file name longer than the file system takes, is a case error naming the key (exit 2),
+    not an internal error (found in a review)."""
+    assert main(["check", str(_case(tmp_path, output_directory="a\x00b"))]) == 2
+    assert "run.output_directory: a path cannot hold a NUL character" in capsys.readouterr().err
+    path = _case(tmp_path)
+    data = tomllib.loads(path.read_text())
+    data["wing"].update(planform="mesh", mesh_file="w" * 300 + ".stl")
+    path.write_text(tomli_w.dumps(data))
+    assert main(["check", str(path)]) == 2
+    assert "wing.mesh_file: not a usable path (File name too long)" in capsys.readouterr().err
 
 def test_a_case_file_cannot_name_a_scheduler(tmp_path, capsys):
     case = _case(tmp_path, scheduler="tcp://somewhere:8786")
