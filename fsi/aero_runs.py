@@ -110,7 +110,12 @@ class AeroRun:
         """The warning of a run that ended without being periodic (``aero``: the case's [aero]): the last change and
         what its last cycles show (coupling.periodic.CycleScatter)."""
         tolerance = aero.periodic_tolerance
-        text = f"not periodic after {self.cycles} cycles (cycle change {self.cycle_change:.3g}, tolerance {tolerance:g})"
+        if np.isfinite(self.cycle_change):
+            text = (f"not periodic after {self.cycles} cycles (cycle change {self.cycle_change:.3g}, tolerance "
+                    f"{tolerance:g})")
+        else:  # a single cycle: nothing to compare it with
+            text = (f"periodicity unknown after {self.cycles} cycle{'s' if self.cycles != 1 else ''} (a cycle change "
+                    f"needs two; tolerance {tolerance:g})")
         if self.scatter is not None:
             key = "aero.max_cycles" if aero.cycles is None else "aero.cycles"
             text += "; " + self.scatter.describe(tolerance, SIGNALS, key)

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import __version__
 from .case import Case, case_to_toml, sections_hash
-from .errors import StageError, UserError
+from .errors import CaseError, StageError, UserError
 from .executor import WORKER_TIMEOUT_S, Executor, make_executor, single_blas_thread
 from .resources import WARN_SECONDS, memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
@@ -136,10 +136,15 @@ def _preflight(case: Case, order: list[str]) -> None:
     if case.structure.model == "beam" and any(name in order for name in flexible):
         from .builders import build_beam_model, build_transfer, case_skeleton, wing_lattice
 
-        lattice = wing_lattice(case)
-        model = build_beam_model(case, case_skeleton(case, lattice))
-        if any(name in order for name in flexible[1:]):
-            build_transfer(case, model, lattice)
+        try:
+            lattice = wing_lattice(case)
+            model = build_beam_model(case, case_skeleton(case, lattice))
+            if any(name in order for name in flexible[1:]):
+                build_transfer(case, model, lattice)
+        except UserError as error:  # the builders name the key; the message names the file too
+            if isinstance(error, CaseError) or str(error).startswith(f"{where}:"):
+                raise
+            raise UserError(f"{where}: {error}") from None
 
 
 def content_digest(path: Path) -> str:

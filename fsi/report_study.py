@@ -413,13 +413,16 @@ def report_folder(found: list[CaseResults], out: Path) -> Path:
 
 
 def report_key(found: list[CaseResults]) -> str:
-    """A digest of what the report shows: the version and, per case, each stored stage's inputs hash, run time
-    and freshness (a stage recomputed, or a case edited, changes it)."""
+    """A digest of what the report shows: the version and, per case, the case as resolved (its table shows keys no
+    stage reads, such as the description) and each stored stage's inputs hash, run time and freshness (a stage
+    recomputed, or a case edited, changes it)."""
     import hashlib
     import json
 
+    from .case import case_to_toml
+
     state = {"version": f"{__version__}/{REPORT_VERSION}", "cases": [
-        {"name": f.case.case.name, "folder": str(f.folder), "missing": f.missing,
+        {"name": f.case.case.name, "folder": str(f.folder), "missing": f.missing, "case": case_to_toml(f.case),
          "stages": {n: [r.summary.get("inputs_hash"), r.summary.get("wall_time_s"), f.fresh.get(n)]
                     for n, r in f.results.items()}} for f in found]}
     return hashlib.sha256(json.dumps(state, sort_keys=True).encode()).hexdigest()

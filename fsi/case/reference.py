@@ -50,17 +50,37 @@ def _type_name(annotation) -> str:
     return text.replace("Optional[", "").rstrip("]") if text.startswith("Optional[") else text
 
 
-def _range(field) -> str:
+def _bounds(metadata, each: str = "") -> list[str]:
+    """The numeric bounds in pydantic metadata (Field constraints), each prefixed with ``each``."""
     parts = []
-    for meta in field.metadata:
+    for meta in metadata:
         for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
             value = getattr(meta, attr, None)
             if value is not None:
-                parts.append(f"{sym} {value}")
+                parts.append(f"{each}{sym} {value}")
+        for item in getattr(meta, "metadata", ()):  # a FieldInfo's own constraints
+            parts += _bounds([item], each)
+    return parts
+
+
+def _range(field) -> str:
+    parts = _bounds(field.metadata)
+    for meta in field.metadata:
         for attr, word in (("min_length", "min length"), ("max_length", "max length")):
             value = getattr(meta, attr, None)
             if value is not None:
                 parts.append(f"{word} {value}")
+    # bounds inside the annotation: a list's elements (each ...), an Optional's value
+    annotation = field.annotation
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) is typing.Union and len(args) == 1:
+        annotation = args[0]
+    if typing.get_origin(annotation) is typing.Annotated:
+        parts += _bounds(typing.get_args(annotation)[1:])
+    elif typing.get_origin(annotation) is list:
+        element = typing.get_args(annotation)[0] if typing.get_args(annotation) else None
+        if typing.get_origin(element) is typing.Annotated:
+            parts += _bounds(typing.get_args(element)[1:], "each ")
     return ", ".join(parts)
 
 

@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Literal, Optional
+from typing import Annotated, Literal, Optional
 
 from pydantic import Field, model_validator
 
 from .base import Section
+
+# Limits on the numbers of these sections, so that a slip of the pen (1e300) is a case error naming its key, not an
+# overflow in a run: speeds as [flight] velocity's, angles within +-90 deg, pitch rates within +-100 rad/s, given
+# derivatives within +-1e12 SI (a Boeing 747's Zw is -1e6 N s/m).
+Speed = Annotated[float, Field(ge=-100.0, le=100.0)]
+Angle = Annotated[float, Field(ge=-90.0, le=90.0)]
+Rate = Annotated[float, Field(ge=-100.0, le=100.0)]
+Derivative = Annotated[float, Field(ge=-1e12, le=1e12)]
 
 DERIVATIVE_NAMES = ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw")
 PITCH_RATE_NAMES = ("Xq", "Zq", "Mq")
@@ -31,9 +39,9 @@ class Trim(Section):
         False, description="take [flight] velocity, angle_of_attack_deg and [vehicle] mass as the trim state, "
                            "without aero runs (tail moment 0; for given derivatives)")
     tail: bool = Field(True, description="a tunable tail supplies the moment that cancels the mean pitching moment")
-    velocity_bounds: list[float] = Field([0.5, 30.0], min_length=2, max_length=2, description="search bounds of the velocity [m/s]")
-    angle_of_attack_bounds_deg: list[float] = Field([-10.0, 30.0], min_length=2, max_length=2, description="search bounds of alpha [deg]")
-    tail_incidence_bounds_deg: list[float] = Field(
+    velocity_bounds: list[Speed] = Field([0.5, 30.0], min_length=2, max_length=2, description="search bounds of the velocity [m/s]")
+    angle_of_attack_bounds_deg: list[Angle] = Field([-10.0, 30.0], min_length=2, max_length=2, description="search bounds of alpha [deg]")
+    tail_incidence_bounds_deg: list[Angle] = Field(
         [-20.0, 20.0], min_length=2, max_length=2, description="search bounds of the tail incidence, absolute [deg]; the search starts at the [tail] "
                                          "incidence, clipped to them")
     force_tolerance: float = Field(1e-3, gt=0.0, description="tolerance on the X (and Z) residual [N]")
@@ -71,9 +79,9 @@ class Trim(Section):
 class Derivatives(Section):
     """[derivatives]: perturbed runs around trim, or given values (stability/derivatives.py)."""
 
-    velocity_steps: list[float] = Field([-0.5, 0.5], min_length=1, description="forward-speed perturbations du at fixed attitude [m/s]")
-    alpha_steps_deg: list[float] = Field([-1.0, 1.0], min_length=1, description="incidence perturbations (w = U tan(d_alpha) at fixed u) [deg]")
-    pitch_rate_steps: list[float] = Field(
+    velocity_steps: list[Speed] = Field([-0.5, 0.5], min_length=1, description="forward-speed perturbations du at fixed attitude [m/s]")
+    alpha_steps_deg: list[Angle] = Field([-1.0, 1.0], min_length=1, description="incidence perturbations (w = U tan(d_alpha) at fixed u) [deg]")
+    pitch_rate_steps: list[Rate] = Field(
         [], description="pitch-rate perturbations q for Xq, Zq, Mq [rad/s, nose up]: steady rotation about the CG at the "
                         "trim speed and attitude (fsi/aero_runs.py); empty: none")
     r2_min: float = Field(0.99, gt=0.0, le=1.0, description="a fit with R^2 below this is reported as not linear [-]")
@@ -84,15 +92,15 @@ class Derivatives(Section):
                     "steps, the stage tightens it and flies them again, at most twice (fsi/stages/derivatives.py) [-]")
     given_form: Literal["dimensional", "nondimensional"] = Field(
         "dimensional", description="given values are SI, or Sun-group non-dimensional (Xu+ = Xu/(rho U S/2), Mu+ = Mu/(rho U S c/2), ...)")
-    Xu: Optional[float] = Field(None, description="given dX/du [N s/m]; with all six given, no runs are made")
-    Xw: Optional[float] = Field(None, description="given dX/dw [N s/m]")
-    Zu: Optional[float] = Field(None, description="given dZ/du [N s/m]")
-    Zw: Optional[float] = Field(None, description="given dZ/dw [N s/m]")
-    Mu: Optional[float] = Field(None, description="given dM/du [N s]")
-    Mw: Optional[float] = Field(None, description="given dM/dw [N s]")
-    Xq: Optional[float] = Field(None, description="given dX/dq [N s/rad]")
-    Zq: Optional[float] = Field(None, description="given dZ/dq [N s/rad]")
-    Mq: Optional[float] = Field(None, description="given dM/dq [N m s/rad]")
+    Xu: Optional[Derivative] = Field(None, description="given dX/du [N s/m]; with all six given, no runs are made")
+    Xw: Optional[Derivative] = Field(None, description="given dX/dw [N s/m]")
+    Zu: Optional[Derivative] = Field(None, description="given dZ/du [N s/m]")
+    Zw: Optional[Derivative] = Field(None, description="given dZ/dw [N s/m]")
+    Mu: Optional[Derivative] = Field(None, description="given dM/du [N s]")
+    Mw: Optional[Derivative] = Field(None, description="given dM/dw [N s]")
+    Xq: Optional[Derivative] = Field(None, description="given dX/dq [N s/rad]")
+    Zq: Optional[Derivative] = Field(None, description="given dZ/dq [N s/rad]")
+    Mq: Optional[Derivative] = Field(None, description="given dM/dq [N m s/rad]")
     mass_nondim: Optional[float] = Field(None, gt=0.0, description="m+ = m/(rho S c/2) [-]; replaces the trim mass (non-dimensional studies)")
     pitch_inertia_nondim: Optional[float] = Field(None, gt=0.0, description="Iy+ = Iy/(rho S c^3/2) [-]; replaces [vehicle] pitch_inertia")
     gravity_nondim: Optional[float] = Field(None, gt=0.0, description="g+ = g c/U^2 [-]; replaces [flight] gravity")

@@ -119,6 +119,19 @@ def test_paths_no_file_system_takes_are_refused_naming_the_key(tmp_path, capsys)
     assert main(["check", str(path)]) == 2
     assert "wing.mesh_file: not a usable path (File name too long)" in capsys.readouterr().err
 
+
+def test_numbers_beyond_any_flight_are_case_errors_naming_the_key(tmp_path, capsys):
+    """A trim bound of 1e300 m/s or a given derivative of 1e308 passed fsi check and failed in the run (a diverged
+    free wake for a prescribed one, an infinite eigenvalue; found in a review): now case errors naming the key."""
+    path = _case(tmp_path)
+    for section, values, key in (("trim", {"velocity_bounds": [3.0, 1e300]}, "trim.velocity_bounds[1]"),
+                                 ("derivatives", {"Xu": 1e308}, "derivatives.Xu")):
+        data = tomllib.loads(_case(tmp_path).read_text())
+        data[section] = values
+        path.write_text(tomli_w.dumps(data))
+        assert main(["check", str(path)]) == 2
+        assert f"{key}: Input should be less than or equal to" in capsys.readouterr().err
+
 def test_a_case_file_cannot_name_a_scheduler(tmp_path, capsys):
     case = _case(tmp_path, scheduler="tcp://somewhere:8786")
     assert main(["check", str(case)]) == 2
@@ -374,7 +387,7 @@ def test_a_case_problem_found_by_a_stage_leaves_nothing_of_that_run(tmp_path, mo
 
 def test_what_a_stage_would_refuse_is_refused_by_fsi_check(tmp_path, capsys):
     """Problems the stages used to find only when they ran: the derivatives' runs about a given trim, a transfer whose
-    RBF support reaches no skeleton node (coupling.rbf_radius)."""
+    RBF support reaches no skeleton node (coupling.rbf_radius), each naming the case file."""
     from casedata import spar_wing_case
 
     import tomllib
@@ -391,7 +404,7 @@ def test_what_a_stage_would_refuse_is_refused_by_fsi_check(tmp_path, capsys):
     path = tmp_path / "spar.toml"
     path.write_text(tomli_w.dumps(spar))
     assert main(["check", str(path)]) == 2
-    assert "coupling.rbf_radius = 0.01 m" in capsys.readouterr().err
+    assert f"{path}: coupling.rbf_radius = 0.01 m" in capsys.readouterr().err  # the file named too
 
 
 def test_a_case_that_will_take_long_says_so_and_the_quick_start_does_not(tmp_path, capsys):

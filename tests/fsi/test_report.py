@@ -124,6 +124,12 @@ def test_run_writes_the_report_once_per_change(tmp_path, capsys):
     assert "report       up to date" in capsys.readouterr().out and html.stat().st_mtime_ns == first
     marker = json.loads((out / "once" / "report" / "report.json").read_text())
     assert marker["key"] == report_key([load_results(parse_case(d), out)])
+    # the description is shown in the report but read by no stage: edited, the report is written again
+    d["case"]["description"] = "the second version"
+    path = _case_file(tmp_path, d)
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    assert "report       written" in capsys.readouterr().out
+    assert "the second version" in (out / "once" / "report" / "report.md").read_text()
 
 
 def test_cycle_coefficients_are_the_wind_axis_forces_over_q_s(tmp_path):

@@ -86,8 +86,10 @@ def test_divergence_is_reported_not_returned():
 
 
 def test_single_cycle_is_reported_not_periodic(tmp_path):
-    """One fixed cycle: no previous cycle to compare with, so cycle_change is null and periodic is false."""
+    """One fixed cycle: no previous cycle to compare with, so cycle_change is null and periodic is false, and the
+    warning says so (it said "cycle change nan")."""
     case = parse_case({**CASE, "aero": {**CASE["aero"], "cycles": 1, "vtk": False}})
     s = {o.name: o for o in run_pipeline(case, tmp_path, stages=["aero"], quiet=True)}["aero"].result.summary
     assert s["cycle_change"] is None and s["periodic"] is False and s["cycles"] == 1
-    assert any("not periodic" in w for w in s["warnings"])
+    assert any("periodicity unknown after 1 cycle (a cycle change needs two" in w for w in s["warnings"])
+    assert not any("nan" in w for w in s["warnings"])
