@@ -23,7 +23,9 @@ def test_console_script_check_prints_the_resolved_case():
 def test_console_script_user_error_is_one_clear_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[case]\nname = 'x'\n")
-    done = subprocess.run([sys.executable, "-m", "fsi.cli", "run", str(bad), "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
+    # python -m fsi (fsi/__main__.py), as the console script
+    done = subprocess.run([sys.executable, "-m", "fsi", "run", str(bad), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     assert "Traceback" not in done.stderr and "flight: missing required value" in done.stderr
 
