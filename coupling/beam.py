@@ -80,6 +80,9 @@ class BeamStructure:
         self.transfer = transfer
         free = integrator.model.free
         self._T_free = np.ascontiguousarray(transfer.operator[:, free])  # (3m, nf): clamped DOFs do not move
+        # the interface values from the distinct points' rows: coincident points get one value bitwise (Transfer)
+        distinct, self._point_index = transfer.distinct_operator
+        self._T_distinct = np.ascontiguousarray(distinct[:, free])
         self.added_mass = None  # (3m, 3m) [kg]: the fluid's apparent mass at the interface (module docstring)
         if added_mass is not None:
             added_mass = np.asarray(added_mass, dtype=float)
@@ -104,7 +107,7 @@ class BeamStructure:
 
     def _x(self, q: np.ndarray) -> np.ndarray:
         """Interface values (m, 3) of free-DOF values q (nf,)."""
-        return (self._T_free @ q).reshape(-1, 3)
+        return (self._T_distinct @ q).reshape(-1, 3)[self._point_index]
 
     @property
     def nodal(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

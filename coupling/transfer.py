@@ -28,7 +28,9 @@ reacted by the hinge.
 Both directions are one matrix T (3m x 6n), built once: row block a, column block n is
 H_an [I, -[x_a - x_n]x], so x = T q for the nodal vector q and the nodal loads are T^T F
 (a product each way, instead of three products, two cross products and a scatter per call;
-a coupled step calls them about ten times).
+a coupled step calls them about ten times). Displacements are computed from the rows of the
+distinct points (``distinct_operator``) and copied to coincident ones, which so move as one,
+bitwise, whatever the matrix product's blocking.
 
 Points attached to the clamped root (``fixed``: the lattice's root chord on a clamped
 root batten) do not deflect, and their loads go straight to the root, where the hinge reacts
@@ -80,25 +82,32 @@ class Transfer:
         self.rbf = RBFMap(self.nodes, unique, kernel, radius)
         self._H = self.rbf.H.copy()
         self._H[fixed[first]] = 0.0
-        self._T = self._operator()
+        self._T_distinct = self._operator(self._H, unique)
+        self._T = self._T_distinct.reshape(len(unique), 3, -1)[self._inverse].reshape(3 * len(self.points), -1)
 
-    def _operator(self) -> np.ndarray:
-        """T (3m, 6n) of the module docstring, rows of every aerodynamic point (coincident ones repeated)."""
-        H = self._H[self._inverse]
-        d = self.points[:, None, :] - self.nodes[None, :, :]  # x_a - x_n (m, n, 3)
-        T = np.zeros((len(self.points), 3, len(self.nodes), 6))
+    def _operator(self, H: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """T (3p, 6n) of the module docstring for ``points`` (p, 3) and their weights H (p, n)."""
+        d = points[:, None, :] - self.nodes[None, :, :]  # x_a - x_n (p, n, 3)
+        T = np.zeros((len(points), 3, len(self.nodes), 6))
         for i in range(3):
             T[:, i, :, i] = H
         # -[d]x theta = theta x d: rows (0, 1, 2) of -skew(d) are (0, d_z, -d_y), (-d_z, 0, d_x), (d_y, -d_x, 0)
         T[:, 0, :, 4], T[:, 0, :, 5] = H * d[..., 2], -H * d[..., 1]
         T[:, 1, :, 3], T[:, 1, :, 5] = -H * d[..., 2], H * d[..., 0]
         T[:, 2, :, 3], T[:, 2, :, 4] = H * d[..., 1], -H * d[..., 0]
-        return T.reshape(3 * len(self.points), 6 * len(self.nodes))
+        return T.reshape(3 * len(points), 6 * len(self.nodes))
 
     @property
     def operator(self) -> np.ndarray:
         """T (3m, 6n): flattened point displacements = T @ flattened nodal [u, theta] (module docstring)."""
         return self._T
+
+    @property
+    def distinct_operator(self) -> tuple[np.ndarray, np.ndarray]:
+        """(T_d (3p, 6n), index (m,)): T's rows of the p distinct points and each point's distinct point, so that
+        x = (T_d q).reshape(p, 3)[index] gives coincident points one displacement bitwise (a matrix product with T's
+        repeated rows need not: a BLAS kernel may round a block's rows and the remainder's differently)."""
+        return self._T_distinct, self._inverse
 
     @property
     def H(self) -> np.ndarray:
@@ -113,7 +122,7 @@ class Transfer:
     def displacements(self, nodal: np.ndarray) -> np.ndarray:
         """Displacements (m, 3) of the aerodynamic points from nodal (n, 6) [u (m), theta (rad)]; applied to
         nodal velocities (n, 6) it gives the points' velocities."""
-        return (self._T @ np.asarray(nodal, dtype=float).reshape(-1)).reshape(-1, 3)
+        return (self._T_distinct @ np.asarray(nodal, dtype=float).reshape(-1)).reshape(-1, 3)[self._inverse]
 
     def loads(self, forces: np.ndarray) -> np.ndarray:
         """Nodal loads (n, 6) [force (N), moment (N m)] of forces (m, 3) at the aerodynamic points: the

@@ -70,3 +70,31 @@ def test_loads_conserve_force_moment_and_virtual_work(kernel):
     work_aero = np.sum(F * t.displacements(nodal))
     work_struct = np.sum(loads * nodal)
     assert work_aero == pytest.approx(work_struct, rel=1e-12, abs=1e-15)
+
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_coincident_points_move_as_one_bitwise(kernel):
+    """The quarter ellipse's zero-length tip chord puts 7 lattice vertices on one point: they get one displacement,
+    bitwise, from Transfer.displacements and from a coupled step's interface values (coupling.beam.BeamStructure),
+    both computed from the distinct points' rows. Rounded apart (a blocked matrix product may round a block's rows
+    and its remainder's differently: 1e-19 m was measured), the UVLM's kernel between them is singular."""
+    from coupling.beam import BeamStructure
+    from structure.model import ElementProperties, build_model
+    from structure.newmark import Newmark
+    from structure.sections import Material, circular
+
+    t = Transfer(SKELETON, LATTICE, kernel, RADIUS[kernel], fixed=LATTICE[:, 1] <= 1e-12)
+    _, first, inverse = np.unique(LATTICE, axis=0, return_index=True, return_inverse=True)
+    same = first[inverse.ravel()]
+    assert np.count_nonzero(same != np.arange(len(LATTICE))) >= 6  # the tip's vertices
+    for _ in range(3):
+        x = t.displacements(RNG.normal(size=(len(SKELETON), 6)) * 1e-2)
+        np.testing.assert_array_equal(x, x[same])
+    props = ElementProperties.uniform(10, circular(2e-3, 0.3), Material(E=1.2e11, G=5e9, density=1600.0))
+    elements = np.column_stack([np.arange(10), np.arange(1, 11)])  # the spar of SKELETON, clamped at the root
+    model = build_model(SPAR, elements, props, clamped=[0])
+    structure = BeamStructure(Newmark.for_model(model, 1e-3), Transfer(SPAR, LATTICE, kernel, RADIUS[kernel]))
+    structure.integrator.u = RNG.normal(size=model.free.size) * 1e-2
+    x, _ = structure.interface()
+    np.testing.assert_array_equal(x, x[same])
