@@ -18,11 +18,16 @@ from .geometry import chordwise_stations, spanwise_stations
 
 
 def split_outline(points: np.ndarray):
-    """(y, x_le), (y, x_te) branches, each sorted by increasing y, of an outline polyline."""
+    """(y, x_le), (y, x_te) branches, each sorted by increasing y, of an outline polyline (given open or closed: a last
+    point equal to the first is dropped). A straight tip (several points at the largest y) belongs to neither branch:
+    the leading edge ends at its first point and the trailing edge at its last, so the tip chord is kept (with one
+    branch ending where the other does, the tip chord came out zero: found in a review)."""
     p = np.asarray(points, dtype=float)
-    tip = int(np.argmax(p[:, 1]))
-    le = p[: tip + 1]
-    te = p[tip:][::-1]
+    if len(p) > 2 and np.array_equal(p[0], p[-1]):
+        p = p[:-1]
+    at_tip = np.flatnonzero(p[:, 1] == p[:, 1].max())
+    le = p[: at_tip[0] + 1]
+    te = p[at_tip[-1]:][::-1]
     le = le[np.argsort(le[:, 1], kind="stable")]
     te = te[np.argsort(te[:, 1], kind="stable")]
     return le, te

@@ -90,3 +90,18 @@ def test_mesh_planform_projects_onto_a_cambered_surface(tmp_path):
     dx = x[1] - x[0]
     assert np.max(np.abs(v[..., 2] - exact)) < k * dx**2  # interpolation error of a parabola
     assert np.max(np.abs(v[..., 2])) > 0.5 * k * c**2 / 4
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_an_outline_with_a_straight_tip_keeps_its_tip_chord(closed):
+    """cfd.outline: a rectangle given as its outline (root LE, tip LE, tip TE, root TE; open or closed) is the
+    rectangle's lattice: exact area s c and the tip column from the leading to the trailing edge (with the tip's two
+    points in both branches the tip chord came out zero and the area 0.0175 instead of 0.02)."""
+    from cfd.outline import outline_lattice
+
+    s, c = 0.2, 0.1
+    outline = np.array([[0.0, 0.0], [0.0, s], [-c, s], [-c, 0.0]] + ([[0.0, 0.0]] if closed else []))
+    v = outline_lattice(outline, 2, 4, "uniform")
+    assert panel_areas(v).sum() == pytest.approx(s * c, rel=1e-14)
+    np.testing.assert_allclose(v[:, -1, 0], [0.0, -0.05, -0.1], atol=1e-15)
+    np.testing.assert_allclose(v, build_wing_lattice("rectangle", s, c, 2, 4, "uniform"), atol=1e-15)
