@@ -26,10 +26,13 @@ from scipy.special import hankel2
 
 
 def theodorsen(k):
-    """Theodorsen's function C(k) (complex), k > 0 the reduced frequency omega b / U."""
+    """Theodorsen's function C(k) (complex) of the reduced frequency k = omega b / U: 1 at k = 0 (steady), and
+    C(-k) = conj C(k) (a real motion's negative frequency; the Hankel form holds for k > 0)."""
     k = np.asarray(k, dtype=float)
-    h1, h0 = hankel2(1, k), hankel2(0, k)
-    return h1 / (h1 + 1j * h0)
+    a = np.where(k == 0.0, 1.0, np.abs(k))  # the Hankel functions are singular at 0
+    h1, h0 = hankel2(1, a), hankel2(0, a)
+    c = h1 / (h1 + 1j * h0)
+    return np.where(k == 0.0, 1.0 + 0.0j, np.where(k < 0.0, np.conj(c), c))
 
 
 def harmonic_coefficients(k: float, a: float) -> tuple[complex, complex, complex, complex]:

@@ -12,10 +12,12 @@ Lift per unit span (Bisplinghoff, Ashley & Halfman, Aeroelasticity, eq. 5-308, h
 L up, b = c/2):
     L = pi rho b^2 h'' + rho U b a_s C(k) h'
 and Garrick's mean thrust (NACA Report 567, 1936; leading-edge suction) per unit span
-    T = (a_s / 2 pi) pi rho b w^2 h0^2 |C(k)|^2,
+    T = (a_s / 2 pi)^2 pi rho b w^2 h0^2 |C(k)|^2,
 where the 2-D lift slope 2 pi of the circulatory terms is replaced by the section's own
 steady lift slope a_s (measured on the same lattice), so that the finite-span downwash,
-present in both, cancels. The added-mass term is a local, non-circulatory term and is
+present in both, cancels: once in the lift, squared in the thrust, a suction quadratic in the
+circulatory loading (the steady lattice's suction is (a_s / 2 pi)^2 times the 2-D value to 1e-4;
+with the factor once, as until 2026-12-24, the reference was 1 % high: found in a review). The added-mass term is a local, non-circulatory term and is
 kept 2-D. Tolerances from issue 3: amplitude 5 %, phase 5 deg, thrust 10 %.
 """
 
@@ -107,7 +109,7 @@ def test_theodorsen_plunge_lift_and_garrick_thrust(k):
     b = CHORD / 2.0
     c_k = theodorsen(k)
     expected = (np.pi * RHO * b**2 * (-omega**2) + RHO * SPEED * b * a_s * c_k * 1j * omega) * h0
-    garrick = (a_s / (2.0 * np.pi)) * np.pi * RHO * b * omega**2 * h0**2 * abs(c_k) ** 2
+    garrick = (a_s / (2.0 * np.pi)) ** 2 * np.pi * RHO * b * omega**2 * h0**2 * abs(c_k) ** 2
     mean_thrust = float(np.mean(thrust[-steps:]))
     print(f"k = {k}: lift amplitude ratio {abs(measured) / abs(expected):.4f}, phase error "
           f"{np.degrees(np.angle(measured / expected)):.2f} deg, thrust / Garrick {mean_thrust / garrick:.4f}")
