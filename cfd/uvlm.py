@@ -376,8 +376,11 @@ class _Sheet:
 
     def natural(self) -> np.ndarray:
         """The sheet's rings with the tied ones (R + 1, ns) as stored between steps: without the reconnection's
-        offset (:meth:`reconnect`)."""
-        return np.concatenate([self.known_gamma, (self.tied + self.offset)[None, :]])
+        offset (:meth:`reconnect`). The tied ring is the last one plus what the step shed, as ``tied + offset`` is in
+        exact arithmetic; formed so, a step that sheds nothing repeats the last ring bitwise, and compact_sheet merges
+        the two (tied - offset + offset rounded 1e-17 apart and kept a row that carried nothing: found in a review)."""
+        last = self.known_gamma[-1] if self.known_gamma.shape[0] else np.zeros(self.known_gamma.shape[1])
+        return np.concatenate([self.known_gamma, (last + self.shed)[None, :]])
 
     def strengths(self):
         """(g_span, g_chord) of the sheet's young rows (all of them without reconnection) with the tied rings' present
@@ -646,7 +649,8 @@ class UVLMSolver:
         if opt.wake_clearance > 0.0 and opt.wake == "free" and before is not None:
             for other, x_other in zip(self.surfaces, vertices):
                 if other.vertices_before is not None:
-                    keep_off_surface(points, before, x_other, other.vertices_before, opt.wake_clearance, first_row)
+                    keep_off_surface(points, before, x_other, other.vertices_before, opt.wake_clearance, first_row,
+                                     opt.symmetry)
 
     def _sheet(self, surf, x, r, vertices):
         """The surface's leading-edge sheet for this solve (:class:`_Sheet`), or None (attached flow, or the first

@@ -15,8 +15,12 @@ is repeated until the point stays put (at most MAX_PASSES sweeps), since a point
 panel of a folded or cambered wing may land across its neighbour. Panels are flat
 quadrilaterals split into two triangles for the containment test; a bounding box of the wing,
 old and new, grown by the clearance skips the points far from it. With the solver's mirror
-symmetry only the given half is tested (a vertex near the root crosses y = 0 only in sideslip,
-which the symmetric solver excludes).
+symmetry only the given half is tested, and a vertex on the symmetry plane y = 0 (the root line
+of a wake or a leading-edge sheet, which continues into its image there) is moved within that
+plane, by the panel normal's x and z parts scaled to give the same distance from the panel's
+plane: along the normal of a flapped root panel (n_y up to sin 30 deg on the bird wing) it left
+y = 0, the root's vortex lines no longer met their images, and the stray pairs moved the
+cycle-mean lift by 2 % (found in a review).
 """
 
 import numpy as np
@@ -55,9 +59,11 @@ def _normal_and_centre(v, i, j):
 
 
 @njit(cache=True)
-def _one_pass(p, q, surface, surface_before, clearance):
-    """One sweep over the panels for the point p (moved in place; q: the point at the last step); the moves made."""
+def _one_pass(p, q, surface, surface_before, clearance, mirror):
+    """One sweep over the panels for the point p (moved in place; q: the point at the last step); the moves made.
+    ``mirror``: a point on y = 0 moves within that plane (module docstring)."""
     moved = 0
+    on_plane = mirror and p[1] == 0.0
     for i in range(surface.shape[0] - 1):
         for j in range(surface.shape[1] - 1):
             nx, ny, nz, ox, oy, oz, norm = _normal_and_centre(surface, i, j)
@@ -77,19 +83,27 @@ def _one_pass(p, q, surface, surface_before, clearance):
             shift = side * clearance - hp
             if abs(shift) <= 1e-9 * clearance:  # already at the clearance (to round-off): not a move
                 continue
-            p[0] += shift * nx
-            p[1] += shift * ny
-            p[2] += shift * nz
+            if on_plane:  # within y = 0: (nx, 0, nz) / (nx^2 + nz^2) changes the distance by shift too
+                in_plane = nx * nx + nz * nz
+                if in_plane < 1e-6:  # a panel normal to the plane: no move within it gets off the panel
+                    continue
+                p[0] += shift * nx / in_plane
+                p[2] += shift * nz / in_plane
+            else:
+                p[0] += shift * nx
+                p[1] += shift * ny
+                p[2] += shift * nz
             moved += 1
     return moved
 
 
 @njit(cache=True)
-def keep_off_surface(points, previous, surface, surface_before, clearance, first_row):
+def keep_off_surface(points, previous, surface, surface_before, clearance, first_row, mirror=False):
     """Move the wake vertices ``points`` (rows, cols, 3) [m], in place, that changed sides of a panel of the wing
     ``surface`` (nc + 1, ns + 1, 3) [m] since the last step or touch it (module docstring); ``previous``: their
     positions at the last step (same shape), ``surface_before``: the wing then (same shape as ``surface``); vertex rows
-    before ``first_row`` (the one tied to the trailing edge) are left alone. Returns the number of moves made."""
+    before ``first_row`` (the one tied to the trailing edge) are left alone; ``mirror``: the solver's y = 0 symmetry
+    (points on the plane stay on it). Returns the number of moves made."""
     nr, nk = points.shape[0], points.shape[1]
     lo = np.empty(3)
     hi = np.empty(3)
@@ -108,7 +122,7 @@ def keep_off_surface(points, previous, surface, surface_before, clearance, first
             if outside:
                 continue
             for _ in range(MAX_PASSES):
-                shifted = _one_pass(p, q, surface, surface_before, clearance)
+                shifted = _one_pass(p, q, surface, surface_before, clearance, mirror)
                 moved += shifted
                 if shifted == 0:
                     break

@@ -114,6 +114,7 @@ STAGE = Stage(
     # 4: the LESP is thin-airfoil theory's A0 of the strip's downwash (cfd.leading_edge), the wake's far field summed in
     # one tree per step; 3: summary.json has cycle_scatter; 2: [vehicle] cg measured from the wing-root leading edge
     # (DESIGN.md §4), not the frame origin
-    version="5",  # 5: the suction efficiency and the shedding strips drop a swept segment's whole in-plane force
+    # 5: the suction efficiency and the shedding strips drop a swept segment's whole in-plane force
+    version="6",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
     func=run,
 )

@@ -250,7 +250,8 @@ STAGE = Stage(
     # 5: the skin moved with the lattice (structure.skin_mass); the sections' rotary inertia in the frame
     # 6: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 7: nodal_loads carry the root chord's loads on its clamped node (coupling.beam.last_loads)
-    version="8",  # 8: as aero 5
+    # 8: as aero 5
+    version="9",  # 9: as aero 6; coincident lattice points move as one bitwise (coupling.transfer)
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -211,7 +211,8 @@ STAGE = Stage(
     # 6: the flexible wing's skin moved with the lattice (structure.skin_mass), the sections' rotary inertia in the
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
-    version="8",  # 8: as aero 5
+    # 8: as aero 5
+    version="9",  # 9: as aero 6 and fsi 9
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

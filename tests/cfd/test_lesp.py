@@ -438,3 +438,22 @@ def test_a_rung_and_the_wake_segment_it_shares_grow_one_core():
     scale = np.abs(induced).max()
     assert np.abs(induced - direct(True)).max() < 1e-12 * scale
     assert np.abs(induced - direct(False)).max() > 1e-6 * scale
+
+
+
+def test_a_step_that_sheds_nothing_does_not_grow_the_reconnected_sheet():
+    """cfd.uvlm._Sheet.natural: with reconnection the tied ring is stored as the last ring plus what the step shed, so a
+    step that sheds nothing repeats the last ring bitwise and compact_sheet merges them: the sheet does not grow (as
+    tied - offset + offset, 1e-17 off, it grew in 1 of 22 quiet steps of this run: found in a review)."""
+    seen = []  # per step: (whether it shed nothing, the sheet's rings before its commit)
+
+    def record(solver):
+        sheet = solver._pending.sheets[0]
+        quiet = sheet is not None and sheet.known_gamma.shape[0] > 0 and not np.any(sheet.shed != 0.0)
+        seen.append((quiet, solver.surfaces[0].lev_gamma.shape[0]))
+
+    _flapping_rectangle(120, 2.0, before_commit=record)
+    quiet_steps = [k for k in range(len(seen) - 1) if seen[k][0]]
+    assert len(quiet_steps) >= 10
+    assert all(seen[k + 1][1] <= seen[k][1] for k in quiet_steps), [(k, seen[k][1], seen[k + 1][1])
+                                                                     for k in quiet_steps if seen[k + 1][1] > seen[k][1]]

@@ -34,6 +34,20 @@ def test_a_point_that_comes_within_the_clearance_is_lifted_to_it_and_tied_rows_a
     assert after[0, 0, 2] == 0.002 and after[1, 0, 2] == pytest.approx(0.01)
 
 
+
+def test_with_mirror_symmetry_a_point_on_the_symmetry_plane_stays_on_it():
+    """A plate flapped 30 degrees about x (its normal has a y part) with a wake point on its root, y = 0, within the
+    clearance: with the solver's mirror symmetry it is moved within y = 0 to the clearance from the plate's plane (it
+    continues into its image there); without, along the normal, off the plane."""
+    c, s = np.cos(np.radians(30.0)), np.sin(np.radians(30.0))
+    flapped = PLATE @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]).T  # y' = c y, z' = s y: tip up by 30 deg
+    normal = np.array([0.0, -s, c])
+    for mirror in (True, False):
+        point = _points([0.5, 0.0, 0.003])
+        assert keep_off_surface(point, point.copy(), flapped, flapped, 0.01, 0, mirror) == 1
+        assert (point[0, 0, 1] == 0.0) == mirror
+        assert point[0, 0] @ normal == pytest.approx(0.01, rel=1e-12)
+
 def test_a_point_the_wing_sweeps_through_is_pushed_ahead_of_it():
     """The plate rises 0.1 through a still wake point 0.05 above its old position: the point ends 0.01 above the plate
     where it is now, ahead of it (it was above the plate); a point the plate left behind below it stays put."""
