@@ -455,5 +455,5 @@ def test_a_step_that_sheds_nothing_does_not_grow_the_reconnected_sheet():
     _flapping_rectangle(120, 2.0, before_commit=record)
     quiet_steps = [k for k in range(len(seen) - 1) if seen[k][0]]
     assert len(quiet_steps) >= 10
-    assert all(seen[k + 1][1] <= seen[k][1] for k in quiet_steps), [(k, seen[k][1], seen[k + 1][1])
-                                                                     for k in quiet_steps if seen[k + 1][1] > seen[k][1]]
+    grew = [(k, seen[k][1], seen[k + 1][1]) for k in quiet_steps if seen[k + 1][1] > seen[k][1]]
+    assert not grew, grew
