@@ -86,7 +86,10 @@ cycle-to-cycle scatter is never met, and its runs fly twice [aero] max_cycles. M
 7.1e-5 (120 s; 0.044, within the 1/20 asked)."""
 RESPONSE_TO_SCATTER = 20.0
 """A derivative's response over its series, |slope| x largest step, must be this many times the uncertainty of
-its runs' means (the last cycle's change of the mean): the slope is then within 5 % of scatter."""
+its runs' means (the last cycle's change of the mean): the slope is then within 5 % of scatter with one step on
+either side of trim, about 6 % with two (at most 1.21 times the ratio). The uncertainty is the last change: a
+slow transient left in the means (a factor q per cycle) is q / (1 - q) times larger, and where it differs from
+run to run of a series it does not cancel in the slope (coupling.periodic)."""
 
 
 def needed_tolerance(tolerance: float, fit, samples, scatter: dict) -> tuple[float | None, dict]:

@@ -70,7 +70,8 @@ def test_scattering_cycle_means_are_averaged_with_their_standard_error():
 def test_short_scattering_runs_are_seldom_called_a_trend(cycles):
     """Independent scatter over few cycles (a window of 3 to 4): each trend is called only as often as its
     95 % test allows (5 % each; 600 runs: under 8 %), not whenever the few changes happen to fall (measured over
-    2000 runs: 4.4-7.1 % each, 14-18 % in all)."""
+    2000 runs: 4.1-5.9 % each at 4 to 8 cycles; about 7 % from 12 cycles on, where correlated changes make the
+    line's standard error small: docs/fidelity.md)."""
     calls = {"falling": 0, "growing": 0, "drifting": 0, "none": 0}
     for seed in range(600):
         draws = 0.01 * np.random.default_rng(seed).standard_normal(cycles)
@@ -82,7 +83,8 @@ def test_short_scattering_runs_are_seldom_called_a_trend(cycles):
 def test_a_drifting_or_slowly_falling_mean_is_not_called_scatter():
     """Cycle means that move one way are a trend, not scatter to average: a steady drift (equal cycle changes, noise
     free: no falling or growing changes) is "drifting"; a slow transient (factor 0.85 per cycle over 10 cycles) under
-    noise of 1/500 of its start is falling or drifting, "none" in under 5 % of 300 runs (measured 1 %); and a
+    noise of 1/500 of its start is falling or drifting, "none" in under 5 % of 300 runs (measured: never in
+    10,000); and a
     noise-free constant is "none", its round-off no trend."""
     assert cycle_scatter([(_wave(np.arange(STEPS)) + 1e-3 * c)[:, None] for c in range(10)], TEST).trend == "drifting"
     called_none = 0
