@@ -84,8 +84,7 @@ def test_a_drifting_or_slowly_falling_mean_is_not_called_scatter():
     """Cycle means that move one way are a trend, not scatter to average: a steady drift (equal cycle changes, noise
     free: no falling or growing changes) is "drifting"; a slow transient (factor 0.85 per cycle over 10 cycles) under
     noise of 1/500 of its start is falling or drifting, "none" in under 5 % of 300 runs (measured: never in
-    10,000); and a
-    noise-free constant is "none", its round-off no trend."""
+    10,000); and a noise-free constant is "none", its round-off no trend."""
     assert cycle_scatter([(_wave(np.arange(STEPS)) + 1e-3 * c)[:, None] for c in range(10)], TEST).trend == "drifting"
     called_none = 0
     for seed in range(300):
