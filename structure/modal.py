@@ -111,8 +111,10 @@ def solve_modes(K, M, count: int, method: str = "auto", sigma: float | None = No
 def participation(M, shapes: np.ndarray, influence: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Participation factors Gamma (k, r) = Phi^T M R and effective masses Gamma^2, for mass-normalised Phi.
 
-    influence R (nf, r): e.g. the free-DOF rows of unit rigid translations and
-    rotations (base-motion directions); sum_i Gamma_i^2 tends to R^T M R.
+    influence R (n, r) on the DOFs of M and ``shapes``: for base excitation through a clamped root, every DOF's
+    unit rigid translations and rotations with M the whole mass matrix and the shapes zero on the clamped DOFs
+    (the modal force is Phi^T (M_ff R_f + M_fc R_c)); sum_i Gamma_i^2 then tends to R^T M R less the part moving
+    with the root.
     """
     gamma = shapes.T @ (M @ influence)
     return gamma, gamma**2

@@ -66,9 +66,15 @@ def run(ctx: StageContext) -> dict:
     if np.any(flapping.eigenvalues < 0):
         ctx.warn("a mode loses its stiffness to the centrifugal softening at the RMS flapping rate (negative frequency in frequencies_flapping_hz)")
 
-    influence = model.rigid_body_vectors()[model.free]  # (nf, 6): translations, rotations about the hinge
-    gamma, effective = participation(model.M_free, modes.shapes, influence)
-    total_z = float(influence[:, 2] @ (model.M_free @ influence[:, 2]))
+    # Base excitation through the clamped root: the modal force of a rigid acceleration R of every node is
+    # Phi^T (M_ff R_f + M_fc R_c), the full mass matrix's with the clamped rows of the shapes zero, and the
+    # effective masses are fractions of the whole mass R^T M R. Over the free DOFs alone (M_ff R_f, until 2026-12-24)
+    # the consistent mass's coupling to the clamped node was left out and the fractions divided by the free part's
+    # mass: a uniform cantilever's first mode read 0.665 on 8 elements and 0.619 on 64 against 0.6131 (a review).
+    influence = model.rigid_body_vectors()  # (6n, 6): translations, rotations about the hinge
+    shapes_dof = model.expand(modes.shapes).reshape(model.n_dof, -1)  # (6n, k), zero on the clamped DOFs
+    gamma, effective = participation(model.M, shapes_dof, influence)
+    total_z = float(influence[:, 2] @ (model.M @ influence[:, 2]))
     damping = case.structure.damping
     a, b = (0.0, 0.0)
     if damping > 0 and omega.size >= 2:
@@ -90,7 +96,9 @@ def run(ctx: StageContext) -> dict:
         attrs={
             "frame": "wing frame of the right wing: x forward, y outboard, z down; origin at the hinge",
             "shapes": "mass-normalised, (mode, node, [ux, uy, uz, rx, ry, rz]) in m/sqrt(kg) and rad/sqrt(kg)",
-            "participation": "Gamma = Phi^T M R, R = unit translations x, y, z and rotations about x, y, z through the hinge",
+            "participation": "Gamma = Phi^T M R over every DOF (Phi zero on the clamped ones: base excitation through the "
+                             "root), R = unit translations x, y, z and rotations about x, y, z through the hinge; "
+                             "effective_mass = Gamma^2 [kg, kg m^2], fractions of R^T M R in summary.json",
         },
     )
     _write_vtk(ctx, model, shapes_full, modes.frequencies_hz)
@@ -190,9 +198,10 @@ STAGE = Stage(
     name="modes",
     reads=("structure", "coupling.rbf_kernel", "coupling.rbf_radius", "kinematics", "wing.root_position", "wing.semi_span"),
     needs=("geometry",),
-    version="3",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
+    version="4",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
     # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
-    # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz)
+    # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz); 4: participation over every DOF
+    # (base excitation through the root), effective_mass_fraction_z of the whole mass
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

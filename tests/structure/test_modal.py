@@ -164,21 +164,29 @@ def test_sparse_shift_invert_agrees_with_dense():
 
 
 def test_cantilever_effective_mass_of_first_mode():
-    """Uniform cantilever: the first bending mode's effective mass is (int Y_1)^2 / int Y_1^2 (per unit
-    length) of the Euler-Bernoulli mode shape, 0.6131 of the rod mass, evaluated here by quadrature;
-    within 0.5 %.  The effective masses of all modes sum to the free-DOF mass R^T M R (completeness,
-    Chopra, Dynamics of Structures)."""
+    """Uniform cantilever under base excitation through its clamped root: the first bending mode's effective mass is
+    (int Y_1)^2 / int Y_1^2 (per unit length) of the Euler-Bernoulli mode shape, 0.6131 of the rod mass, evaluated
+    here by quadrature; within 1e-3 on 30 elements (the modal force Phi^T (M_ff R_f + M_fc R_c), the shapes zero on
+    the clamped DOFs; without the consistent mass's coupling to the root, M_fc, it read 0.665 of the free part's
+    mass on 8 elements). The effective masses of all modes sum to the whole mass R^T M R less the part that moves
+    with the root, R_c^T (M_cc - M_cf M_ff^-1 M_fc) R_c (completeness, Chopra, Dynamics of Structures)."""
     L = 0.2
     sec = circular(1e-3, CARBON.poisson)
     model = straight_rod(L, 30, sec, CARBON)
     modes = solve_modes(model.K_free, model.M_free, model.K_free.shape[0])
-    R = model.rigid_body_vectors()[model.free][:, 2:3]
-    gamma, eff = participation(model.M_free, modes.shapes, R)
-    total = float(R[:, 0] @ (model.M_free @ R[:, 0]))
-    assert eff.sum() == pytest.approx(total, rel=1e-9)
+    R = model.rigid_body_vectors()[:, 2:3]
+    shapes = model.expand(modes.shapes).reshape(model.n_dof, -1)
+    gamma, eff = participation(model.M, shapes, R)
+    total = float(R[:, 0] @ (model.M @ R[:, 0]))
+    assert total == pytest.approx(CARBON.density * sec.area * L, rel=1e-12)
+    M = model.M.toarray()
+    free, clamped = model.free, np.setdiff1d(np.arange(model.n_dof), model.free)
+    schur = M[np.ix_(clamped, clamped)] - M[np.ix_(clamped, free)] @ np.linalg.solve(M[np.ix_(free, free)],
+                                                                                     M[np.ix_(free, clamped)])
+    assert eff.sum() == pytest.approx(total - R[clamped, 0] @ schur @ R[clamped, 0], rel=1e-9)
     # the first bending frequency is double (circle): the pair shares the z effective mass
     first = eff[0, 0] + eff[1, 0]
     _, Y = eb_cantilever_modes(1)[0]
     ratio = quad(Y, 0, 1)[0] ** 2 / quad(lambda x: Y(x) ** 2, 0, 1)[0]
     assert ratio == pytest.approx(0.6131, abs=1e-4)
-    assert first / (CARBON.density * sec.area * L) == pytest.approx(ratio, rel=5e-3)
+    assert first / total == pytest.approx(ratio, rel=1e-3)
