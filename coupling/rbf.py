@@ -31,8 +31,16 @@ Kernels (r distance, R the support radius or shape length, ``[coupling] rbf_radi
 Degenerate point sets: a wing skeleton is planar, a single straight spar collinear. The
 directions the points span are found from the singular values of the centred
 coordinates; the polynomial keeps only those (a collinear set: 1 and the coordinate along
-the line). Interpolation is impossible, and refused with a ValueError, for coincident
-points and for fewer points than polynomial terms. Example::
+the line), and the kernel's distances are measured in the same span: a target point is
+projected onto the points' affine hull first. A collinear spar's weights then depend on the
+coordinate along the spar alone, so a lattice point behind the spar follows the spar's section
+at its station (coupling.transfer's rigid link adds the offset), and a pure bending of the spar
+moves the chords without twisting them. With distances in space the weights varied along the
+chord: a bending of the Goland wing's spar to 0.1 m at the tip twisted its chords by up to
+3.3e-3 rad, a tenth of the bending slope, a coupling of bending into the aerodynamic incidence
+that the structure does not have (found in a review, 2026-12-24). A planar skeleton under a flat
+lattice in its plane is unchanged by the projection. Interpolation is impossible, and refused
+with a ValueError, for coincident points and for fewer points than polynomial terms. Example::
 
     >>> import numpy as np
     >>> spar = np.column_stack([np.zeros(5), np.linspace(0.0, 1.0, 5), np.zeros(5)])
@@ -126,6 +134,8 @@ class RBFMap:
             raise ValueError(f"RBF interpolation is impossible with {n} structure points for {n_poly} polynomial terms")
         P_s = self._polynomial(source)
         P_a = self._polynomial(target)
+        if self.spanned < 3:  # the kernel's distances in the points' span, as the polynomial's (module docstring)
+            target = centre + ((target - centre) @ directions.T) @ directions
         if kernel == "wendland-c2":
             phi_ss = self._sparse_kernel(tree, tree, n, n)
             phi_as = self._sparse_kernel(cKDTree(target), tree, target.shape[0], n)

@@ -230,6 +230,7 @@ def _rbf_transfer(case, nodes: np.ndarray, points: np.ndarray, fixed, what: str,
         raise UserError(f"coupling.rbf_kernel = {cfg.rbf_kernel!r}: {error}") from None
     if cfg.rbf_kernel == "wendland-c2" and transfer.uncovered:
         raise UserError(f"coupling.rbf_radius = {cfg.rbf_radius:g} m: {transfer.uncovered} of {len(points)} {what} "
-                        f"lie farther than that from every skeleton node {consequence}; give a radius of at least the "
-                        f"largest distance from the skin to its nearest rod (about a chord){other}")
+                        f"lie farther than that from every skeleton node {consequence} (measured within the "
+                        f"skeleton's plane, or along it for a single straight spar); give a radius of at least the "
+                        f"largest such distance (a few node spacings; about a chord across battens){other}")
     return transfer

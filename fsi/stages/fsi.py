@@ -251,7 +251,9 @@ STAGE = Stage(
     # 6: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 7: nodal_loads carry the root chord's loads on its clamped node (coupling.beam.last_loads)
     # 8: as aero 5
-    version="9",  # 9: as aero 6; coincident lattice points move as one bitwise (coupling.transfer)
+    # 9: as aero 6; coincident lattice points move as one bitwise (coupling.transfer); the RBF's distances in
+    # the skeleton's span (a single spar: along it, coupling.rbf)
+    version="9",
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

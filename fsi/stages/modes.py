@@ -201,7 +201,8 @@ STAGE = Stage(
     version="4",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
     # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
     # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz); 4: participation over every DOF
-    # (base excitation through the root), effective_mass_fraction_z of the whole mass
+    # (base excitation through the root), effective_mass_fraction_z of the whole mass; the skin's mapped masses
+    # through the RBF measured in the skeleton's span (coupling.rbf)
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

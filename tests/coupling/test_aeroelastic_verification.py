@@ -54,7 +54,8 @@ def test_goland_flutter_in_the_time_domain():
     """The coupled solver finds the Goland wing's flutter at rho = 1.02 from the growth of a small disturbance
     at two speeds that bracket it, interpolated (4 x 16 panels, a wake of 10 chords, 16 elements: the coarse version of
     verification/goland.py): within 5 % of SHARPy's 166 m/s (UVLM + geometrically exact beam, its regression
-    test) with a flutter frequency within 10 % of 70 rad/s. Measured: 171.6 m/s, 69.5 rad/s; 170.4 m/s with 8
+    test) with a flutter frequency within 10 % of 70 rad/s. Measured: 171.8 m/s, 68.6 rad/s (171.6 m/s, 69.5 rad/s
+    before the RBF measured its distances along the spar, coupling.rbf); 170.4 m/s with 8
     chordwise panels (verification/goland.py). It lies above strip theory's 147 m/s: the finite wing's tip relief lowers the lift and
     its slope near the tip, where the torsion mode twists most."""
     wing = goland_wing()
@@ -72,18 +73,22 @@ def test_static_divergence_follows_strip_theory():
     """A straight wing (aspect ratio 20, 0.1 m chord) on a torsionally soft beam at 45 % chord, its
     aerodynamic centre (the quarter chord) ahead of the elastic axis: at increasing dynamic pressure the steady
     lift grows as A / (1 - q / q_D) (the one-mode amplification of a divergent wing; within 5 % over
-    amplifications of 3 to 7.5, measured 3.3 %, A = 0.80), and the divergence pressure q_D fitted to the
+    amplifications of 3 to 7, measured 0.5 %, A = 0.89), and the divergence pressure q_D fitted to the
     coupled solver's lifts at 80, 90 and 95 % of strip theory's value is within 10 % of strip theory's
     q_D = (pi / 2 s)^2 GJ / (e c a), computed with the UVLM's own lift slope a of this wing (rigid runs) and e
-    the distance of the quarter chord ahead of the axis. Measured: 6.7 % above, the tip relief of the finite
-    wing (the torsion mode twists the tip most, where the finite wing carries less lift)."""
+    the distance of the quarter chord ahead of the axis. Measured: 8.7 % above, the tip relief of the finite
+    wing (the torsion mode twists the tip most, where the finite wing carries less lift). At 0.5 degrees, where
+    the tip twists by 0.085 rad at 95 %: the theory is linear, and the transfer's small rotations stretch a chord
+    by theta^2 / 2; at 2 degrees (until 2026-12-24) the tip twisted by 0.4 rad and more at 95 % and, once the
+    transfer's weights no longer smoothed the chords' twist along the span (coupling.rbf), that run ran away
+    (lift 42 N, then 138 N after 800 steps). With the weights measured in space, at 0.5 degrees: 10.9 % above."""
     c, s = 0.1, 1.0
     wing = StraightWing(s, c, 0.45, general(EA=1e8, EIy=500.0, EIz=5e4, GJ=0.69, mass=0.1, torsional_inertia=6.25e-5),
                         16, 4, 16, "cosine")
     model = wing.model()
     w = solve_modes(model.K_free, model.M_free, 2).omega
     rayleigh = rayleigh_coefficients(0.3, w[0], w[1])  # heavy damping: the steady state is reached quickly
-    alpha, rho = np.radians(2.0), 1.225
+    alpha, rho = np.radians(0.5), 1.225  # linear: the tip twists by 0.085 rad at 95 % (below)
 
     def steady_lift(velocity, rigid):
         """The steady lift [N] (both wings) after an impulsive start: 800 steps (200 chords of travel), and for
@@ -127,6 +132,6 @@ def test_static_divergence_follows_strip_theory():
     slope, intercept = np.polyfit(q, 1.0 / ratios, 1)  # 1 / ratio = (1 - q / q_D) / A
     q_fit, amplification = -intercept / slope, 1.0 / intercept
     residual = np.abs(1.0 / np.polyval([slope, intercept], q) / ratios - 1.0).max()
-    assert residual < 0.05  # the one-mode form leaves out the higher modes and the spanwise redistribution (3.3 %)
+    assert residual < 0.05  # the one-mode form leaves out the higher modes and the spanwise redistribution (0.5 %)
     assert 0.8 < amplification < 1.0
     assert q_fit == pytest.approx(q_strip, rel=0.10)

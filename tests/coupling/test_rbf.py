@@ -97,7 +97,9 @@ def test_impossible_interpolation_is_refused():
 
 def test_wendland_is_compact_and_reports_uncovered_targets():
     """Wendland C2 vanishes beyond its radius and is C2 at it (phi(R) = phi'(R) = 0, phi(0) = 1); a target
-    farther than R from every node follows the linear polynomial alone, which is reported."""
+    farther than R from every node follows the linear polynomial alone, which is reported. With a collinear spar the
+    distances are measured along it (module docstring): a point 0.5 off the line is covered, and takes the weights
+    of its station, bitwise; one beyond the spar's end is not."""
     from coupling.rbf import wendland_c2
 
     R = 0.12
@@ -107,6 +109,7 @@ def test_wendland_is_compact_and_reports_uncovered_targets():
     assert abs(wendland_c2(np.array([R - h]), R)[0]) < 1e-12  # (1 - q)^4 at the edge: flat to third order
     y = np.linspace(0.0, 1.0, 21)
     spar = np.column_stack([np.zeros_like(y), y, np.zeros_like(y)])
-    m = RBFMap(spar, np.array([[0.0, 0.5, 0.0], [0.0, 0.5, 0.5]]), "wendland-c2", R)
+    m = RBFMap(spar, np.array([[0.0, 0.5, 0.0], [0.0, 0.5, 0.5], [0.0, 1.5, 0.0]]), "wendland-c2", R)
     assert m.uncovered == 1
-    np.testing.assert_allclose(m(3.0 + 2.0 * y), [4.0, 4.0], atol=1e-12)  # linear along the spar: exact
+    np.testing.assert_array_equal(m.H[0], m.H[1])
+    np.testing.assert_allclose(m(3.0 + 2.0 * y), [4.0, 4.0, 6.0], atol=1e-12)  # linear along the spar: exact

@@ -98,3 +98,16 @@ def test_coincident_points_move_as_one_bitwise(kernel):
     structure.integrator.u = RNG.normal(size=model.free.size) * 1e-2
     x, _ = structure.interface()
     np.testing.assert_array_equal(x, x[same])
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_a_bending_spar_moves_its_chords_without_twisting_them(kernel):
+    """A leading-edge spar bent to u_z = a y^2 (theta_x = 2 a y), no torsion: every chord of the lattice behind it
+    moves as its station does, without twist, to round-off (the RBF's distances are measured along the spar:
+    coupling.rbf). Measured in space, the weights varied along the chord, and the Goland wing's spar bent to 0.1 m
+    at the tip twisted its chords by up to 3.3e-3 rad (a review, 2026-12-24)."""
+    a = 0.01 / 0.25 ** 2
+    nodal = np.zeros((len(SPAR), 6))
+    nodal[:, 2], nodal[:, 3] = a * SPAR[:, 1] ** 2, 2.0 * a * SPAR[:, 1]
+    u = Transfer(SPAR, LATTICE, kernel, RADIUS[kernel]).displacements(nodal).reshape(7, 13, 3)
+    np.testing.assert_allclose(u[..., 2] - u[:1, :, 2], 0.0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(u[..., :2], 0.0, atol=1e-15)

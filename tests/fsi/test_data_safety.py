@@ -400,11 +400,11 @@ def test_what_a_stage_would_refuse_is_refused_by_fsi_check(tmp_path, capsys):
     assert main(["check", str(path)]) == 2
     assert "perturbed runs need a computed trim" in capsys.readouterr().err
     spar = spar_wing_case()
-    spar["coupling"]["rbf_radius"] = 0.01  # the trailing edge lies 6 cm behind the spar
+    spar["coupling"]["rbf_radius"] = 0.005  # stations 6.25 mm along the spar from its nearest node
     path = tmp_path / "spar.toml"
     path.write_text(tomli_w.dumps(spar))
     assert main(["check", str(path)]) == 2
-    assert f"{path}: coupling.rbf_radius = 0.01 m" in capsys.readouterr().err  # the file named too
+    assert f"{path}: coupling.rbf_radius = 0.005 m" in capsys.readouterr().err  # the file named too
 
 
 def test_a_case_that_will_take_long_says_so_and_the_quick_start_does_not(tmp_path, capsys):

@@ -174,13 +174,14 @@ def test_a_rod_not_joined_to_the_root_is_refused():
 
 
 def test_lattice_points_beyond_the_rbf_support_are_refused():
-    """A Wendland radius shorter than the distance from the skin to the spar would leave lattice points that
-    do not follow the deformation: refused (exit 2) naming coupling.rbf_radius."""
+    """A Wendland radius shorter than the distance from a lattice station to the spar's nearest node (measured along
+    the collinear spar: coupling.rbf) would leave lattice points that do not follow the deformation: refused (exit
+    2) naming coupling.rbf_radius (stations 25 mm apart, nodes 18.75 mm: 6.25 mm from the nearest node)."""
     data = spar_wing_case()
-    data["coupling"].update(rbf_kernel="wendland-c2", rbf_radius=0.01)
+    data["coupling"].update(rbf_kernel="wendland-c2", rbf_radius=0.005)
     case = parse_case(data)
     lattice = wing_lattice(case)
-    with pytest.raises(UserError, match="coupling.rbf_radius = 0.01 m: .* lattice points"):
+    with pytest.raises(UserError, match="coupling.rbf_radius = 0.005 m: .* lattice points"):
         run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
 
 
