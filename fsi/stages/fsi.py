@@ -124,6 +124,8 @@ def _write_history(ctx: StageContext, r: FsiRun) -> None:
         "units": "s, N, N m, Pa; flap_angle rad (tip up); nodal_displacement [ux, uy, uz, rx, ry, rz] in m and rad, nodal_loads N and N m",
         "tip_deflection": f"flapwise deflection of node {r.tip_node} (the tip), positive up, m",
         "tip_twist": "rotation of the tip node about the wing-frame y axis, nose up positive, rad",
+        "nodal_loads": "the loads the structure took in the step: the step's own fluid loads with the strong and "
+                       "periodic schemes, the step before's with the loose one (staggered)",
         "scheme": r.scheme,
     })
 
