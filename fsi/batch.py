@@ -124,6 +124,7 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
     the first case's ``[run] workers`` (as its ``[run.cluster]``: one pool serves every case)."""
     from .case import parse_case
     from .executor import make_executor
+    from .report import load_results
 
     cases = read_cases(paths)
     first = parse_case(cases[0][1], cases[0][2])
@@ -163,8 +164,8 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
         blas.restore_original_limits()
     rows = []
     for name, case, state in zip(names, parsed, states):
-        folder = Path(out or case.run.output_directory).expanduser() / name
-        rows.append(table_row(name, folder, state))
+        found = load_results(case, out or case.run.output_directory)
+        rows.append(table_row(name, found.folder, state, found.fresh))
         print(f"{name}: {state}")
     table_dir.mkdir(parents=True, exist_ok=True)
     write_text(csv_path, _csv(rows))
@@ -185,10 +186,18 @@ def _number(value) -> str:
     return "" if value is None else f"{value:.6g}" if isinstance(value, float) else str(value)
 
 
-def table_row(name: str, folder: Path, state: str) -> dict:
-    """The table's row of a case from its stages' summaries (blank where a stage did not run)."""
-    trim, deriv = _summary(folder, "trim"), _summary(folder, "derivatives")
-    stab, sweep = _summary(folder, "stability"), _summary(folder, "sweep")
+def table_row(name: str, folder: Path, state: str, fresh: Optional[dict] = None) -> dict:
+    """The table's row of a case from its stages' summaries (blank where a stage did not run). ``fresh``: whether each
+    stored stage is up to date with the case (fsi.report.load_results): a stale stage's figures are left blank and the
+    state names it (a batch that reran the trim alone showed the old trim's derivatives beside the new trim)."""
+    stale = [] if fresh is None else [stage for stage in TABLE_STAGES
+                                      if (folder / stage / "summary.json").is_file() and not fresh.get(stage, False)]
+
+    def summary(stage: str) -> dict:
+        return {} if stage in stale else _summary(folder, stage)
+
+    trim, deriv = summary("trim"), summary("derivatives")
+    stab, sweep = summary("stability"), summary("sweep")
     eig = stab.get("eigenvalues") or []
     row = {"case": name, "velocity_m_s": _number(trim.get("velocity")),
            "angle_of_attack_deg": _number(trim.get("angle_of_attack_deg")), "mass_kg": _number(trim.get("mass")),
@@ -197,8 +206,12 @@ def table_row(name: str, folder: Path, state: str) -> dict:
     row["eigenvalues_1_s"] = " ".join(f"{re:.4g}{im:+.4g}j" for re, im in eig)
     row["stable"] = "" if "stable" not in stab else ("yes" if stab["stable"] else "no")
     row["critical_cg"] = " ".join(_number(float(v)) for v in sweep.get("critical", []) or [])
-    row["state"] = state
+    row["state"] = state + (f" (not up to date, left blank: {', '.join(stale)})" if stale else "")
     return row
+
+
+TABLE_STAGES = ("trim", "derivatives", "stability", "sweep")
+"""The stages whose figures the table shows."""
 
 
 def _csv(rows: list[dict]) -> str:

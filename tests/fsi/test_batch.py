@@ -198,3 +198,28 @@ def test_a_batch_without_workers_takes_the_first_cases_run_workers(tmp_path, cap
     assert main(["batch", str(one), str(two), "--stages", "geometry", "--out", str(out)]) == 0, capsys.readouterr().err
     assert main(["batch", str(one), str(two), "--stages", "geometry", "--out", str(out), "--workers", "1"]) == 0
     assert made == [2, 1]
+
+
+def test_a_stage_not_up_to_date_is_left_blank_in_the_table(tmp_path, capsys):
+    """The table shows only figures that are up to date with the case: a batch that runs the trim alone after the
+    trim's inputs changed leaves the stored derivatives, stability and sweep (of the old trim) blank and names them in
+    the state (they were shown beside the new trim, state "done": found in a review); fresh figures are shown."""
+    d = json.loads(json.dumps({**MINIMAL_CASE, "case": {"name": "st"}}))
+    d["aero"] = {"steps_per_cycle": 16, "cycles": 1, "wake": "prescribed"}
+    d["trim"] = {"velocity_bounds": [0.5, 30.0]}
+    d["derivatives"] = {"velocity_steps": [-0.5, 0.5], "alpha_steps_deg": [-1.0, 1.0]}
+    path = tmp_path / "st.toml"
+    path.write_text(tomli_w.dumps(d))
+    out = tmp_path / "out"
+    assert main(["batch", str(path), "--stages", "derivatives", "--out", str(out), "-q"]) == 0
+    with open(out / "batch.csv", newline="") as table:
+        first = list(csv.DictReader(table))[0]
+    assert first["Xu"] != "" and first["state"] == "done"
+    d["trim"]["velocity_bounds"] = [0.5, 29.0]  # a trim input: the stored derivatives are now of another trim
+    path.write_text(tomli_w.dumps(d))
+    assert main(["batch", str(path), "--stages", "trim", "--out", str(out), "-q"]) == 0
+    with open(out / "batch.csv", newline="") as table:
+        row = list(csv.DictReader(table))[0]
+    assert row["velocity_m_s"] != "" and row["Xu"] == ""
+    assert row["state"] == "done (not up to date, left blank: derivatives)"
+    capsys.readouterr()
