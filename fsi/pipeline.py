@@ -174,20 +174,6 @@ def stage_hash(stage: Stage, case: Case, inputs: dict[str, StageResult]) -> str:
     return sections_hash(case, reads, extra={"stage": stage.name, "version": stage.version, "needs": upstream})
 
 
-def _say_damaged(name: str, stage_dir: Path) -> None:
-    """Tell why a stage whose summary is there is computed again: a file it wrote is gone or changed since."""
-    from .store import read_json
-
-    try:
-        summary = read_json(stage_dir / "summary.json")
-    except (OSError, ValueError):
-        return
-    damaged = StageResult.damaged(stage_dir, summary) if isinstance(summary, dict) else "summary.json"
-    if damaged is not None:
-        print(f"[{name}] {stage_dir / damaged} is missing or changed since the stage wrote it: computed again",
-              file=sys.stderr, flush=True)
-
-
 def _remove_new_folder(folder: Path) -> None:
     """Remove a results folder this run made and left with nothing but its marker, case.toml and lock (a user error
     found before anything was computed: 'nothing is written'); anything else in it keeps it."""
@@ -279,9 +265,10 @@ def run_pipeline(
                 stage_dir = folder / name
                 if read_only is None:
                     recover_stage_folder(stage_dir)  # a run killed while it put a result in place
-                cached = StageResult.load(name, stage_dir)
-                if cached is None and not quiet:
-                    _say_damaged(name, stage_dir)
+                cached, damaged = StageResult.inspect(name, stage_dir)
+                if damaged is not None and not quiet:
+                    print(f"[{name}] {stage_dir / damaged} is missing or changed since the stage wrote it: computed "
+                          "again", file=sys.stderr, flush=True)
                 if cached is not None and cached.summary.get("inputs_hash") == digest and not (force and name in requested):
                     results[name] = cached
                     outcomes.append(StageOutcome(name, cached, computed=False))

@@ -73,18 +73,28 @@ class StageResult:
 
     @classmethod
     def load(cls, name: str, folder: Path) -> Optional["StageResult"]:
-        """The stored result in ``folder``, or None: no summary, one that does not read back as a JSON object, or a file
-        the stage wrote that is gone or changed size since (:meth:`damaged`): such a stage is not up to date."""
+        """The stored result in ``folder``, or None (:meth:`inspect`)."""
+        return cls.inspect(name, folder)[0]
+
+    @classmethod
+    def inspect(cls, name: str, folder: Path) -> tuple[Optional["StageResult"], Optional[str]]:
+        """(the stored result in ``folder`` or None, and when a summary is there but the result is not taken, the file
+        to blame): no summary, or one that does not read back (None, None); one that reads back but is no JSON object
+        (None, "summary.json"); a file the stage wrote that is gone or changed size since (None, its name,
+        :meth:`damaged`). Such a stage is not up to date."""
         summary_path = folder / "summary.json"
         if not summary_path.is_file():
-            return None
+            return None, None
         try:
             summary = read_json(summary_path)
         except (OSError, ValueError):
-            return None
-        if not isinstance(summary, dict) or cls.damaged(folder, summary) is not None:
-            return None
-        return cls(name, folder, summary)
+            return None, None
+        if not isinstance(summary, dict):
+            return None, "summary.json"
+        damaged = cls.damaged(folder, summary)
+        if damaged is not None:
+            return None, damaged
+        return cls(name, folder, summary), None
 
     @staticmethod
     def damaged(folder: Path, summary: dict) -> Optional[str]:
