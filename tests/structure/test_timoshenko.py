@@ -113,6 +113,45 @@ def test_mass_reduces_to_the_classic_consistent_matrix():
     assert np.abs(mr).max() == 0.0
 
 
+def _closed_form_timoshenko_mass(L, phi, mass, rotary):
+    """The shear-deformable beam's consistent mass in one bending plane, (v_a, theta_a, v_b, theta_b) with theta =
+    dv/dx, in closed form: translational rho A L / (1 + Phi)^2 [13/35 + 7 Phi/10 + Phi^2/3, ...] and rotary rho I /
+    ((1 + Phi)^2 L) [6/5, (1/10 - Phi/2) L, ...] (Przemieniecki 1968, sec. 11.4; the same entries in Friedman &
+    Kosmatka 1993 for the interdependent interpolation element), written out here independently of the element's
+    shape functions and quadrature."""
+    f, p = 1.0 / (1.0 + phi) ** 2, phi
+    t11, t13 = 13 / 35 + 7 * p / 10 + p**2 / 3, 9 / 70 + 3 * p / 10 + p**2 / 6
+    t12, t14 = (11 / 210 + 11 * p / 120 + p**2 / 24) * L, -(13 / 420 + 3 * p / 40 + p**2 / 24) * L
+    t22, t24 = (1 / 105 + p / 60 + p**2 / 120) * L**2, -(1 / 140 + p / 60 + p**2 / 120) * L**2
+    mt = mass * L * f * np.array([[t11, t12, t13, t14], [t12, t22, -t14, t24],
+                                  [t13, -t14, t11, -t12], [t14, t24, -t12, t22]])
+    r12, r22, r24 = (1 / 10 - p / 2) * L, (2 / 15 + p / 6 + p**2 / 3) * L**2, (-1 / 30 - p / 6 + p**2 / 6) * L**2
+    mr = rotary / L * f * np.array([[6 / 5, r12, -6 / 5, r12], [r12, r22, -r12, r24],
+                                    [-6 / 5, -r12, 6 / 5, -r12], [r12, r24, -r12, r22]])
+    return mt, mr
+
+
+@pytest.mark.parametrize("phi_y, phi_z", [(0.3, 1.7), (4.0, 0.05)])
+def test_mass_is_the_closed_form_shear_deformable_matrix(phi_y, phi_z):
+    """Phi != 0 (the test above checks Phi = 0 only): both bending planes' translational and rotary blocks equal
+    Przemieniecki's closed form to round-off (the element integrates its own shape functions by Gauss quadrature:
+    an error in a shape function's Phi terms, the quadrature or a plane's sign convention, theta_y = -dw/dx, would
+    show here), and the planes take their own Phi and rotary inertia (i_z with v, i_y with w)."""
+    length = np.array([0.07])
+    m_len, inertia = 0.21, np.array([3e-6, 5e-6, 2e-6])  # kg/m; kg m^2/m about x', y', z'
+    mt, mr = tim.mass_local(length, np.array([m_len]), inertia[None, :], np.zeros((1, 2)),
+                            np.array([phi_y]), np.array([phi_z]))
+    Lm = length[0]
+    sign = np.outer(tim._SIGN_Z, tim._SIGN_Z)
+    for idx, phi, rotary, s in ((tim._XY, phi_y, inertia[2], 1.0), (tim._XZ, phi_z, inertia[1], sign)):
+        ref_t, ref_r = _closed_form_timoshenko_mass(Lm, phi, m_len, rotary)
+        block = np.ix_(idx, idx)
+        assert np.allclose(mt[0][block], s * ref_t, rtol=1e-12, atol=1e-13 * np.abs(ref_t).max())
+        assert np.allclose(mr[0][block], s * ref_r, rtol=1e-12, atol=1e-13 * np.abs(ref_r).max())
+    # torsion: the polar inertia i_x linear between the nodes, i_x L / 6 [2, 1; 1, 2]
+    assert np.allclose(mr[0][np.ix_([3, 9], [3, 9])], inertia[0] * Lm / 6 * np.array([[2, 1], [1, 2]]), rtol=1e-12)
+
+
 def test_geometric_stiffness_classic_limit():
     """Phi = 0: N/(30 L) [36, 3L, -36, 3L; 4L^2, -3L, -L^2; ...], the consistent geometric stiffness of the
     Hermite beam (Przemieniecki 1968, ch. 15; Cook, Malkus, Plesha & Witt 2002, ch. 18)."""
