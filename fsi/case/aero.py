@@ -31,7 +31,12 @@ class Aero(Section):
     cycles: Optional[int] = Field(None, ge=1, le=200, description="fixed number of cycles; when absent, run until periodic")
     max_cycles: int = Field(10, ge=2, le=200, description="most cycles when running until periodic")
     periodic_tolerance: float = Field(
-        1e-3, gt=0.0, lt=1.0, description="periodicity: relative change of the cycle means of X, Z, M between two cycles"
+        1e-3, gt=0.0, lt=1.0, description=(
+            "periodicity: change of the cycle means of X, Z, M between two cycles, each divided by its group's "
+            "amplitude (half the peak-to-peak swing over the cycle; X and Z one group, so a thrust change counts "
+            "against the force swing, M the other; coupling/periodic.py); the summaries' cycle_change is this "
+            "measure"
+        ),
     )
     wake: Literal["free", "prescribed"] = Field("free", description="wake model: free (convected with the local velocity) or prescribed (with the freestream)")
     vortex_core_radius: float = Field(

@@ -7,7 +7,9 @@ summary's ``rigid``).
 Summary (DESIGN.md §6): mean {X, Y, Z, L, M, N} (whole vehicle, body axes, about the CG),
 lift, thrust, periodic, cycle_change, cycles, steps_per_cycle, panels, wake_panels,
 coupling_iterations, tip_deflection_amplitude; plus the scheme, the mean iterations per
-window, the tip twist amplitude and the rigid wing's figures.
+window, the tip twist amplitude, the largest nodal rotation (``max_rotation_deg``, its node and its part about
+that rod's own axis, ``max_rotation_torsion_deg``; with a warning beyond the linear beam's small rotations,
+SMALL_ROTATION_DEG) and the rigid wing's figures.
 
 Files: iterations.csv (per step or per cycle: iterations, residual, load change; written
 also when the coupling fails), history.h5 (the last cycle: forces, moments, pressure jumps,
@@ -32,6 +34,11 @@ from .base import Stage, StageContext
 
 SNAPSHOTS = 8
 """Phases of the downstroke drawn in snapshots.png."""
+
+SMALL_ROTATION_DEG = 15.0
+"""The end of the linear beam's small-rotation range [deg]: the beam and the transfer rotate by theta x d, which at 15
+degrees puts a point 1 - cos = 3.4 % of its arm off its circle and makes the turn 1.1 % larger than the sine. Beyond
+it the stage warns (the summary's ``max_rotation_deg``)."""
 
 
 def run(ctx: StageContext) -> dict:
@@ -67,6 +74,16 @@ def run(ctx: StageContext) -> dict:
     _plot_snapshots(ctx, result, lattice)
     if case.aero.vtk:
         _write_vtk(ctx, result)
+    rotation, node, torsion = largest_rotation(result)
+    if rotation > SMALL_ROTATION_DEG:
+        x, y = result.nodes[node, 0], result.nodes[node, 1]
+        stiffness = "torsion (GJ)" if torsion > 0.5 * rotation else "bending (EI)"
+        ctx.warn(f"the skeleton's largest rotation over the last cycle is {rotation:.3g} deg (node {node}, at x = "
+                 f"{x:.3g} m, y = {y:.3g} m in the wing frame; up to {torsion:.3g} deg of it about the rod's own axis), "
+                 f"beyond the linear beam's small-rotation range (about {SMALL_ROTATION_DEG:g} deg): the beam and the "
+                 f"lattice it moves are first-order in the rotations (1 - cos is "
+                 f"{100 * (1 - math.cos(math.radians(rotation))):.2g} % there); stiffen that rod in {stiffness} "
+                 "([structure] rods: its section) or read the coupled results as qualitative")
     ctx.log(f"lift {result.lift:.4g} N, net thrust (thrust - drag) {result.thrust:.4g} N after {result.cycles} cycles, "
             f"{result.coupling_iterations} coupling iterations, tip deflection +-{result.tip_deflection_amplitude:.3g} m")
     aero = ctx.inputs["aero"].summary
@@ -75,6 +92,9 @@ def run(ctx: StageContext) -> dict:
         "coupling_iterations": result.coupling_iterations,
         "tip_deflection_amplitude": result.tip_deflection_amplitude,
         "tip_twist_amplitude_deg": math.degrees(0.5 * float(np.ptp(result.tip_twist))),
+        "max_rotation_deg": rotation,
+        "max_rotation_node": node,
+        "max_rotation_torsion_deg": torsion,
         "scheme": result.scheme,
         "acceleration": cfg.acceleration,
         "mean_iterations": result.iterations.mean_iterations(),
@@ -86,6 +106,19 @@ def run(ctx: StageContext) -> dict:
         "rayleigh_beta": result.damping[1],
         "rigid": {"mean": aero["mean"], "lift": aero["lift"], "thrust": aero["thrust"]},
     }
+
+
+def largest_rotation(result: FsiRun) -> tuple[float, int, float]:
+    """(the largest elastic rotation [deg] of any node over the last cycle, that node, the largest part of that
+    node's rotation about the axis of its first element [deg], i.e. the rod's torsion): the rotation vector's
+    length (rx, ry, rz relative to the wing frame)."""
+    theta = np.asarray(result.nodal_displacement)[:, :, 3:]  # (steps, nodes, 3) [rad]
+    rotation = np.linalg.norm(theta, axis=-1)
+    _, node = np.unravel_index(int(np.argmax(rotation)), rotation.shape)
+    a, b = next(e for e in np.asarray(result.elements) if node in e)
+    axis = result.nodes[b] - result.nodes[a]
+    torsion = np.abs(theta[:, node] @ (axis / np.linalg.norm(axis))).max()
+    return math.degrees(float(rotation.max())), int(node), math.degrees(float(torsion))
 
 
 def _write_iterations(ctx: StageContext, log) -> None:

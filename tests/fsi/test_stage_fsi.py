@@ -44,6 +44,8 @@ def test_fsi_stage_outputs_and_cache(tmp_path):
     for name in ("deflection.png", "forces.png", "snapshots.png", "vtk/fsi.pvd", "vtk/skeleton.pvd"):
         assert (folder / name).is_file(), name
     assert summary["rigid"]["lift"] != summary["lift"]
+    # the spar bends by millimetres: its rotations stay in the linear beam's range, without a warning
+    assert 0.0 < summary["max_rotation_deg"] < 5.0 and not summary.get("warnings")
     again = run_pipeline(case, tmp_path, stages=["fsi"], quiet=True)
     assert not any(o.computed for o in again)
     d["structure"]["modes"] = 4  # the modes stage's count: a coupled run does not use it
@@ -97,7 +99,9 @@ def test_flexible_trim_derivatives_stability_and_sweep(tmp_path):
 def test_the_bundled_flexible_case_runs_its_fsi_stage(tmp_path):
     """cases/flexible-bird-wing.toml (the bird wing on its carbon-rod skeleton) couples: two cycles of its fsi
     stage converge every step (at most 30 sub-iterations, the case's limit; measured 4 on average) and the
-    membrane wing deflects by centimetres at the tip (measured 27 mm)."""
+    membrane wing deflects by centimetres at the tip (measured 27 mm). Its thin battens turn by far more than a
+    linear beam's small rotations (measured 73 deg at the tip batten's end, 72 of them torsion about the batten's
+    own axis) and the stage says so."""
     import tomllib
 
     from casedata import CASES
@@ -109,3 +113,5 @@ def test_the_bundled_flexible_case_runs_its_fsi_stage(tmp_path):
     summary = json.loads((tmp_path / "flexible-bird-wing" / "fsi" / "summary.json").read_text())
     assert summary["mean_iterations"] < 8
     assert 0.01 < summary["tip_deflection_amplitude"] < 0.06
+    assert summary["max_rotation_deg"] > 15.0 and summary["max_rotation_torsion_deg"] > 0.5 * summary["max_rotation_deg"]
+    assert any("small-rotation range" in w for w in summary["warnings"])
