@@ -29,7 +29,7 @@ MAX_CASES = 1000
 
 
 class Batch(Section):
-    """[batch]: a sweep of this case over key paths (module docstring)."""
+    """[batch]: a sweep of this case over key paths (fsi/case/batch.py)."""
 
     vary: dict[str, list[Value]] = Field(
         ..., description="key path -> values: the cases of the sweep (every combination, or with zip the i-th "

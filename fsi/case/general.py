@@ -67,8 +67,9 @@ class Vehicle(Section):
 
 
 class Cluster(Section):
-    """[run.cluster]: a batch-queue cluster of Dask workers (dask-jobqueue), started only when the command line
-    asks for it (``--scheduler cluster``): a case file describes the cluster, the user decides to start it."""
+    """[run.cluster]: a batch-queue cluster of Dask workers (dask-jobqueue), started with ``--scheduler cluster``.
+
+    A case file describes the cluster; only the command line starts it."""
 
     kind: Literal["slurm", "pbs", "sge"] = Field(..., description="the queueing system")
     queue: Optional[str] = Field(None, pattern=r"^[A-Za-z0-9_.@-]+$", max_length=100,

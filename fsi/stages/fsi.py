@@ -289,7 +289,8 @@ STAGE = Stage(
     # 9: as aero 6; coincident lattice points move as one bitwise (coupling.transfer); the RBF's distances in
     # the skeleton's span (a single spar: along it, coupling.rbf)
     # 10: IQN-ILS keeps the accepted iterate's column (coupling.acceleration); 11: as aero 7
-    version="11",
+    # 12: the largest nodal rotation in the summary, with its warning (largest_rotation)
+    version="12",
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',
