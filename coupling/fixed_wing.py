@@ -78,11 +78,13 @@ class StraightWing:
     def coupled(self, velocity: float, density: float, alpha: float = 0.0, wake_chords: float = 10.0,
                 rayleigh: tuple[float, float] = (0.0, 0.0), initial_velocity: Optional[np.ndarray] = None,
                 kernel: str = "wendland-c2", radius: Optional[float] = None, core_radius: float = 1e-3,
-                model: Optional[BeamModel] = None, steps_per_panel: int = 1, shed_fraction: float = 0.25):
+                model: Optional[BeamModel] = None, steps_per_panel: int = 1, shed_fraction: float = 0.25,
+                links: str = "nodal"):
         """(fluid, structure) of the wing in a stream of ``velocity`` [m/s] at incidence ``alpha`` [rad]:
         a prescribed wake of ``wake_chords`` chords, Rayleigh damping (a, b), an initial nodal velocity
         (n, 6) (a disturbance), the transfer's RBF (default radius: two spanwise panels and a chord);
-        ``steps_per_panel`` > 1 divides the time step, ``shed_fraction`` is the UVLM's (cfd.uvlm)."""
+        ``steps_per_panel`` > 1 divides the time step, ``shed_fraction`` is the UVLM's (cfd.uvlm), ``links`` the
+        transfer's (coupling.transfer)."""
         lattice = self.lattice()
         dt = self.time_step(velocity) / steps_per_panel
         rows = max(1, int(round(wake_chords * self.chordwise_panels * steps_per_panel)))
@@ -98,7 +100,8 @@ class StraightWing:
         integrator = Newmark.for_model(model, dt, damping=damping, v0=initial_velocity)
         points = lattice.reshape(-1, 3)
         radius = radius if radius is not None else 2.0 * self.semi_span / self.spanwise_panels + self.chord
-        transfer = Transfer(model.nodes, points, kernel, radius, fixed=points[:, 1] <= 1e-9 * self.semi_span)
+        transfer = Transfer(model.nodes, points, kernel, radius, fixed=points[:, 1] <= 1e-9 * self.semi_span,
+                            links=links)
         return fluid, BeamStructure(integrator, transfer)
 
 

@@ -135,7 +135,7 @@ class RBFMap:
         P_s = self._polynomial(source)
         P_a = self._polynomial(target)
         if self.spanned < 3:  # the kernel's distances in the points' span, as the polynomial's (module docstring)
-            target = centre + ((target - centre) @ directions.T) @ directions
+            target = self.project(target)
         if kernel == "wendland-c2":
             phi_ss = self._sparse_kernel(tree, tree, n, n)
             phi_as = self._sparse_kernel(cKDTree(target), tree, target.shape[0], n)
@@ -159,6 +159,14 @@ class RBFMap:
         if not np.all(np.isfinite(X)):
             raise ValueError("RBF interpolation is impossible: the system is singular")
         self.H = np.ascontiguousarray(X[:n].T)
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """The points (m, 3) projected onto the source points' affine hull (the spanned directions through their
+        centroid) [m]; themselves for a source set spanning three directions."""
+        points = np.asarray(points, dtype=float)
+        if self.spanned == 3:
+            return points.copy()
+        return self.centre + ((points - self.centre) @ self.directions.T) @ self.directions
 
     def _polynomial(self, points: np.ndarray) -> np.ndarray:
         """[1, (x - x_0) . e_k] (m, 1 + k)."""

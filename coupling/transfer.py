@@ -15,18 +15,35 @@ Theta x (x_n - o), theta_n = Theta) gives every node the same prediction U + The
 for degenerate (planar, collinear) skeletons, where H reproduces only the spanned
 directions. Velocities follow from the nodal velocities by the same linear map.
 
+Projected links (``links = "projected"``; a beam spline's rigid arms from its axis, as in MSC
+Nastran's SPLINE2, here from the skeleton's plane too): the link starts at the point's projection x^_a onto the
+skeleton's affine hull (its plane, or its line for a single spar; ``coupling.rbf``), where the
+RBF gives the skeleton's motion, and every node's rotation acts on the same arm d_a = x_a - x^_a:
+
+    u_a = sum_n H_an [ u_n + theta_n x (x_a - x^_a) ].
+
+The RBF reproduces linear fields of the hull, so a rigid motion gives U + Theta x (x^_a - o) +
+Theta x (x_a - x^_a), rigid again. A flat lattice in a planar skeleton's plane has d_a = 0 and
+follows the nodes' translations alone: the skin spans the rods like a film, a rod's torsion moves
+none of it and its loads reach the rods as forces (the nodal links hold it to each rod like a
+plate, so the skin's loads twist the thin battens, docs/verification.md); a single spar's twist
+still turns its chords (d_a is the chordwise offset). Where the lattice stations coincide with
+the spar's nodes the two links are the same operator.
+
 Loads (aero -> structure) are the transpose: the force F_a at x_a gives every node
-H_an F_a and the moment H_an (x_a - x_n) x F_a,
+H_an F_a and the moment H_an (x_a - x_n) x F_a (H_an d_a x F_a with projected links),
 
     F_n = (H^T F)_n,    M_n = (H^T (x x F))_n - x_n x F_n,
 
 so the virtual work is conserved by construction (sum_a F_a . u_a = sum_n F_n . u_n +
 M_n . theta_n), and with rows of H summing to one the total force and the total
-moment about any point are those of the aerodynamic loads. Loads on clamped nodes are
+moment about any point are those of the aerodynamic loads (with projected links because
+sum_n H_an x_n = x^_a: the forces' moment about the nodes is that of F_a at x^_a, the links' adds
+d_a x F_a). Loads on clamped nodes are
 reacted by the hinge.
 
 Both directions are one matrix T (3m x 6n), built once: row block a, column block n is
-H_an [I, -[x_a - x_n]x], so x = T q for the nodal vector q and the nodal loads are T^T F
+H_an [I, -[x_a - x_n]x] (H_an [I, -[d_a]x] with projected links), so x = T q for the nodal vector q and the nodal loads are T^T F
 (a product each way, instead of three products, two cross products and a scatter per call;
 a coupled step calls them about ten times). Displacements are computed from the rows of the
 distinct points (``distinct_operator``) and copied to coincident ones, which so move as one,
@@ -59,14 +76,21 @@ import numpy as np
 from .rbf import RBFMap
 
 
+LINKS = ("nodal", "projected")
+
+
 class Transfer:
     """Displacement and load transfer between structure nodes (n, 3) and aerodynamic points (m, 3).
 
     kernel, radius: of the RBF (``coupling.rbf``); fixed: (m,) bool, points attached to the clamped
-    root (module docstring). The operator is built once per run.
+    root; links: "nodal" or "projected" (module docstring). The operator is built once per run.
     """
 
-    def __init__(self, nodes: np.ndarray, points: np.ndarray, kernel: str, radius: float, fixed=None):
+    def __init__(self, nodes: np.ndarray, points: np.ndarray, kernel: str, radius: float, fixed=None,
+                 links: str = "nodal"):
+        if links not in LINKS:
+            raise ValueError(f"unknown links {links!r}; expected one of {LINKS}")
+        self.links = links
         self.nodes = np.asarray(nodes, dtype=float)
         self.points = np.asarray(points, dtype=float)
         fixed = np.zeros(len(self.points), bool) if fixed is None else np.asarray(fixed, bool)
@@ -87,7 +111,10 @@ class Transfer:
 
     def _operator(self, H: np.ndarray, points: np.ndarray) -> np.ndarray:
         """T (3p, 6n) of the module docstring for ``points`` (p, 3) and their weights H (p, n)."""
-        d = points[:, None, :] - self.nodes[None, :, :]  # x_a - x_n (p, n, 3)
+        if self.links == "nodal":
+            d = points[:, None, :] - self.nodes[None, :, :]  # x_a - x_n (p, n, 3)
+        else:  # x_a - x^_a, the same arm for every node (p, 1, 3)
+            d = (points - self.rbf.project(points))[:, None, :]
         T = np.zeros((len(points), 3, len(self.nodes), 6))
         for i in range(3):
             T[:, i, :, i] = H

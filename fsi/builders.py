@@ -228,7 +228,7 @@ def _rbf_transfer(case, nodes: np.ndarray, points: np.ndarray, fixed, what: str,
 
     cfg = case.coupling
     try:
-        transfer = Transfer(nodes, points, cfg.rbf_kernel, cfg.rbf_radius, fixed=fixed)
+        transfer = Transfer(nodes, points, cfg.rbf_kernel, cfg.rbf_radius, fixed=fixed, links=cfg.links)
     except ValueError as error:  # an impossible interpolation (too few or coincident skeleton nodes)
         raise UserError(f"coupling.rbf_kernel = {cfg.rbf_kernel!r}: {error}") from None
     if cfg.rbf_kernel == "wendland-c2" and transfer.uncovered:

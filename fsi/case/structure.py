@@ -155,6 +155,14 @@ class Coupling(Section):
                               "(sub-iterations per step to the tolerance), 'periodic' (whole-cycle iterations, as "
                               "the reference study: needs a heavy wing)")
     mapping: Literal["rbf"] = Field("rbf", description="load/displacement transfer (RBF with the nodal rotations, coupling/transfer.py)")
+    links: Literal["nodal", "projected"] = Field(
+        "nodal", description="how a lattice point follows the skeleton (coupling/transfer.py): 'nodal', a rigid link "
+                             "from every node, u_n + theta_n x (x_a - x_n), blended by the RBF (the skin held to each "
+                             "rod like a plate: a rod's torsion turns the skin beside it, and the skin's loads twist "
+                             "the rod); 'projected', a rigid link from the point's projection x^ on the skeleton's "
+                             "plane (or line), u(x^) + theta(x^) x (x_a - x^), as a beam spline: under a planar "
+                             "skeleton a flat lattice follows the nodes' translations alone (the skin spans the rods "
+                             "like a film and twists none of them), a single spar's twist still turns its chords")
     rbf_kernel: Literal["wendland-c2", "thin-plate", "gaussian"] = Field("wendland-c2", description="radial basis function")
     rbf_radius: float = Field(0.05, gt=0.0, description="support radius of the RBF (Wendland), shape length (Gaussian) [m]")
     acceleration: Literal["none", "constant", "aitken", "iqn-ils"] = Field("iqn-ils", description="convergence acceleration (coupling/acceleration.py)")

@@ -1,13 +1,14 @@
 """Load and displacement transfer (coupling/transfer.py): rigid motions exact (also for a single spar and a
 planar skeleton), rotations carried (a spar-only wing twists), and the transpose conservative: total force,
-total moment about any point and virtual work, each to round-off."""
+total moment about any point and virtual work, each to round-off; for both links, the nodal rigid links and
+the links from the projection on the skeleton (a beam spline)."""
 
 import numpy as np
 import pytest
 
 from cfd.geometry import build_wing_lattice
 from coupling.rbf import KERNELS
-from coupling.transfer import Transfer
+from coupling.transfer import LINKS, Transfer
 
 RNG = np.random.default_rng(7)
 LATTICE = build_wing_lattice("quarter-ellipse", 0.25, 0.12, 6, 12, "cosine").reshape(-1, 3)
@@ -17,6 +18,9 @@ SKELETON = np.vstack([SPAR, [[-0.04, 0.0, 0.0], [-0.08, 0.0, 0.0], [-0.12, 0.0, 
                       np.column_stack([np.linspace(-0.02, -0.09, 4), np.linspace(0.025, 0.15, 4), np.zeros(4)]),
                       np.column_stack([np.linspace(-0.015, -0.045, 3), np.linspace(0.17, 0.225, 3), np.zeros(3)])])
 RADIUS = {"wendland-c2": 0.08, "thin-plate": 0.1, "gaussian": 0.05}
+# the lattice with a camber of 4 % of the root chord: its points lie off the planar skeleton's plane
+_x, _y = LATTICE[:, 0], LATTICE[:, 1]
+CAMBERED = LATTICE + np.column_stack([0 * _x, 0 * _x, 0.0048 * np.sin(np.pi * _x / -0.12) * (1 - (_y / 0.25) ** 2)])
 
 
 def _rigid(nodes, U, Theta, origin):
@@ -27,18 +31,23 @@ def _rigid(nodes, U, Theta, origin):
     return out
 
 
+@pytest.mark.parametrize("links", LINKS)
 @pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize("nodes", [SPAR, SKELETON], ids=["spar", "skeleton"])
-def test_rigid_motion_moves_the_lattice_rigidly(kernel, nodes):
+@pytest.mark.parametrize("lattice", [LATTICE, CAMBERED], ids=["flat", "cambered"])
+def test_rigid_motion_moves_the_lattice_rigidly(kernel, nodes, links, lattice):
     """A rigid motion of the skeleton gives every lattice point U + Theta x (x - o), with a collinear spar and a
-    planar skeleton alike (the rigid-link predictions are all equal, and the RBF rows sum to one): 1e-12."""
-    t = Transfer(nodes, LATTICE, kernel, RADIUS[kernel])
+    planar skeleton alike, a flat and a cambered lattice: 1e-12. Nodal links: the predictions are all equal, and
+    the RBF rows sum to one. Projected links: the RBF reproduces the linear field U + Theta x (x^ - o) at the
+    projection x^, and the link adds Theta x (x - x^)."""
+    t = Transfer(nodes, lattice, kernel, RADIUS[kernel], links=links)
     U, Theta, o = np.array([1e-3, -2e-3, 5e-3]), np.array([0.01, -0.02, 0.015]), np.array([0.05, -0.1, 0.02])
-    np.testing.assert_allclose(t.displacements(_rigid(nodes, U, Theta, o)), U + np.cross(Theta, LATTICE - o),
+    np.testing.assert_allclose(t.displacements(_rigid(nodes, U, Theta, o)), U + np.cross(Theta, lattice - o),
                                rtol=0, atol=1e-12)
 
 
-def test_a_spar_only_wing_twists_with_its_spar():
+@pytest.mark.parametrize("links", LINKS)
+def test_a_spar_only_wing_twists_with_its_spar(links):
     """A leading-edge spar whose twist grows along the span, theta_y(y) = k y: each lattice point at chordwise
     x behind it moves by theta x (x, 0, 0) = (0, 0, -theta_y x) (the trailing edge down for nose-up twist)
     where the twist is linear between nodes; with the Wendland kernel and a radius of two node spacings the
@@ -47,25 +56,27 @@ def test_a_spar_only_wing_twists_with_its_spar():
     nodal = np.zeros((len(SPAR), 6))
     nodal[:, 4] = k * SPAR[:, 1]
     for kernel in KERNELS:
-        u = Transfer(SPAR, LATTICE, kernel, RADIUS[kernel]).displacements(nodal)
+        u = Transfer(SPAR, LATTICE, kernel, RADIUS[kernel], links=links).displacements(nodal)
         np.testing.assert_allclose(u[:, 2], -k * LATTICE[:, 1] * LATTICE[:, 0], rtol=0, atol=1e-10)
         np.testing.assert_allclose(u[:, :2], 0.0, atol=1e-10)
 
 
+@pytest.mark.parametrize("links", LINKS)
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_loads_conserve_force_moment_and_virtual_work(kernel):
+@pytest.mark.parametrize("lattice", [LATTICE, CAMBERED], ids=["flat", "cambered"])
+def test_loads_conserve_force_moment_and_virtual_work(kernel, links, lattice):
     """Random forces at the lattice points: the nodal loads (transpose) have the same total force and the same
     total moment about an arbitrary point (1e-12 of the load scale), and for a random nodal motion the work of
     the aerodynamic forces on the lattice displacements equals the work of the nodal forces and moments on
     the nodal displacements and rotations (1e-12)."""
-    t = Transfer(SKELETON, LATTICE, kernel, RADIUS[kernel])
-    F = RNG.normal(size=LATTICE.shape)
+    t = Transfer(SKELETON, lattice, kernel, RADIUS[kernel], links=links)
+    F = RNG.normal(size=lattice.shape)
     loads = t.loads(F)
     o = np.array([0.3, -0.2, 0.1])
     scale = np.abs(F).sum()
     np.testing.assert_allclose(loads[:, :3].sum(axis=0), F.sum(axis=0), rtol=0, atol=1e-12 * scale)
     m_nodes = np.cross(SKELETON - o, loads[:, :3]).sum(axis=0) + loads[:, 3:].sum(axis=0)
-    np.testing.assert_allclose(m_nodes, np.cross(LATTICE - o, F).sum(axis=0), rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(m_nodes, np.cross(lattice - o, F).sum(axis=0), rtol=0, atol=1e-12 * scale)
     nodal = RNG.normal(size=(len(SKELETON), 6)) * 1e-3
     work_aero = np.sum(F * t.displacements(nodal))
     work_struct = np.sum(loads * nodal)
@@ -99,8 +110,9 @@ def test_coincident_points_move_as_one_bitwise(kernel):
     x, _ = structure.interface()
     np.testing.assert_array_equal(x, x[same])
 
+@pytest.mark.parametrize("links", LINKS)
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_a_bending_spar_moves_its_chords_without_twisting_them(kernel):
+def test_a_bending_spar_moves_its_chords_without_twisting_them(kernel, links):
     """A leading-edge spar bent to u_z = a y^2 (theta_x = 2 a y), no torsion: every chord of the lattice behind it
     moves as its station does, without twist, to round-off (the RBF's distances are measured along the spar:
     coupling.rbf). Measured in space, the weights varied along the chord, and the Goland wing's spar bent to 0.1 m
@@ -108,6 +120,26 @@ def test_a_bending_spar_moves_its_chords_without_twisting_them(kernel):
     a = 0.01 / 0.25 ** 2
     nodal = np.zeros((len(SPAR), 6))
     nodal[:, 2], nodal[:, 3] = a * SPAR[:, 1] ** 2, 2.0 * a * SPAR[:, 1]
-    u = Transfer(SPAR, LATTICE, kernel, RADIUS[kernel]).displacements(nodal).reshape(7, 13, 3)
+    u = Transfer(SPAR, LATTICE, kernel, RADIUS[kernel], links=links).displacements(nodal).reshape(7, 13, 3)
     np.testing.assert_allclose(u[..., 2] - u[:1, :, 2], 0.0, rtol=0, atol=1e-15)
     np.testing.assert_allclose(u[..., :2], 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_projected_links_hold_a_flat_skin_to_the_rods_by_forces_alone(kernel):
+    """Under the planar skeleton, the flat lattice with projected links follows the nodes' translations alone: the
+    rods' rotations (a batten's torsion) move none of its points, and its loads reach the nodes as forces without
+    moments (the skin spans the rods like a film). With nodal links the same rotations move it, and the loads
+    carry the moments of their arms: the two differ exactly by the in-plane arms' terms."""
+    projected = Transfer(SKELETON, LATTICE, kernel, RADIUS[kernel], links="projected")
+    rotations = np.zeros((len(SKELETON), 6))
+    rotations[:, 3:] = RNG.normal(size=(len(SKELETON), 3)) * 1e-2
+    np.testing.assert_allclose(projected.displacements(rotations), 0.0, rtol=0, atol=1e-15)  # round-off arms
+    F = RNG.normal(size=LATTICE.shape)
+    np.testing.assert_allclose(projected.loads(F)[:, 3:], 0.0, rtol=0, atol=1e-14)
+    translations = RNG.normal(size=(len(SKELETON), 6)) * 1e-3
+    translations[:, 3:] = 0.0
+    nodal = Transfer(SKELETON, LATTICE, kernel, RADIUS[kernel])
+    np.testing.assert_allclose(projected.displacements(translations), nodal.displacements(translations), rtol=0,
+                               atol=1e-15)
+    assert np.abs(nodal.displacements(rotations)).max() > 1e-4

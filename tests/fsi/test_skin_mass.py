@@ -74,3 +74,27 @@ def test_a_support_that_leaves_skin_panels_unmoved_is_refused_with_the_keys():
     case = parse_case(data, CASES / "flexible-bird-wing.toml")
     with pytest.raises(UserError, match=r"coupling.rbf_radius = 0.005 m: \d+ of 288 skin mass points.*skin_mass"):
         build_beam_model(case, case_skeleton(case, wing_lattice(case)))
+
+
+def test_projected_links_keep_the_skins_rigid_body_mass_and_load_no_rotation():
+    """With [coupling] links = "projected" the flat film follows the skeleton's translations alone: it still moves
+    rigidly under a rigid motion of the planar skeleton, so the model gains the film's exact mass, first moment and
+    inertia (1e-12, as with nodal links), but its mass reaches the nodes' translations only: the rods' rotations
+    carry none of it (their rows of the added mass matrix vanish to round-off), where nodal links give the skin's
+    rotary inertia to every rod it lies beside."""
+    data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+    data["coupling"]["links"] = "projected"
+    case, nodal_case = parse_case(data, CASES / "flexible-bird-wing.toml"), _bird()
+    bare_case = _bird(skin_areal_density=0.0)
+    sk = case_skeleton(case, wing_lattice(case))
+    model, nodal = (build_beam_model(c, sk) for c in (case, nodal_case))
+    bare = build_beam_model(bare_case, case_skeleton(bare_case, wing_lattice(bare_case)))
+    expected = _film_rigid_mass(wing_lattice(case), case.structure.skin_areal_density)
+    R = bare.rigid_body_vectors()
+    np.testing.assert_allclose(R.T @ (model.M @ R) - R.T @ (bare.M @ R), expected, rtol=0,
+                               atol=1e-12 * np.abs(expected).max())
+    rotations = np.zeros(model.M.shape[0], bool)
+    rotations[np.arange(model.M.shape[0]) % 6 >= 3] = True
+    added, added_nodal = (np.abs((m.M - bare.M).toarray()) for m in (model, nodal))
+    assert added[rotations].max() < 1e-12 * added.max()
+    assert added_nodal[rotations].max() > 1e-3 * added_nodal.max()
