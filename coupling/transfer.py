@@ -16,19 +16,23 @@ for degenerate (planar, collinear) skeletons, where H reproduces only the spanne
 directions. Velocities follow from the nodal velocities by the same linear map.
 
 Projected links (``links = "projected"``; a beam spline's rigid arms from its axis, as in MSC
-Nastran's SPLINE2, here from the skeleton's plane too): the link starts at the point's projection x^_a onto the
-skeleton's affine hull (its plane, or its line for a single spar; ``coupling.rbf``), where the
-RBF gives the skeleton's motion, and every node's rotation acts on the same arm d_a = x_a - x^_a:
+Nastran's SPLINE2, here from the skeleton's plane too): the link starts at the point's image in
+the skeleton, x^_a = sum_n H_an x_n (the RBF's interpolant of the node positions: the point's
+projection onto the skeleton's plane, or onto its line for a single straight spar, wherever the
+nodes lie in it exactly, as the bundled skeletons' do), and every node's rotation acts on the same
+arm d_a = x_a - x^_a:
 
     u_a = sum_n H_an [ u_n + theta_n x (x_a - x^_a) ].
 
-The RBF reproduces linear fields of the hull, so a rigid motion gives U + Theta x (x^_a - o) +
-Theta x (x_a - x^_a), rigid again. A flat lattice in a planar skeleton's plane has d_a = 0 and
-follows the nodes' translations alone: the skin spans the rods like a film, a rod's torsion moves
-none of it and its loads reach the rods as forces (the nodal links hold it to each rod like a
-plate, so the skin's loads twist the thin battens, docs/verification.md); a single spar's twist
-still turns its chords (d_a is the chordwise offset). Where the lattice stations coincide with
-the spar's nodes the two links are the same operator.
+A rigid motion gives U + Theta x (x^_a - o) + Theta x (x_a - x^_a), rigid again, exactly, for any
+H whose rows sum to one (a skeleton with a slight dihedral included). A flat lattice in a planar
+skeleton's plane has d_a = 0 and follows the nodes' translations alone: the skin spans the rods
+like a film, a rod's torsion moves none of it and its loads reach the rods as forces (the nodal
+links hold it to each rod like a plate, so the skin's loads twist the thin battens,
+docs/verification.md); a single straight spar's twist still turns its chords (d_a is the
+chordwise offset). A skeleton spanning three directions reproduces every point (d_a = 0): its
+rotations move the lattice through the translations they cause elsewhere only. Where the lattice
+stations coincide with a spar's nodes the two links are the same operator.
 
 Loads (aero -> structure) are the transpose: the force F_a at x_a gives every node
 H_an F_a and the moment H_an (x_a - x_n) x F_a (H_an d_a x F_a with projected links),
@@ -37,13 +41,13 @@ H_an F_a and the moment H_an (x_a - x_n) x F_a (H_an d_a x F_a with projected li
 
 so the virtual work is conserved by construction (sum_a F_a . u_a = sum_n F_n . u_n +
 M_n . theta_n), and with rows of H summing to one the total force and the total
-moment about any point are those of the aerodynamic loads (with projected links because
-sum_n H_an x_n = x^_a: the forces' moment about the nodes is that of F_a at x^_a, the links' adds
-d_a x F_a). Loads on clamped nodes are
+moment about any point are those of the aerodynamic loads (with projected links the forces'
+moment about the nodes is that of F_a at sum_n H_an x_n = x^_a, the links' adds d_a x F_a). Loads on clamped nodes are
 reacted by the hinge.
 
 Both directions are one matrix T (3m x 6n), built once: row block a, column block n is
-H_an [I, -[x_a - x_n]x] (H_an [I, -[d_a]x] with projected links), so x = T q for the nodal vector q and the nodal loads are T^T F
+H_an [I, -[x_a - x_n]x] (H_an [I, -[d_a]x] with projected links), so x = T q for the nodal
+vector q and the nodal loads are T^T F
 (a product each way, instead of three products, two cross products and a scatter per call;
 a coupled step calls them about ten times). Displacements are computed from the rows of the
 distinct points (``distinct_operator``) and copied to coincident ones, which so move as one,
@@ -114,7 +118,7 @@ class Transfer:
         if self.links == "nodal":
             d = points[:, None, :] - self.nodes[None, :, :]  # x_a - x_n (p, n, 3)
         else:  # x_a - x^_a, the same arm for every node (p, 1, 3)
-            d = (points - self.rbf.project(points))[:, None, :]
+            d = (points - H @ self.nodes)[:, None, :]  # (fixed points' rows: H = 0, so T = 0 too)
         T = np.zeros((len(points), 3, len(self.nodes), 6))
         for i in range(3):
             T[:, i, :, i] = H

@@ -18,6 +18,9 @@ SKELETON = np.vstack([SPAR, [[-0.04, 0.0, 0.0], [-0.08, 0.0, 0.0], [-0.12, 0.0, 
                       np.column_stack([np.linspace(-0.02, -0.09, 4), np.linspace(0.025, 0.15, 4), np.zeros(4)]),
                       np.column_stack([np.linspace(-0.015, -0.045, 3), np.linspace(0.17, 0.225, 3), np.zeros(3)])])
 RADIUS = {"wendland-c2": 0.08, "thin-plate": 0.1, "gaussian": 0.05}
+# the skeleton with a kinked dihedral of 1e-4 outboard of y = 0.1 m: thinner than the RBF keeps as a direction
+# (coupling.rbf.spanned_directions), so its nodes lie off the plane the RBF spans
+KINKED = SKELETON + np.column_stack([0 * SKELETON[:, 0], 0 * SKELETON[:, 0], 1e-4 * np.maximum(SKELETON[:, 1] - 0.1, 0)])
 # the lattice with a camber of 4 % of the root chord: its points lie off the planar skeleton's plane
 _x, _y = LATTICE[:, 0], LATTICE[:, 1]
 CAMBERED = LATTICE + np.column_stack([0 * _x, 0 * _x, 0.0048 * np.sin(np.pi * _x / -0.12) * (1 - (_y / 0.25) ** 2)])
@@ -33,13 +36,15 @@ def _rigid(nodes, U, Theta, origin):
 
 @pytest.mark.parametrize("links", LINKS)
 @pytest.mark.parametrize("kernel", KERNELS)
-@pytest.mark.parametrize("nodes", [SPAR, SKELETON], ids=["spar", "skeleton"])
+@pytest.mark.parametrize("nodes", [SPAR, SKELETON, KINKED], ids=["spar", "skeleton", "kinked"])
 @pytest.mark.parametrize("lattice", [LATTICE, CAMBERED], ids=["flat", "cambered"])
 def test_rigid_motion_moves_the_lattice_rigidly(kernel, nodes, links, lattice):
-    """A rigid motion of the skeleton gives every lattice point U + Theta x (x - o), with a collinear spar and a
-    planar skeleton alike, a flat and a cambered lattice: 1e-12. Nodal links: the predictions are all equal, and
-    the RBF rows sum to one. Projected links: the RBF reproduces the linear field U + Theta x (x^ - o) at the
-    projection x^, and the link adds Theta x (x - x^)."""
+    """A rigid motion of the skeleton gives every lattice point U + Theta x (x - o), with a collinear spar, a
+    planar skeleton and one with a dihedral too slight for the RBF's plane alike, a flat and a cambered lattice:
+    1e-12. Nodal links: the predictions are all equal, and the RBF rows sum to one. Projected links: the RBF's
+    image of the point, x^ = sum H x_n, moves by U + Theta x (x^ - o) (rows summing to one), and the link adds
+    Theta x (x - x^); with the geometric projection onto the RBF's plane instead, the kinked skeleton's error was
+    2e-6 to 3e-4 of the motion (a review)."""
     t = Transfer(nodes, lattice, kernel, RADIUS[kernel], links=links)
     U, Theta, o = np.array([1e-3, -2e-3, 5e-3]), np.array([0.01, -0.02, 0.015]), np.array([0.05, -0.1, 0.02])
     np.testing.assert_allclose(t.displacements(_rigid(nodes, U, Theta, o)), U + np.cross(Theta, lattice - o),
@@ -64,20 +69,21 @@ def test_a_spar_only_wing_twists_with_its_spar(links):
 @pytest.mark.parametrize("links", LINKS)
 @pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize("lattice", [LATTICE, CAMBERED], ids=["flat", "cambered"])
-def test_loads_conserve_force_moment_and_virtual_work(kernel, links, lattice):
+@pytest.mark.parametrize("nodes", [SKELETON, KINKED], ids=["skeleton", "kinked"])
+def test_loads_conserve_force_moment_and_virtual_work(kernel, links, lattice, nodes):
     """Random forces at the lattice points: the nodal loads (transpose) have the same total force and the same
     total moment about an arbitrary point (1e-12 of the load scale), and for a random nodal motion the work of
     the aerodynamic forces on the lattice displacements equals the work of the nodal forces and moments on
     the nodal displacements and rotations (1e-12)."""
-    t = Transfer(SKELETON, lattice, kernel, RADIUS[kernel], links=links)
+    t = Transfer(nodes, lattice, kernel, RADIUS[kernel], links=links)
     F = RNG.normal(size=lattice.shape)
     loads = t.loads(F)
     o = np.array([0.3, -0.2, 0.1])
     scale = np.abs(F).sum()
     np.testing.assert_allclose(loads[:, :3].sum(axis=0), F.sum(axis=0), rtol=0, atol=1e-12 * scale)
-    m_nodes = np.cross(SKELETON - o, loads[:, :3]).sum(axis=0) + loads[:, 3:].sum(axis=0)
+    m_nodes = np.cross(nodes - o, loads[:, :3]).sum(axis=0) + loads[:, 3:].sum(axis=0)
     np.testing.assert_allclose(m_nodes, np.cross(lattice - o, F).sum(axis=0), rtol=0, atol=1e-12 * scale)
-    nodal = RNG.normal(size=(len(SKELETON), 6)) * 1e-3
+    nodal = RNG.normal(size=(len(nodes), 6)) * 1e-3
     work_aero = np.sum(F * t.displacements(nodal))
     work_struct = np.sum(loads * nodal)
     assert work_aero == pytest.approx(work_struct, rel=1e-12, abs=1e-15)
