@@ -60,7 +60,10 @@ class FsiRun(AeroRun):
     Nodal arrays are of the right wing's skeleton over the last cycle, wing frame: displacements and
     rotations (n_t, nodes, 6) [m, rad], their rates, and the nodal loads the structure received from the
     fluid [N, N m]. tip_deflection: flapwise deflection of the tip node, positive up (-u_z) [m];
-    tip_twist: its rotation about the wing-frame y axis, nose up positive [rad].
+    tip_twist: its rotation about the wing-frame y axis, nose up positive [rad]. coupling_iterations: the fluid
+    solves of the whole run (every step's sub-iterations, the start's one solve included). A strong step's recorded
+    state is the accepted one (the acceleration's last update); its forces are those of the last fluid solve, at
+    the iterate before that update, which lies within the coupling tolerance of it.
     """
 
     scheme: str = ""
