@@ -62,8 +62,8 @@ class FsiRun(AeroRun):
     fluid [N, N m]. tip_deflection: flapwise deflection of the tip node, positive up (-u_z) [m];
     tip_twist: its rotation about the wing-frame y axis, nose up positive [rad]. coupling_iterations: the fluid
     solves of the whole run (every step's sub-iterations, the start's one solve included). A strong step's recorded
-    state is the accepted one (the acceleration's last update); its forces are those of the last fluid solve, at
-    the iterate before that update, which lies within the coupling tolerance of it.
+    state is the structure's step x~ under the loads of the last fluid solve, which were computed at the iterate x
+    (|x~ - x| <= tolerance |x~| at convergence: coupling.schemes).
     """
 
     scheme: str = ""
