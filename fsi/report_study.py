@@ -67,6 +67,12 @@ def _shown(found: list[CaseResults], stage: str) -> bool:
     return any(stage in f.results or stage in f.missing for f in found)
 
 
+def _warnings(found: list[CaseResults], stage: str) -> list[Paragraph]:
+    """A paragraph for each warning the stage's summaries keep, naming the case and the stage."""
+    return [Paragraph(f"{f.case.case.name}, {stage} stage: {warning}") for f in _with(found, stage)
+            for warning in f.results[stage].summary.get("warnings", [])]
+
+
 def _figures(found: list[CaseResults], stage: str, filename: str, caption: str) -> list[Figure]:
     return [Figure(f.results[stage].path(filename), f"{f.case.case.name}: {caption}")
             for f in _with(found, stage) if f.results[stage].path(filename).is_file()]
@@ -372,6 +378,7 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
         doc.add(*_figures(found, "fsi", "snapshots.png", "the deformed wing over a downstroke (blue) on the rigid "
                                                          "wing at the same flap angle (grey)"))
         doc.add(*_figures(found, "fsi", "deflection.png", "tip deflection and twist over the last cycle"))
+        doc.add(*_warnings(found, "fsi"))
 
     if _shown(found, "modes"):
         doc.add(Heading("Natural modes of the skeleton"), _state_note(found, "modes"), modes_table(found))
@@ -383,9 +390,7 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
 
     if _shown(found, "derivatives"):
         doc.add(Heading("Stability derivatives"), _state_note(found, "derivatives"), derivatives_table(found))
-        for f in _with(found, "derivatives"):
-            for warning in f.results["derivatives"].summary.get("warnings", []):
-                doc.add(Paragraph(f"{f.case.case.name}, derivatives stage: {warning}"))
+        doc.add(*_warnings(found, "derivatives"))
 
     if _shown(found, "stability"):
         doc.add(Heading("Longitudinal eigen-analysis"), _state_note(found, "stability"))

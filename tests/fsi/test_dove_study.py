@@ -94,6 +94,11 @@ def test_both_cases_run_every_stage_with_the_design_keys(study):
             assert np.all(np.diff(f) >= 0)
         report = case_dir / "report" / "report.html"
         assert report.is_file() and (case_dir / "report" / "report.md").is_file()
+        if name == "dove-flexible":  # its battens turn beyond the linear beam's range: the stage and the report say so
+            assert any("small-rotation range" in w for w in
+                       json.loads((case_dir / "fsi" / "summary.json").read_text())["warnings"])
+            assert "dove-flexible, fsi stage: the skeleton's largest rotation" in (
+                case_dir / "report" / "report.md").read_text()
     # a rerun with nothing changed computes nothing and leaves the report as it was
     before = (folder / "results" / "dove-rigid" / "report" / "report.html").stat().st_mtime_ns
     status, err = run_quietly(["run", str(folder / "dove-rigid.toml"), "--out", str(folder / "results")])
