@@ -42,8 +42,8 @@ H_an F_a and the moment H_an (x_a - x_n) x F_a (H_an d_a x F_a with projected li
 so the virtual work is conserved by construction (sum_a F_a . u_a = sum_n F_n . u_n +
 M_n . theta_n), and with rows of H summing to one the total force and the total
 moment about any point are those of the aerodynamic loads (with projected links the forces'
-moment about the nodes is that of F_a at sum_n H_an x_n = x^_a, the links' adds d_a x F_a). Loads on clamped nodes are
-reacted by the hinge.
+moment about the nodes is that of F_a at sum_n H_an x_n = x^_a, the links' adds d_a x F_a).
+Loads on clamped nodes are reacted by the hinge.
 
 Both directions are one matrix T (3m x 6n), built once: row block a, column block n is
 H_an [I, -[x_a - x_n]x] (H_an [I, -[d_a]x] with projected links), so x = T q for the nodal

@@ -20,7 +20,8 @@ SKELETON = np.vstack([SPAR, [[-0.04, 0.0, 0.0], [-0.08, 0.0, 0.0], [-0.12, 0.0, 
 RADIUS = {"wendland-c2": 0.08, "thin-plate": 0.1, "gaussian": 0.05}
 # the skeleton with a kinked dihedral of 1e-4 outboard of y = 0.1 m: thinner than the RBF keeps as a direction
 # (coupling.rbf.spanned_directions), so its nodes lie off the plane the RBF spans
-KINKED = SKELETON + np.column_stack([0 * SKELETON[:, 0], 0 * SKELETON[:, 0], 1e-4 * np.maximum(SKELETON[:, 1] - 0.1, 0)])
+KINKED = SKELETON.copy()
+KINKED[:, 2] = 1e-4 * np.maximum(SKELETON[:, 1] - 0.1, 0.0)
 # the lattice with a camber of 4 % of the root chord: its points lie off the planar skeleton's plane
 _x, _y = LATTICE[:, 0], LATTICE[:, 1]
 CAMBERED = LATTICE + np.column_stack([0 * _x, 0 * _x, 0.0048 * np.sin(np.pi * _x / -0.12) * (1 - (_y / 0.25) ** 2)])
