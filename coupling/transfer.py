@@ -34,6 +34,12 @@ chordwise offset). A skeleton spanning three directions reproduces every point (
 rotations move the lattice through the translations they cause elsewhere only. Where the lattice
 stations coincide with a spar's nodes the two links are the same operator.
 
+Beam spline (``mapping = "beam-spline"``, coupling.beam_spline): for a skeleton that is a single chain of
+rods along the span (a cranked or curved spar with no rods across the chord, whose twist the RBF cannot carry:
+docs/verification.md), H attaches each point to the chain at its spanwise station, linearly between the two
+nodes around it, and the links above carry the rotations from there; rows sum to one, so all that follows
+holds for it too.
+
 Loads (aero -> structure) are the transpose: the force F_a at x_a gives every node
 H_an F_a and the moment H_an (x_a - x_n) x F_a (H_an d_a x F_a with projected links),
 
@@ -77,24 +83,32 @@ from __future__ import annotations
 
 import numpy as np
 
+from .beam_spline import beam_spline_weights
 from .rbf import RBFMap
 
 
 LINKS = ("nodal", "projected")
+MAPPINGS = ("rbf", "beam-spline")
 
 
 class Transfer:
     """Displacement and load transfer between structure nodes (n, 3) and aerodynamic points (m, 3).
 
     kernel, radius: of the RBF (``coupling.rbf``); fixed: (m,) bool, points attached to the clamped
-    root; links: "nodal" or "projected" (module docstring). The operator is built once per run.
+    root; links: "nodal" or "projected" (module docstring); mapping: "rbf", or "beam-spline" along the chain of
+    ``elements`` (k, 2) (coupling.beam_spline; kernel and radius unused). The operator is built once per run.
     """
 
     def __init__(self, nodes: np.ndarray, points: np.ndarray, kernel: str, radius: float, fixed=None,
-                 links: str = "nodal"):
+                 links: str = "nodal", mapping: str = "rbf", elements=None):
         if links not in LINKS:
             raise ValueError(f"unknown links {links!r}; expected one of {LINKS}")
+        if mapping not in MAPPINGS:
+            raise ValueError(f"unknown mapping {mapping!r}; expected one of {MAPPINGS}")
+        if mapping == "beam-spline" and elements is None:
+            raise ValueError("the beam spline needs the chain's elements")
         self.links = links
+        self.mapping = mapping
         self.nodes = np.asarray(nodes, dtype=float)
         self.points = np.asarray(points, dtype=float)
         fixed = np.zeros(len(self.points), bool) if fixed is None else np.asarray(fixed, bool)
@@ -107,8 +121,12 @@ class Transfer:
             raise ValueError("coincident aerodynamic points must be all fixed or all free")
         self.fixed = fixed
         self._points = unique
-        self.rbf = RBFMap(self.nodes, unique, kernel, radius)
-        self._H = self.rbf.H.copy()
+        if mapping == "rbf":
+            self.rbf = RBFMap(self.nodes, unique, kernel, radius)
+            self._H = self.rbf.H.copy()
+        else:
+            self.rbf = None
+            self._H = beam_spline_weights(self.nodes, elements, unique)
         self._H[fixed[first]] = 0.0
         self._T_distinct = self._operator(self._H, unique)
         self._T = self._T_distinct.reshape(len(unique), 3, -1)[self._inverse].reshape(3 * len(self.points), -1)
@@ -147,8 +165,9 @@ class Transfer:
 
     @property
     def uncovered(self) -> int:
-        """Aerodynamic points beyond the support of every node (compact kernels): linear polynomial only."""
-        return self.rbf.uncovered
+        """Aerodynamic points beyond the support of every node (compact kernels): linear polynomial only (none with
+        the beam spline)."""
+        return 0 if self.rbf is None else self.rbf.uncovered
 
     def displacements(self, nodal: np.ndarray) -> np.ndarray:
         """Displacements (m, 3) of the aerodynamic points from nodal (n, 6) [u (m), theta (rad)]; applied to

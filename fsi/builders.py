@@ -184,12 +184,13 @@ def build_beam_model(case, skeleton: dict, warn=None) -> BeamModel:
 def skin_masses(case, nodes: np.ndarray, skeleton: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The skin as mapped masses (structure.model.build_model): the masses at the panels' quadrature points
     (cfd.geometry.panel_quadrature: a uniform film's mass, first moment and inertia exact), moved by the load
-    transfer's map of the nodal displacements and rotations ([coupling] RBF; coupling.transfer), the field that moves
-    the aerodynamic lattice. The skin then moves as the surface whose loads it carries, its inertia loads reach the
-    nodes as the aerodynamic loads do (the transpose), and under a rigid motion of the skeleton it moves rigidly (the
-    transfer reproduces rigid motions exactly), so its rigid-body mass matrix is the film's."""
+    transfer's map of the nodal displacements and rotations ([coupling] mapping; coupling.transfer), the field that
+    moves the aerodynamic lattice. The skin then moves as the surface whose loads it carries, its inertia loads reach
+    the nodes as the aerodynamic loads do (the transpose), and under a rigid motion of the skeleton it moves rigidly
+    (the transfer reproduces rigid motions exactly), so its rigid-body mass matrix is the film's."""
     points = np.asarray(skeleton["skin_points"], float).reshape(-1, 3)
-    transfer = _rbf_transfer(case, nodes, points, None, "skin mass points",
+    transfer = _rbf_transfer(case, nodes, skeleton["elements"], skeleton["root_nodes"], points, None,
+                             "skin mass points",
                              "and the skin moves with the RBF (structure.skin_mass = \"interpolated\")",
                              ', or structure.skin_mass = "nodes"')
     return np.asarray(skeleton["skin_mass"], float), points, transfer.operator.reshape(len(points), 3, -1)
@@ -213,20 +214,63 @@ def _require_connected(skeleton: dict, root: np.ndarray, element_rod: np.ndarray
 
 def build_transfer(case, model: BeamModel, lattice: np.ndarray):
     """The load and deflection transfer (coupling.transfer) between the beam model's nodes and the lattice vertices,
-    of [coupling] rbf_kernel / rbf_radius; UserError naming the key when it cannot work. The root chord lies on the
-    clamped root (structure.skeleton: root nodes at y <= 1e-6): it does not deflect."""
+    of [coupling] mapping, rbf_kernel / rbf_radius and links; UserError naming the key when it cannot work. The root
+    chord lies on the clamped root (structure.skeleton: root nodes at y <= 1e-6): it does not deflect."""
     points = np.asarray(lattice, float).reshape(-1, 3)
-    return _rbf_transfer(case, model.nodes, points, points[:, 1] <= 1e-6, "lattice points",
-                         "and would not follow the wing's deformation")
+    return _rbf_transfer(case, model.nodes, model.elements, model.clamped, points, points[:, 1] <= 1e-6,
+                         "lattice points", "and would not follow the wing's deformation")
 
 
-def _rbf_transfer(case, nodes: np.ndarray, points: np.ndarray, fixed, what: str, consequence: str, other: str = ""):
-    """coupling.transfer.Transfer of [coupling] from ``nodes`` to ``points``, or a UserError naming the key: an
-    impossible interpolation, or points (``what``) beyond a compact kernel's support (``consequence``; ``other``: a
-    second remedy)."""
+def off_root_elements(elements, root_nodes) -> np.ndarray:
+    """The skeleton's elements (k, 2) with a node off the clamped root: a root batten on the root chord, all of whose
+    nodes are clamped, is not one of them."""
+    elements = np.asarray(elements, int).reshape(-1, 2)
+    return elements[~np.isin(elements, np.asarray(root_nodes, int)).all(axis=1)]
+
+
+def _single_bent_chain(nodes: np.ndarray, elements: np.ndarray, root_nodes, links: str) -> bool:
+    """Whether the skeleton's rods off the root form one chain along the span whose twist the RBF cannot carry to the
+    chords (coupling.beam_spline): a chain that is not straight, or a straight one beside clamped root rods with
+    projected links (the RBF then spans the plane of both, and the projected arms vanish in it). Measured on a 1 m
+    spar under a 0.3 m chord twisted by 0.01 y rad, the tip trailing edge moves by 7e-6 to 8e-4 m when the spar is
+    cranked, and by 0 with a root batten and projected links, against 3e-3 m (docs/verification.md, "Transfer")."""
+    from coupling.beam_spline import chain_nodes
+    from coupling.rbf import spanned_directions
+
+    chain = off_root_elements(elements, root_nodes)
+    try:
+        order = chain_nodes(nodes, chain)
+    except ValueError:  # branched (rods across the chord) or not along the span: the RBF's case
+        return False
+    if spanned_directions(nodes[order])[1].shape[0] > 1:
+        return True
+    return links == "projected" and spanned_directions(nodes)[1].shape[0] > 1
+
+
+def _rbf_transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndarray, fixed, what: str,
+                  consequence: str, other: str = ""):
+    """coupling.transfer.Transfer of [coupling] from ``nodes`` (the skeleton's ``elements``, clamped at
+    ``root_nodes``) to ``points``, or a UserError naming the key: an impossible interpolation, a single chain of rods
+    whose twist the RBF would lose (:func:`_single_bent_chain`), or points (``what``) beyond a compact kernel's
+    support (``consequence``; ``other``: a second remedy)."""
     from coupling.transfer import Transfer
 
     cfg = case.coupling
+    nodes = np.asarray(nodes, float)
+    if cfg.mapping == "beam-spline":
+        try:
+            return Transfer(nodes, points, cfg.rbf_kernel, cfg.rbf_radius, fixed=fixed, links=cfg.links,
+                            mapping="beam-spline", elements=off_root_elements(elements, root_nodes))
+        except ValueError as error:
+            raise UserError(f"coupling.mapping = \"beam-spline\": {error}") from None
+    if _single_bent_chain(nodes, elements, root_nodes, cfg.links):
+        raise UserError("coupling.mapping = \"rbf\": the skeleton's rods off the root form a single chain along the "
+                        "span that "
+                        + ("is not straight" if cfg.links == "nodal" else "is not straight, or lies beside root rods "
+                           "with coupling.links = \"projected\"")
+                        + ", and the RBF would not carry its twist to the chords (docs/verification.md, \"Transfer\"); "
+                        "set [coupling] mapping = \"beam-spline\" (each chord attached to the chain at its spanwise "
+                        "station), or add rods across the chord")
     try:
         transfer = Transfer(nodes, points, cfg.rbf_kernel, cfg.rbf_radius, fixed=fixed, links=cfg.links)
     except ValueError as error:  # an impossible interpolation (too few or coincident skeleton nodes)

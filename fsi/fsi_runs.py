@@ -13,8 +13,8 @@
   the trim's alpha in the derivatives' w-series, which hold the attitude) and Rayleigh
   damping of ratio [structure] damping on the first two natural modes; Newmark average
   acceleration (``coupling.beam.BeamStructure``);
-- the transfer: RBF of [coupling] rbf_kernel / rbf_radius carrying the nodal rotations
-  (``coupling.transfer``), built once;
+- the transfer: RBF of [coupling] rbf_kernel / rbf_radius, or the beam spline of a single chain of rods
+  (``mapping``), carrying the nodal rotations (``coupling.transfer``), built once;
 - the scheme: ``loose`` and ``strong`` march in time through the one cycle loop ``fly``
   until the loads are periodic; ``periodic`` iterates whole cycles (``coupling.periodic``).
 

@@ -5,8 +5,8 @@ import importlib
 
 import pytest
 
-MODULES = ["cfd.kinematics", "coupling.periodic", "coupling.rbf", "coupling.transfer", "coupling.fixed_wing",
-           "coupling.strip_flutter"]
+MODULES = ["cfd.kinematics", "coupling.periodic", "coupling.rbf", "coupling.transfer", "coupling.beam_spline",
+           "coupling.fixed_wing", "coupling.strip_flutter"]
 
 
 @pytest.mark.usefixtures("one_numba_thread")

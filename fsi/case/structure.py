@@ -154,7 +154,12 @@ class Coupling(Section):
         "strong", description="coupling scheme: 'loose' (one fluid and one structure solve per step), 'strong' "
                               "(sub-iterations per step to the tolerance), 'periodic' (whole-cycle iterations, as "
                               "the reference study: needs a heavy wing)")
-    mapping: Literal["rbf"] = Field("rbf", description="load/displacement transfer (RBF with the nodal rotations, coupling/transfer.py)")
+    mapping: Literal["rbf", "beam-spline"] = Field(
+        "rbf", description="load/displacement transfer (coupling/transfer.py): 'rbf', the RBF over the skeleton's "
+        "nodes with their rotations carried by rigid links; 'beam-spline', each lattice point attached to a skeleton "
+        "that is one chain of rods along the span (a cranked or curved spar with no rods across the chord, whose "
+        "twist the RBF cannot carry: refused with 'rbf') at its spanwise station, linearly between the two nodes "
+        "around it (coupling/beam_spline.py; rbf_kernel and rbf_radius unused)")
     links: Literal["nodal", "projected"] = Field(
         "nodal", description="how a lattice point follows the skeleton (coupling/transfer.py): 'nodal', a rigid link "
                              "from every node, u_n + theta_n x (x_a - x_n), blended by the RBF (the skin held to each "

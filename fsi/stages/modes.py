@@ -197,8 +197,8 @@ def _plot(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.nda
 
 STAGE = Stage(
     name="modes",
-    reads=("structure", "coupling.rbf_kernel", "coupling.rbf_radius", "coupling.links", "kinematics", "wing.root_position",
-           "wing.semi_span"),
+    reads=("structure", "coupling.mapping", "coupling.rbf_kernel", "coupling.rbf_radius", "coupling.links",
+           "kinematics", "wing.root_position", "wing.semi_span"),
     needs=("geometry",),
     version="5",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
     # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
