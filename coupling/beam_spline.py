@@ -1,11 +1,13 @@
 """Beam spline: the weights that attach each aerodynamic point to a single chain of rods, station by station.
 
-A wing whose skeleton is one spar that is not straight (cranked, curved, a gull wing's dihedral break) and has
-no rods across the chord cannot be interpolated by an RBF over the skeleton's nodes: the RBF spans the plane the
-spar spans, so it reproduces every point of the chord in that plane, and the blend of the nodes' rigid links
-cancels the chordwise arm (sum_n H_an theta x (x_a - x_n) = theta x (x_a - sum_n H_an x_n) = 0 for a uniform
-twist theta; coupling.transfer): the spar's twist no longer turns the chords. The beam spline attaches every
-point to the chain at its own spanwise station instead, as a rib would attach a chord to the spar:
+A wing whose skeleton is one spar cranked or curved in the wing's plane, with no rods across the chord, cannot be
+interpolated by an RBF over the skeleton's nodes: the RBF spans the plane the spar spans, so it reproduces every
+point of the chord in that plane, and the blend of the nodes' rigid links cancels the chordwise arm
+(sum_n H_an theta x (x_a - x_n) = theta x (x_a - sum_n H_an x_n) = 0 for a uniform twist theta; coupling.transfer):
+the spar's twist no longer turns the chords (the same with projected links beside a clamped root batten, whose
+plane holds the chords; fsi.builders refuses both). A spar bent out of that plane (a gull wing) keeps its chords
+off the RBF's plane and its twist, and may use either. The beam spline attaches every point to the chain at its own
+spanwise station instead, as a rib would attach a chord to the spar:
 
     s_a = x_a . e,    the station along the span axis e (the wing frame's y),
     p_a = (1 - xi) x_i + xi x_j,    H_ai = 1 - xi,  H_aj = xi,   xi = (s_a - s_i) / (s_j - s_i),
@@ -47,43 +49,62 @@ import numpy as np
 
 def chain_nodes(nodes: np.ndarray, elements: np.ndarray, span_axis=(0.0, 1.0, 0.0)) -> np.ndarray:
     """The nodes of a single chain of elements (k, 2), ordered by increasing station along ``span_axis``; a
-    ValueError naming the node where the elements branch, leave a gap or turn back along the span."""
+    ValueError naming the element or node where the elements repeat, branch, leave a gap, close a loop or do not
+    advance along the span."""
     nodes = np.asarray(nodes, dtype=float)
     elements = np.asarray(elements, dtype=int).reshape(-1, 2)
     if elements.shape[0] == 0:
         raise ValueError("the beam spline needs at least one element off the clamped root")
+    if elements.min() < 0 or elements.max() >= nodes.shape[0]:
+        raise ValueError(f"an element refers to a node outside the {nodes.shape[0]} nodes given")
+    pairs = np.sort(elements, axis=1)
+    if np.any(pairs[:, 0] == pairs[:, 1]):
+        raise ValueError(f"element {int(np.flatnonzero(pairs[:, 0] == pairs[:, 1])[0])} joins a node to itself")
+    _, inverse, count = np.unique(pairs, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+    twice = np.flatnonzero(count[inverse] > 1)
+    if twice.size:
+        a, b = np.flatnonzero(inverse == inverse[twice[0]])[:2]
+        raise ValueError(f"elements {int(a)} and {int(b)} join the same nodes {int(pairs[a, 0])} and "
+                         f"{int(pairs[a, 1])}")
     used = np.unique(elements)
     degree = np.bincount(elements.ravel(), minlength=nodes.shape[0])
     branch = np.flatnonzero(degree > 2)
     if branch.size:
         n = int(branch[0])
         raise ValueError(f"the skeleton branches at node {n}, {_point(nodes[n])}: the beam spline follows a single "
-                         "chain of rods from the root to the tip (a skeleton with rods across the chord needs none: "
-                         "use the RBF)")
-    ends = [int(n) for n in used if degree[n] == 1]
-    if len(ends) != 2 or used.size != elements.shape[0] + 1:
-        raise ValueError("the skeleton's rods off the root do not form one chain (they are apart, or close a loop): "
-                         "the beam spline follows a single chain of rods from the root to the tip")
+                         "chain of rods from the root to the tip (a skeleton with rods across the chord: use the RBF)")
     axis = np.asarray(span_axis, dtype=float)
     axis = axis / np.linalg.norm(axis)
+    ends = [int(n) for n in used if degree[n] == 1]
+    if not ends:
+        raise ValueError("the skeleton's rods off the root close a loop: the beam spline follows a single chain of "
+                         "rods from the root to the tip")
     start = min(ends, key=lambda n: float(nodes[n] @ axis))
     neighbours: dict[int, list[int]] = {int(n): [] for n in used}
     for a, b in elements:
         neighbours[int(a)].append(int(b))
         neighbours[int(b)].append(int(a))
     order, previous = [start], -1
-    while len(order) < used.size:
+    while True:  # walk from the innermost end: every node has at most two neighbours
         step = [n for n in neighbours[order[-1]] if n != previous]
+        if not step:
+            break
         previous = order[-1]
         order.append(step[0])
+    if len(order) != used.size:
+        apart = next(int(n) for n in used if n not in set(order))
+        raise ValueError(f"the skeleton's rods off the root do not form one chain: node {apart}, "
+                         f"{_point(nodes[apart])}, is not on the chain from node {start}, {_point(nodes[start])}; "
+                         "the beam spline follows a single chain of rods from the root to the tip")
     order = np.array(order)
     station = nodes[order] @ axis
     back = np.flatnonzero(np.diff(station) <= 1e-9 * max(1.0, float(np.ptp(station))))
     if back.size:
         n = int(order[back[0] + 1])
-        raise ValueError(f"the chain of rods turns back along the span at node {n}, {_point(nodes[n])}: the beam "
-                         "spline attaches each chord to the chain at its spanwise station, which must grow from the "
-                         "root to the tip")
+        raise ValueError(f"the chain of rods does not advance along the span at node {n}, {_point(nodes[n])} (it "
+                         "turns back or keeps its station): the beam spline attaches each chord to the chain at its "
+                         "spanwise station, which must grow from the root to the tip")
     return order
 
 
@@ -93,6 +114,8 @@ def beam_spline_weights(nodes: np.ndarray, elements: np.ndarray, points: np.ndar
     two per point, on the nodes whose stations enclose the point's, linear in the station; rows sum to one."""
     nodes = np.asarray(nodes, dtype=float)
     points = np.asarray(points, dtype=float).reshape(-1, 3)
+    if not (np.all(np.isfinite(nodes)) and np.all(np.isfinite(points))):
+        raise ValueError("the beam spline's nodes and points must be finite")
     order = chain_nodes(nodes, elements, span_axis)
     axis = np.asarray(span_axis, dtype=float)
     axis = axis / np.linalg.norm(axis)
@@ -109,3 +132,4 @@ def beam_spline_weights(nodes: np.ndarray, elements: np.ndarray, points: np.ndar
 
 def _point(x: np.ndarray) -> str:
     return "(" + ", ".join(f"{c:.4g}" for c in x) + ") m"
+

@@ -228,12 +228,25 @@ def off_root_elements(elements, root_nodes) -> np.ndarray:
     return elements[~np.isin(elements, np.asarray(root_nodes, int)).all(axis=1)]
 
 
+CHORD_IN_HULL = 0.1
+"""The share of the chordwise direction in the RBF's plane (:func:`_single_bent_chain`) above which a single chain
+of rods loses its twist to the chords (a chord's arm off that plane is then 0.5 % shorter, sqrt(1 - 0.1^2)), and in
+the chain's own nodes above which the nodal links' arms cancel."""
+
+
 def _single_bent_chain(nodes: np.ndarray, elements: np.ndarray, root_nodes, links: str) -> bool:
     """Whether the skeleton's rods off the root form one chain along the span whose twist the RBF cannot carry to the
-    chords (coupling.beam_spline): a chain that is not straight, or a straight one beside clamped root rods with
-    projected links (the RBF then spans the plane of both, and the projected arms vanish in it). Measured on a 1 m
-    spar under a 0.3 m chord twisted by 0.01 y rad, the tip trailing edge moves by 7e-6 to 8e-4 m when the spar is
-    cranked, and by 0 with a root batten and projected links, against 3e-3 m (docs/verification.md, "Transfer")."""
+    chords (coupling.beam_spline). The RBF reproduces every point in the affine hull of the nodes (coupling.rbf), so
+    where that hull is a plane or more holding the chordwise direction, the chords lie in it and the arms that carry
+    the twist cancel: with projected links exactly (the arm from the point's image in the hull is zero), with nodal
+    links wherever the chain's own nodes move along the chord (sum_n H_an theta_n x_n then follows theta x_a; a
+    clamped root batten's nodes turn by nothing, and a spar along the span at x = 0 keeps its chords' own arms). A
+    spar bent out of the wing's plane (a gull wing, a dihedral break, curved up) keeps its chords off the hull and
+    its twist, and a straight spar, swept or not, is interpolated along its line. Measured on a 1 m spar under a 0.3
+    m chord twisted by 0.01 y rad (tests/fsi/test_beam_spline_runs.py), the tip trailing edge keeps 0.2 to 26 % of
+    the rigid link's 3e-3 m when the spar is cranked aft in the wing's plane, 64 to 97 % beside a root batten with
+    nodal links (89 to 101 % for a swept straight spar), none with projected links beside a root batten; all of it,
+    within 1 %, where this says no (docs/verification.md, "Transfer")."""
     from coupling.beam_spline import chain_nodes
     from coupling.rbf import spanned_directions
 
@@ -242,9 +255,14 @@ def _single_bent_chain(nodes: np.ndarray, elements: np.ndarray, root_nodes, link
         order = chain_nodes(nodes, chain)
     except ValueError:  # branched (rods across the chord) or not along the span: the RBF's case
         return False
-    if spanned_directions(nodes[order])[1].shape[0] > 1:
+    chord = np.array([1.0, 0.0, 0.0])
+    hull = spanned_directions(nodes)[1]
+    if hull.shape[0] < 2 or float(np.linalg.norm(hull @ chord)) <= CHORD_IN_HULL:
+        return False
+    if links == "projected":
         return True
-    return links == "projected" and spanned_directions(nodes)[1].shape[0] > 1
+    chain_line = spanned_directions(nodes[order])[1]
+    return float(np.linalg.norm(chain_line @ chord)) > CHORD_IN_HULL
 
 
 def _rbf_transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndarray, fixed, what: str,
@@ -266,8 +284,9 @@ def _rbf_transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndar
     if _single_bent_chain(nodes, elements, root_nodes, cfg.links):
         raise UserError("coupling.mapping = \"rbf\": the skeleton's rods off the root form a single chain along the "
                         "span that "
-                        + ("is not straight" if cfg.links == "nodal" else "is not straight, or lies beside root rods "
-                           "with coupling.links = \"projected\"")
+                        + ("is cranked or curved in the wing's plane" if cfg.links == "nodal" else
+                           "is cranked or curved in the wing's plane, or lies beside root rods with coupling.links = "
+                           "\"projected\"")
                         + ", and the RBF would not carry its twist to the chords (docs/verification.md, \"Transfer\"); "
                         "set [coupling] mapping = \"beam-spline\" (each chord attached to the chain at its spanwise "
                         "station), or add rods across the chord")

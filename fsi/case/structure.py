@@ -157,9 +157,9 @@ class Coupling(Section):
     mapping: Literal["rbf", "beam-spline"] = Field(
         "rbf", description="load/displacement transfer (coupling/transfer.py): 'rbf', the RBF over the skeleton's "
         "nodes with their rotations carried by rigid links; 'beam-spline', each lattice point attached to a skeleton "
-        "that is one chain of rods along the span (a cranked or curved spar with no rods across the chord, whose "
-        "twist the RBF cannot carry: refused with 'rbf') at its spanwise station, linearly between the two nodes "
-        "around it (coupling/beam_spline.py; rbf_kernel and rbf_radius unused)")
+        "that is one chain of rods along the span (a spar cranked or curved in the wing's plane with no rods across "
+        "the chord, whose twist the RBF cannot carry: refused with 'rbf') at its spanwise station, linearly between "
+        "the two nodes around it (coupling/beam_spline.py; rbf_kernel and rbf_radius unused)")
     links: Literal["nodal", "projected"] = Field(
         "nodal", description="how a lattice point follows the skeleton (coupling/transfer.py): 'nodal', a rigid link "
                              "from every node, u_n + theta_n x (x_a - x_n), blended by the RBF (the skin held to each "

@@ -57,7 +57,7 @@ def test_a_cranked_spar_turns_its_chords_as_a_straight_one_does(spar):
     projected links every lattice point moves by theta x (x - p), p the spar's point at its station, so each chord
     turns rigidly about the spar: the tip trailing edge, 0.3 m behind it, by 0.01 x 0.3 = 3e-3 m, as behind a
     straight spar (1e-15). Nodal links put each of the two nodes' rotations on its own arm: off by
-    xi (1 - xi) k dy dx between two nodes dy and dx apart along and across the span (at most 7.5e-7 m here)."""
+    xi (1 - xi) k dy dx between two nodes dy and dx apart along and across the span (at most 7.5e-6 m here)."""
     points = _lattice(spar)
     nodal = np.zeros((11, 6))
     nodal[:, 4] = 0.01 * spar[:, 1]
@@ -120,15 +120,44 @@ def test_a_straight_spar_on_the_lattice_stations_is_the_rbfs_operator(links):
     np.testing.assert_allclose(spline.operator, rbf.operator, rtol=0, atol=1e-12)
 
 
+def test_the_weights_are_linear_in_the_station_and_the_ends_own_beyond_the_chain():
+    """A point at station 0.75 m (between nodes 7 and 8 of the cranked spar, 0.7 and 0.8 m) takes them half and half
+    whatever its chordwise and vertical offset, one at a node's station takes that node alone, and points beyond the
+    tip and inboard of the root take the end node alone (its rigid link), not an extrapolation."""
+    points = np.array([[-0.3, 0.75, 0.02], [0.1, 0.725, 0.0], [-0.2, 0.3, 0.0], [-0.1, 1.2, 0.0], [0.0, -0.1, 0.0]])
+    H = beam_spline_weights(CRANKED, ELEMENTS[::-1, ::-1], points)  # the elements in any order and direction
+    expected = np.zeros((5, 11))
+    expected[0, [7, 8]] = 0.5
+    expected[1, [7, 8]] = 0.75, 0.25
+    expected[2, 3] = 1.0
+    expected[3, 10] = 1.0
+    expected[4, 0] = 1.0
+    np.testing.assert_allclose(H, expected, rtol=0, atol=1e-12)
+
+
 def test_skeletons_the_spline_cannot_follow_are_refused_with_the_node():
-    """A branch (a batten from a spar node), a chain turning back along the span, a gap and an unknown mapping."""
+    """A branch (a batten from a spar node), a chain turning back along the span or keeping its station, a gap, a
+    loop beside the chain, a repeated element, an element outside the nodes, non-finite points and an unknown
+    mapping: each a ValueError saying which."""
     nodes = np.vstack([CRANKED, [[-0.1, 0.5, 0.0]]])
     with pytest.raises(ValueError, match=r"branches at node 5, \(0, 0.5, 0\) m"):
         chain_nodes(nodes, np.vstack([ELEMENTS, [[5, 11]]]))
     hook = np.vstack([CRANKED, [[-0.3, 0.9, 0.0]]])  # the tip bent back inboard
-    with pytest.raises(ValueError, match="turns back along the span at node 11"):
+    with pytest.raises(ValueError, match="does not advance along the span at node 11"):
         chain_nodes(hook, np.vstack([ELEMENTS, [[10, 11]]]))
-    with pytest.raises(ValueError, match="do not form one chain"):
+    tip_batten = np.vstack([CRANKED, [[-0.3, 1.0, 0.0]]])
+    with pytest.raises(ValueError, match="does not advance along the span at node 11"):
+        chain_nodes(tip_batten, np.vstack([ELEMENTS, [[10, 11]]]))
+    with pytest.raises(ValueError, match="node 5, .* is not on the chain from node 0"):
         chain_nodes(CRANKED, np.delete(ELEMENTS, 4, axis=0))
+    triangle = np.vstack([CRANKED, [[0.5, 0.2, 0.0], [0.5, 0.3, 0.0], [0.6, 0.25, 0.0]]])
+    with pytest.raises(ValueError, match="node 11, .* is not on the chain"):
+        chain_nodes(triangle, np.vstack([ELEMENTS, [[11, 12], [12, 13], [13, 11]]]))
+    with pytest.raises(ValueError, match="elements 3 and 10 join the same nodes 3 and 4"):
+        chain_nodes(CRANKED, np.vstack([ELEMENTS, [[4, 3]]]))
+    with pytest.raises(ValueError, match="outside the 11 nodes"):
+        chain_nodes(CRANKED, np.vstack([ELEMENTS, [[10, 11]]]))
+    with pytest.raises(ValueError, match="must be finite"):
+        beam_spline_weights(CRANKED, ELEMENTS, np.array([[0.0, np.nan, 0.0]]))
     with pytest.raises(ValueError, match="unknown mapping"):
         Transfer(CRANKED, _lattice(CRANKED), "wendland-c2", 0.3, mapping="nearest")

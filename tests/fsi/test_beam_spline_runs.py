@@ -15,13 +15,17 @@ from fsi.fsi_runs import run_fsi
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
-def _cranked(mapping: str, links: str = "nodal"):
-    """The spar wing's spar straight over its inner half and cranked 2 cm aft over its outer half (two rods)."""
+def _cranked(mapping: str, links: str = "nodal", root_batten: bool = False):
+    """The spar wing's spar straight over its inner half and cranked 2 cm aft over its outer half (two rods), with a
+    rod along the root chord if asked."""
     data = spar_wing_case(max_iterations=40)
     spar = data["structure"]["rods"][0]
     data["structure"]["rods"] = [dict(spar, name="inner spar", points=[[0.0, 0.0, 0.0], [0.0, 0.075, 0.0]], elements=4),
                                  dict(spar, name="outer spar", points=[[0.0, 0.075, 0.0], [-0.02, 0.15, 0.0]],
                                       elements=4)]
+    if root_batten:
+        data["structure"]["rods"].append(dict(spar, name="root batten", points=[[0.0, 0.0, 0.0], [-0.06, 0.0, 0.0]],
+                                              elements=3))
     data["coupling"].update(mapping=mapping, links=links)
     data["aero"]["max_cycles"] = 3
     return parse_case(data)
@@ -39,6 +43,64 @@ def test_a_cranked_spar_is_refused_with_the_rbf(links):
     with pytest.raises(UserError, match='coupling.mapping = "rbf": .* set \\[coupling\\] mapping = "beam-spline"') as e:
         _run(_cranked("rbf", links))
     assert e.value.exit_status == 2
+
+
+_Y = np.linspace(0.0, 1.0, 11)
+_SPARS = {  # 1 m spars (11 nodes) under a 0.3 m chord
+    "straight": np.column_stack([0 * _Y, _Y, 0 * _Y]),
+    "swept": np.column_stack([-0.3 * _Y, _Y, 0 * _Y]),
+    "cranked": np.column_stack([np.where(_Y > 0.5, -0.3 * (_Y - 0.5), 0.0), _Y, 0 * _Y]),
+    "gull": np.column_stack([0 * _Y, _Y, np.where(_Y > 0.4, 0.25 * (_Y - 0.4), 0.1 * np.sin(np.pi * _Y / 0.8))]),
+    "curved up": np.column_stack([0 * _Y, _Y, 0.1 * _Y ** 2]),
+}
+
+
+KERNELS = (("wendland-c2", 0.5), ("wendland-c2", 1.0), ("thin-plate", 0.5), ("gaussian", 0.5))
+
+
+def _twist_kept(nodes, links, kernel, radius):
+    """The share of a spar's twist theta_y = 0.01 y that the RBF carries to the tip chord's trailing edge 0.3 m behind
+    the spar's tip, against the rigid link's 3e-3 m."""
+    from coupling.transfer import Transfer
+
+    tip = nodes[10]
+    state = np.zeros((len(nodes), 6))
+    state[:11, 4] = 0.01 * nodes[:11, 1]
+    lattice = np.vstack([tip + np.array([-0.3, 0.0, 0.0]), tip, nodes[:11] + np.array([-0.15, 0.0, 0.0]),
+                         [[-0.3, 0.0, 0.0]]])
+    t = Transfer(nodes, lattice, kernel, radius, fixed=lattice[:, 1] <= 1e-9, links=links)
+    return t.displacements(state)[0, 2] / 3e-3
+
+
+@pytest.mark.parametrize("links", ["nodal", "projected"])
+@pytest.mark.parametrize("root_batten", [False, True], ids=["alone", "root batten"])
+@pytest.mark.parametrize("shape", list(_SPARS))
+def test_the_rbf_is_refused_for_the_chains_whose_twist_it_loses(shape, root_batten, links):
+    """fsi.builders refuses mapping = "rbf" exactly where the RBF loses more than 10 % of a single chain's twist at
+    the tip trailing edge with any of four kernels and radii (measured: a cranked spar keeps 0.2 to 26 % of it, 64 to
+    97 % beside a clamped root batten with nodal links, a swept straight spar beside one 89 to 101 %, any spar
+    beside one with projected links nothing), and elsewhere the RBF keeps all of it within 1 % (the swept spar alone
+    up to 8.5 % more with nodal links: its chords take the twist of the station their perpendicular meets)."""
+    from fsi.builders import _single_bent_chain
+
+    nodes, elements, root = _SPARS[shape], np.column_stack([np.arange(10), np.arange(1, 11)]), [0]
+    if root_batten:
+        nodes = np.vstack([nodes, np.column_stack([-np.linspace(0.06, 0.3, 5), np.zeros(5), np.zeros(5)])])
+        elements = np.vstack([elements, [[0, 11]], np.column_stack([np.arange(11, 15), np.arange(12, 16)])])
+        root = [0, 11, 12, 13, 14, 15]
+    kept = np.array([_twist_kept(nodes, links, kernel, radius) for kernel, radius in KERNELS])
+    refused = _single_bent_chain(nodes, elements, root, links)
+    assert refused == bool(kept.min() < 0.9)
+    if not refused:
+        assert np.all(kept > 0.99) and np.all(kept < 1.09)
+
+
+def test_a_cranked_spar_beside_a_root_batten_flies_with_the_beam_spline():
+    """The root batten on the root chord is clamped whole: the spline follows the spar alone (fsi.builders.
+    off_root_elements), and the run ends periodic or at its cycles with finite loads."""
+    case = _cranked("beam-spline", "projected", root_batten=True)
+    run = _run(case)
+    assert np.all(np.isfinite(run.forces)) and run.cycles == 3 and run.tip_deflection_amplitude > 1e-3
 
 
 def test_the_beam_spline_flies_a_straight_spar_as_the_rbf_does_where_its_nodes_lie_on_the_stations():
@@ -59,7 +121,7 @@ def test_the_beam_spline_flies_a_straight_spar_as_the_rbf_does_where_its_nodes_l
 
 
 def test_a_cranked_spars_tip_chord_turns_with_its_tip_node():
-    """With the beam spline and projected links the tip chord (station 0.15 m, beyond no node) follows the tip
+    """With the beam spline and projected links the tip chord (station 0.15 m, the tip node's) follows the tip
     node's rigid link at every step of the last cycle, u_tip + theta_tip x (x - x_tip), to round-off, and the
     twist it carries is no round-off (the trailing edge moves by more than a tenth of a millimetre through it)."""
     case = _cranked("beam-spline", "projected")
