@@ -116,9 +116,12 @@ class AeroRun:
         else:  # a single cycle: nothing to compare it with
             text = (f"periodicity unknown after {self.cycles} cycle{'s' if self.cycles != 1 else ''} (a cycle change "
                     f"needs two; tolerance {tolerance:g})")
+        key = "aero.max_cycles" if aero.cycles is None else "aero.cycles"
         if self.scatter is not None:
-            key = "aero.max_cycles" if aero.cycles is None else "aero.cycles"
             text += "; " + self.scatter.describe(tolerance, SIGNALS, key)
+        else:  # coupling.periodic.cycle_scatter: a window of three cycles after the start-up
+            text += (f"; too few cycles to tell a transient from a scatter (4 or more needed): raise {key} to see "
+                     "which")
         return text
 
     def summary(self) -> dict:

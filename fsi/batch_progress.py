@@ -106,7 +106,10 @@ class BatchProgress:
     def line(self, now: float) -> str:
         elapsed = now - self.start
         left = self.seconds_left()
-        estimate = "time left: known after the first run" if left is None else f"about {left:.0f} s left"
+        if self.cases_done == self.total:
+            estimate = "finished"
+        else:
+            estimate = "time left: known after the first run" if left is None else f"about {left:.0f} s left"
         return (f"[batch] {self.cases_done}/{self.total} cases done ({self.cases_failed} failed), {self.jobs_done} jobs "
                 f"done ({self.jobs_failed} failed), {elapsed:.0f} s elapsed, {estimate}")
 

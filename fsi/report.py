@@ -22,7 +22,7 @@ _KEYS = {
 }
 
 UNITS = {
-    "wing_area": "m^2", "span": "m", "mean_aerodynamic_chord": "m", "wing_mass": "kg", "tail_area": "m^2",
+    "wing_area": "m^2", "span": "m", "mean_aerodynamic_chord": "m", "wing_mass": "kg (wing pair)", "tail_area": "m^2",
     "frequencies_hz": "Hz", "lift": "N", "thrust": "N", "tip_deflection_amplitude": "m", "velocity": "m/s",
     "angle_of_attack_deg": "deg", "mass": "kg", "tail_moment": "N m", "tail_incidence_deg": "deg",
     "pitch_inertia": "kg m^2", "Xu": "N s/m", "Xw": "N s/m", "Zu": "N s/m", "Zw": "N s/m", "Mu": "N s", "Mw": "N s",

@@ -7,11 +7,12 @@ computation. The sections follow DESIGN.md §4.
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import tomllib
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Optional, get_args
 
 import numpy as np
 import tomli_w
@@ -91,8 +92,36 @@ _EXPECTED = {
 }
 
 
+def _section_keys(loc: tuple[Any, ...], model: type = None) -> list[str]:
+    """The keys the section holding the key at ``loc`` takes (its model's fields), following the case's models
+    through optional sections and lists of tables; [] where the path leaves them."""
+    model = Case if model is None else model
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return []
+        model = _section_model(field.annotation)
+        if model is None:
+            return []
+    return list(model.model_fields)
+
+
+def _section_model(annotation) -> type | None:
+    """The Section model inside a field's annotation (Optional[X], list[X], X), or None."""
+    if isinstance(annotation, type) and issubclass(annotation, Section):
+        return annotation
+    for argument in get_args(annotation):
+        found = _section_model(argument)
+        if found is not None:
+            return found
+    return None
+
+
 def format_validation_error(error: ValidationError) -> list[str]:
-    """One line per problem: key path, what is wrong and what is expected."""
+    """One line per problem: key path, what is wrong and what is expected; an unknown key with the section's
+    nearest key as a suggestion."""
     problems = []
     for e in error.errors(include_url=False):
         loc = tuple(p for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-")))
@@ -101,6 +130,10 @@ def format_validation_error(error: ValidationError) -> list[str]:
             given = e.get("input")
             if e["type"] == "extra_forbidden" or not isinstance(given, dict):
                 message += f" (got {given!r})"
+        if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
+            near = difflib.get_close_matches(loc[-1], _section_keys(loc), n=1, cutoff=0.6)
+            if near:
+                message += f"; did you mean {near[0]!r}?"
         problems.append(f"{_key_path(loc)}: {message}")
     return problems
 
@@ -112,10 +145,24 @@ def parse_case(data: dict, source: str | Path = "<case>") -> Case:
     except ValidationError as error:
         raise CaseError(source, format_validation_error(error)) from None
     case._source = Path(source).resolve() if str(source) != "<case>" else None
-    problems = _file_problems(case)
+    problems = _file_problems(case) + _rod_problems(case)
     if problems:
         raise CaseError(source, problems)
     return case
+
+
+def _rod_problems(case: Case) -> list[str]:
+    """Rod points outside the wing's span (wing frame: y from the root, 0 to [wing] semi_span): a rod beyond the tip
+    carries no skin and no aerodynamic load, and the transfer would extrapolate the lattice's motion from it."""
+    problems = []
+    span = case.wing.semi_span
+    for k, rod in enumerate(case.structure.rods):
+        for j, point in enumerate(rod.points):
+            y = float(point[1])
+            if y < -1e-9 * span or y > span * (1.0 + 1e-9):
+                problems.append(f"structure.rods[{k}].points[{j}]: y = {y:g} m lies outside the wing, whose span runs "
+                                f"from the root (y = 0) to wing.semi_span = {span:g} m (wing frame)")
+    return problems
 
 
 def _file_problems(case: Case) -> list[str]:

@@ -129,7 +129,7 @@ class Structure(Section):
     rods: list[Rod] = Field([], description="skeleton rods (model 'beam')")
     skin_areal_density: float = Field(0.0, ge=0.0, le=100.0, description="skin mass per unit area [kg/m^2]")
     skin_mass: Literal["interpolated", "nodes"] = Field(
-        "interpolated", description="how the skin's mass moves: 'interpolated', the film's mass at four quadrature points per panel moved with the lattice by the [coupling] RBF transfer of the nodes' displacements and rotations (its mass, first moment and inertia exact on planar panels), or 'nodes', each panel's mass on its nearest node (cruder)")
+        "interpolated", description="how the skin's mass moves: 'interpolated', the film's mass at four quadrature points per panel moved with the lattice by the [coupling] transfer of the nodes' displacements and rotations (its mass, first moment and inertia exact on planar panels), or 'nodes', each panel's mass on its nearest node (cruder)")
     damping: float = Field(0.0, ge=0.0, lt=1.0, description="structural damping ratio (Rayleigh, on the first two modes; the modes stage gives the ratio at every mode)")
     lumped_masses: list[LumpedMass] = Field([], description="point masses on the skeleton (model 'beam')")
     modes: int = Field(10, ge=1, le=500, description="natural modes computed by the `modes` stage (model 'beam')")

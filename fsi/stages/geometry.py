@@ -62,6 +62,12 @@ def run(ctx: StageContext) -> dict:
     tail = tail_lattice(case)
     _plan_view(ctx, right, left, hinge, hinge_left, skeleton, tail)
 
+    wing_pair = 2.0 * (structural_mass + skin_mass + lumped_mass)
+    if wing_pair > case.vehicle.mass:  # a user's trial: a 3 "mm" rod given as 3 (m) made a 5836 kg wing pair
+        ctx.warn(f"the wing pair's mass, {wing_pair:.4g} kg (rods {2.0 * structural_mass:.4g}, skin "
+                 f"{2.0 * skin_mass:.4g}, lumped {2.0 * lumped_mass:.4g}), exceeds the vehicle's, vehicle.mass = "
+                 f"{case.vehicle.mass:g} kg: check the rods' sections, materials and the skin's areal density (SI "
+                 "units: m, kg/m^3, kg/m^2)")
     summary = {
         "planform": case.wing.planform,
         "panels": int(2 * areas.size),
@@ -76,7 +82,7 @@ def run(ctx: StageContext) -> dict:
         "structural_mass": 2.0 * structural_mass,
         "skin_mass": 2.0 * skin_mass,
         "lumped_mass": 2.0 * lumped_mass,
-        "wing_mass": 2.0 * (structural_mass + skin_mass + lumped_mass),
+        "wing_mass": wing_pair,
     }
     if tail is not None:
         # tail volume V_H = S_t l_t / (S c): l_t from the wing's quarter-chord centre (at zero flap) to the tail's
@@ -115,7 +121,8 @@ def _plan_view(ctx, right, left, hinge, hinge_left, skeleton, tail=None) -> None
 
 # version 2: skeleton.npz keeps the skin panels (skin_points, skin_mass); 3: the VTK files' skin masses named for
 # where they lie; 4: the skin's masses at the panels' quadrature points (cfd.geometry.panel_quadrature), the lumped
-# masses in wing_mass (found in a review: a 2 g tip mass pair was left out of the study report's wing mass)
+# masses in wing_mass (found in a review: a 2 g tip mass pair was left out of the study report's wing mass); 5: a
+# warning when the wing pair outweighs the vehicle (vehicle.mass read)
 STAGE = Stage(name="geometry", reads=("wing", "tail", "structure.rods", "structure.skin_areal_density",
-                                      "structure.lumped_masses"), needs=(), version="4",
+                                      "structure.lumped_masses", "vehicle.mass"), needs=(), version="5",
               func=run)

@@ -189,8 +189,11 @@ def _plot(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.nda
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(f"mode {k + 1}: {freqs[k]:.2f} Hz", fontsize=9)
         ax.tick_params(labelsize=6)
-        ax.set_xlabel("span y (oblique view) [m]", fontsize=7)
-    fig.suptitle(f"{ctx.case.case.name}: natural modes of the wing skeleton (root clamped, tip up = -z; grey: undeformed)", fontsize=10)
+        # oblique: the chord recedes to the right and down, so the axes are not the span and the height alone
+        ax.set_xlabel("y - 0.43 x (span, chord receding) [m]", fontsize=7)
+        ax.set_ylabel("-z + 0.25 x (up) [m]", fontsize=7)
+    fig.suptitle(f"{ctx.case.case.name}: natural modes of the wing skeleton (root clamped; grey: undeformed; largest "
+                 "translation drawn at 10 % of the semi-span)", fontsize=10)
     fig.tight_layout()
     save_figure(fig, ctx.dir / "modes.png")
 

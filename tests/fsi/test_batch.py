@@ -129,6 +129,7 @@ def test_the_jobs_of_several_cases_are_pooled_on_the_workers(tmp_path, capsys, m
     assert max(aero["one"][0], aero["two"][0]) < min(aero["one"][1], aero["two"][1])  # both in flight at once
     assert "2/2 cases done (0 failed), 4 jobs done (0 failed)" in err  # geometry and aero of each
     assert "time left: known after the first run" in err and " s left" in err
+    assert "2/2 cases done" in err.splitlines()[-1] and err.splitlines()[-1].endswith("finished")  # not "time left"
     monkeypatch.setattr(CaseRuns, "outcomes", real)
     assert main(["run", str(paths[1]), "--stages", "aero", "--out", str(tmp_path / "single"), "-q"]) == 0
     batch, single = (json.loads((folder / "two" / "aero" / "summary.json").read_text()) for folder in (out, tmp_path / "single"))

@@ -45,6 +45,9 @@ def test_resolved_case_round_trips(minimal_case):
     "mutate, key_path, expected",
     [
         (lambda d: d["wing"].update(colour="red"), "wing.colour", "unknown key"),
+        # a misspelt key names the section's nearest one (a user's trial: no suggestion)
+        (lambda d: d["kinematics"].update(flap_amplitude=25.0), "kinematics.flap_amplitude",
+         "did you mean 'flap_amplitude_deg'?"),
         (lambda d: d["vehicle"].update(mass="heavy"), "vehicle.mass", "valid number"),
         (lambda d: d["vehicle"].pop("mass"), "vehicle.mass", "missing"),
         (lambda d: d.pop("flight"), "flight", "missing"),
@@ -79,6 +82,14 @@ def test_resolved_case_round_trips(minimal_case):
             ),
             "structure.rods[1].material.E",
             "greater than or equal to 1",
+        ),
+        # a rod past the wing tip (a user's trial: y = 0.35 m on a 0.25 m semi-span ran to the end, exit 0)
+        (
+            lambda d: d.update(structure={"model": "beam", "rods": [
+                {"name": "a", "points": [[0, 0, 0], [0, 1.5 * d["wing"]["semi_span"], 0]],
+                 "section": {"diameter": 1e-3}, "material": {"E": 1e9, "G": 1e8, "density": 1e3}}]}),
+            "structure.rods[0].points[1]",
+            "lies outside the wing",
         ),
     ],
 )

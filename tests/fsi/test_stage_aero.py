@@ -93,3 +93,7 @@ def test_single_cycle_is_reported_not_periodic(tmp_path):
     assert s["cycle_change"] is None and s["periodic"] is False and s["cycles"] == 1
     assert any("periodicity unknown after 1 cycle (a cycle change needs two" in w for w in s["warnings"])
     assert not any("nan" in w for w in s["warnings"])
+    # too few cycles for the scatter's window (a user's trial found cycle_scatter null after 3 with no word why)
+    assert s["cycle_scatter"] is None
+    assert any("too few cycles to tell a transient from a scatter (4 or more needed): raise aero.cycles" in w
+               for w in s["warnings"])

@@ -138,3 +138,19 @@ def test_the_summary_gives_the_rayleigh_damping_ratio_of_every_mode(tmp_path):
     assert zeta[:2] == pytest.approx([0.02, 0.02], rel=1e-9)
     second_bending = int(np.argmin(np.abs(omega / omega[0] - 6.27)))
     assert zeta[second_bending] == pytest.approx(0.02 * (1 / 6.27 + 6.27) / 2, rel=0.01)
+
+
+def test_a_wing_pair_heavier_than_the_vehicle_is_warned_of(tmp_path):
+    """A rod's diameter given in millimetres (3 for 3 mm, a user's trial: a 5836 kg wing pair on a 0.1 kg vehicle
+    ran to the end without a word): the geometry stage warns, naming vehicle.mass and the masses it found; the
+    spar of 1 mm is silent."""
+    def warnings(case):
+        outcomes = run_pipeline(case, tmp_path / str(id(case)), stages=["geometry"], quiet=True)
+        return outcomes[-1].result.summary.get("warnings", [])
+
+    heavy = _spar_case()
+    data = heavy.model_dump()
+    data["structure"]["rods"][0]["section"]["diameter"] = 3.0
+    warned = warnings(parse_case(data))
+    assert len(warned) == 1 and "exceeds the vehicle's, vehicle.mass" in warned[0] and "rods" in warned[0]
+    assert warnings(_spar_case()) == []
