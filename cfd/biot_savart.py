@@ -195,27 +195,6 @@ def aged_regularisation(x, y, z, n_cols, core, row_age, g_span, g_chord, viscosi
     return eps_s, eps_c
 
 
-@njit(cache=True)
-def strength_floor(x, y, z, n_cols, span_coefficient, chord_coefficient, g_span, g_chord, eps_s, eps_c):
-    """Raise in place every segment's eps = rc^2 |B - A|^2 / 2 to at least K |Gamma| |B - A|^2 / 2: a core rc with
-    rc^2 >= K |Gamma|, K [s] the coefficient of the segment's vertex row (``span_coefficient``, n_rows) or, for a
-    chordwise segment, of the row it starts from (``chord_coefficient``, n_rows). With K = dt / (2 pi C) a vortex's
-    core turns by at most C radians in a step dt (its solid-body rotation rate, Gamma / (2 pi rc^2) in the Scully
-    core): the Lagrangian CFL condition of vortex methods, dt |grad u| <= C (Cottet & Koumoutsakos, Vortex Methods,
-    2000), which an explicit convection of the vertices needs (cfd.uvlm, options.lesp_core_cfl)."""
-    nv = x.shape[0]
-    for v in range(nv):
-        row = v // n_cols
-        if v + 1 < nv and v % n_cols < n_cols - 1:
-            floor = 0.5 * span_coefficient[row] * abs(g_span[v]) * _length2(x, y, z, v, v + 1)
-            if eps_s[v] < floor:
-                eps_s[v] = floor
-        if v + n_cols < nv:
-            floor = 0.5 * chord_coefficient[row] * abs(g_chord[v]) * _length2(x, y, z, v, v + n_cols)
-            if eps_c[v] < floor:
-                eps_c[v] = floor
-
-
 @njit(cache=True, inline="always")
 def _length2(x, y, z, v, w):
     lx = x[w] - x[v]

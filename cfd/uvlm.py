@@ -71,7 +71,7 @@ from numba import parallel_chunksize
 
 from .biot_savart import (aged_regularisation, lattice_regularisation, lattice_ring_influence, lattice_strengths,
                           lattice_velocity_exact, regularised_ring_influence, regularised_velocity,
-                          regularised_velocity_serial, strength_floor)
+                          regularised_velocity_serial)
 from .geometry import panel_area_vectors, panel_centroids
 from .leading_edge import compact_sheet, ring_weights, shed_strengths, strip_geometry, strip_lesp
 from .linalg import solve as dense_solve
@@ -135,11 +135,6 @@ class UVLMOptions:
     # ever shed run through the wing). The shedding's speed floor and this distance take the flight speed as
     # |freestream|: with lesp_critical the solver's frame is the vehicle's (the far-field air moves past it).
     lesp_reconnection_chords: float | None = None
-    # A floor on the free vortices' cores (cfd.biot_savart.strength_floor): every free segment (the wakes', the
-    # leading-edge sheets' and their rungs', and the wings' own where free points meet them) with a core of at least
-    # rc^2 = |Gamma| dt / (2 pi C), so that it turns a point inside it by at most C radians in a step: the Lagrangian
-    # CFL condition of the explicit convection (docs/fidelity.md). None: the cores as core_radius and its growth say.
-    core_cfl: float | None = None
     max_wake_rows: int | None = None  # truncation: keep at most this many wake ring rows per surface (each sheet)
     # Wake vertices that cross a lifting surface in a step, or come closer to it than this [m], are put back on their
     # side at this distance (cfd.wake_wing); 0: the wake is convected freely.
@@ -158,8 +153,6 @@ class UVLMOptions:
         if self.lesp_reconnection_chords is not None and not self.lesp_reconnection_chords >= 0.0:
             raise ValueError("the sheet's reconnection distance must not be negative, got "
                              f"{self.lesp_reconnection_chords}")
-        if self.core_cfl is not None and not self.core_cfl > 0.0:
-            raise ValueError(f"the vortex cores' CFL number must be positive, got {self.core_cfl}")
         if self.lesp_reconnection_chords is not None and self.lesp_critical is None:
             raise ValueError("the sheet's reconnection (lesp_reconnection_chords) goes with leading-edge shedding "
                              "(lesp_critical)")
@@ -241,14 +234,6 @@ class _Lattice:
         # the spanwise ones for the known wake alone (vertex rows nc + 1..), and the tied ring's chordwise ones (n_cols,)
         self.known_core_span: np.ndarray | None = None
         self.tied_core_chord: np.ndarray | None = None
-        # K [s] of the floor rc^2 >= K |Gamma| on its free segments, and on the wing's where free points meet them
-        # (options.core_cfl; cfd.biot_savart.strength_floor); 0: none
-        self.core_floor = 0.0
-
-    def floor(self, rows: int | None = None) -> tuple | None:
-        """The cores' floor coefficients (spanwise, chordwise) of ``rows`` vertex rows (all of them by default), None
-        without a floor."""
-        return _floor(self.core_floor, self.age.size if rows is None else rows)
 
     def rows(self, start: int, stop: int | None = None):
         """(x, y, z) of vertex rows [start, stop)."""
@@ -305,8 +290,6 @@ class _Sheet:
         self.rungs: tuple | None = None
         self.core_span: np.ndarray | None = None  # the young rows' strengths that grow their cores (estimate_cores)
         self.core_chord: np.ndarray | None = None
-        # K [s] of the cores' floor rc^2 >= K |Gamma| (options.core_cfl; cfd.biot_savart.strength_floor), 0: none
-        self.core_floor = 0.0
         self._view()
 
     def _view(self):
@@ -416,11 +399,6 @@ class _Sheet:
         """The flattened vertices of the last row (the surface's first bound row) in ``x``, ``y``, ``z``."""
         return slice((self.points.shape[0] - 1 - self.first_young) * self.n_cols, None)
 
-    def floor(self, rows: int) -> tuple | None:
-        """The cores' floor coefficients (spanwise, chordwise) of ``rows`` vertex rows of the sheet (its rungs' too),
-        None without one."""
-        return _floor(self.core_floor, rows)
-
 
 class UVLMSolver:
     """Ring-vortex UVLM advanced one step at a time from given vertex positions and velocities.
@@ -502,8 +480,6 @@ class UVLMSolver:
                 wake_points[0] = x[-1] + opt.shed_fraction * (surf.wake_points[0] - r[-1])
                 self._keep_off(wake_points, surf.wake_before, vertices, WAKE_TIED_ROWS)
             lat = _Lattice(r, wake_points, surf.wake_age)
-            if opt.core_cfl is not None and opt.wake == "free":
-                lat.core_floor = dt / (2.0 * np.pi * opt.core_cfl)
             tied = None
             if lat.tied:  # the tied ring's cores (_Lattice.core_span): the trailing-edge rings stored, newest first
                 tied = tied_ring_estimate(np.array([g[-1] for g in surf.gamma_history[::-1]]))
@@ -512,8 +488,6 @@ class UVLMSolver:
                 lat.known_core_span[:lat.n_cols - 1] = w0 - tied
             lattices.append(lat)
             sheet = self._sheet(surf, x, r, vertices)
-            if sheet is not None:
-                sheet.core_floor = lat.core_floor
             sheets.append(sheet)
             wake_gammas.append(surf.wake_gamma if sheet is None else
                                sheet.reconnect(wake_points, surf.wake_gamma, surf.wake_age, self._reconnection_age(x),
@@ -553,8 +527,7 @@ class UVLMSolver:
                 g_s, g_c = lattice_strengths(wake_gamma[:1], n)
                 g_s[n:] = 0.0  # the next row's spanwise segments are the far part's
                 newest = _wake_velocity(pts, lat.rows(lat.nc + 1, lat.nc + 3), g_s, g_c, n, opt,
-                                        lat.age[lat.nc + 1:lat.nc + 3], lat.known_core_span[:2 * n], None,
-                                        lat.floor(2))
+                                        lat.age[lat.nc + 1:lat.nc + 3], lat.known_core_span[:2 * n])
                 rhs -= np.einsum("ij,ij->i", newest + far[k][:n_pts], nrm)
             if sheet is not None and sheet.active:  # the leading-edge sheet, no vorticity shed in this step yet
                 rhs -= np.einsum("ij,ij->i", self._sheet_velocity(pts, sheet, sheet.strengths()), nrm)
@@ -647,22 +620,16 @@ class UVLMSolver:
         of them (_Lattice.core_span, core_chord)."""
         opt = self.options
         rows = lat.rows(0, lat.nc + 1 + lat.tied)
-        if not (lat.tied and (_grows_cores(opt) or lat.core_floor > 0.0)):
+        if not (lat.tied and _grows_cores(opt)):
             return lattice_ring_influence(pts, nrm, *rows, lat.n_cols, lat.nc + 1, 0.0, opt.core_radius, lat.tied,
                                           opt.symmetry)
         n_cols, nc = lat.n_cols, lat.nc
         eps_s, eps_c = lattice_regularisation(*rows, n_cols, nc + 1, 0.0, opt.core_radius)
         # the tied ring's rows, the trailing edge's and the newest wake row: its chordwise segments and far segment
-        tied_rows = lat.rows(nc, nc + 2)
-        span = np.concatenate([np.zeros(n_cols), lat.known_core_span[:n_cols]])
-        chord = np.concatenate([lat.tied_core_chord, np.zeros(n_cols)])
-        if _grows_cores(opt):
-            tied_s, tied_c = aged_regularisation(*tied_rows, n_cols, opt.core_radius, lat.age[nc:nc + 2], span, chord,
-                                                 opt.core_viscosity, opt.core_eddy_coefficient)
-        else:
-            tied_s, tied_c = lattice_regularisation(*tied_rows, n_cols, 0, opt.core_radius, opt.core_radius)
-        if lat.core_floor > 0.0:
-            strength_floor(*tied_rows, n_cols, *lat.floor(2), span, chord, tied_s, tied_c)
+        tied_s, tied_c = aged_regularisation(
+            *lat.rows(nc, nc + 2), n_cols, opt.core_radius, lat.age[nc:nc + 2],
+            np.concatenate([np.zeros(n_cols), lat.known_core_span[:n_cols]]),
+            np.concatenate([lat.tied_core_chord, np.zeros(n_cols)]), opt.core_viscosity, opt.core_eddy_coefficient)
         eps_s[(nc + 1) * n_cols:] = tied_s[n_cols:]
         eps_c[nc * n_cols:(nc + 1) * n_cols] = tied_c[:n_cols]
         return regularised_ring_influence(pts, nrm, *rows, eps_s, eps_c, n_cols, lat.tied, opt.symmetry)
@@ -741,21 +708,12 @@ class UVLMSolver:
             # exact kernel, the rest the wake's core. That order turns the rings round, hence the minus sign.
             bound_first = np.ascontiguousarray(sheet.points[[-1, -2]].reshape(-1, 3).T)
             eps_s, eps_c = lattice_regularisation(*bound_first, sheet.n_cols, 1, 0.0, opt.core_radius)
-            if _grows_cores(opt) or sheet.core_floor > 0.0:
-                # the shed row's and the tied ring's chordwise cores as in the step's other sums of them
+            if _grows_cores(opt):  # the shed row's and the tied ring's chordwise cores as in the step's other sums
                 n = sheet.n_cols
                 tied = slice(sheet.x.shape[0] - 2 * n, None)  # the tied ring's rows: the shed row, the bound row
-                rows = sheet.x[tied], sheet.y[tied], sheet.z[tied]
-                if _grows_cores(opt):
-                    tied_eps = aged_regularisation(*rows, n, opt.core_radius, sheet.field_age[-2:],
-                                                   sheet.core_span[tied], sheet.core_chord[tied], opt.core_viscosity,
-                                                   opt.core_eddy_coefficient)
-                else:
-                    tied_eps = lattice_regularisation(*rows, n, 0, opt.core_radius, opt.core_radius)
-                floor = sheet.floor(2)
-                if floor is not None:
-                    strength_floor(*rows, n, *floor, sheet.core_span[tied], sheet.core_chord[tied], *tied_eps)
-                eps_s[n:], eps_c[:n] = (e[:n] for e in tied_eps)
+                eps_s[n:], eps_c[:n] = (e[:n] for e in aged_regularisation(
+                    sheet.x[tied], sheet.y[tied], sheet.z[tied], n, opt.core_radius, sheet.field_age[-2:],
+                    sheet.core_span[tied], sheet.core_chord[tied], opt.core_viscosity, opt.core_eddy_coefficient))
             columns.append(-regularised_ring_influence(pts, nrm, *bound_first, eps_s, eps_c, sheet.n_cols, False,
                                                        opt.symmetry))
         response = dense_solve_columns(aic, np.ascontiguousarray(np.concatenate(columns, axis=1)))  # A^-1 B
@@ -824,9 +782,8 @@ class UVLMSolver:
                 if v_far is not None:
                     g_s_wake[2 * lat.n_cols:] = 0.0  # the next row's spanwise segments are the far part's
                     v += v_far
-                ages = lat.age[lat.nc:stop]
                 v += _wake_velocity(targets, lat.rows(lat.nc, stop), g_s_wake, g_c[first:end], lat.n_cols, opt,
-                                    ages, lat.core_span[first:end], lat.core_chord[first:end], lat.floor(ages.size))
+                                    lat.age[lat.nc:stop], lat.core_span[first:end], lat.core_chord[first:end])
         for sheet, g in zip(sheets, sheet_strengths):
             if g is not None:
                 v += self._sheet_velocity(targets, sheet, g)
@@ -845,7 +802,7 @@ class UVLMSolver:
         n = lat.n_cols
         g_s, g_c = lattice_strengths(wake_gamma, n)
         field = _FreeField(lat.rows(lat.nc + 2), g_s[n:], g_c[n:], n, opt, lat.age[lat.nc + 2:],
-                           lat.known_core_span[n:], None, lat.floor(lat.age.size - lat.nc - 2))
+                           lat.known_core_span[n:])
         if kept:
             self._far_wakes[k] = field
         return field
@@ -857,7 +814,7 @@ class UVLMSolver:
         g_free = g[0].copy()
         g_free[bound] = 0.0
         return (_wake_velocity(targets, (sheet.x, sheet.y, sheet.z), g_free, g[1], sheet.n_cols, self.options,
-                               sheet.field_age, sheet.core_span, sheet.core_chord, sheet.floor(sheet.field_age.size))
+                               sheet.field_age, sheet.core_span, sheet.core_chord)
                 + lattice_velocity_exact(targets, sheet.x[bound], sheet.y[bound], sheet.z[bound], g[0][bound],
                                          np.zeros(sheet.n_cols), sheet.n_cols, self.options.symmetry)
                 + self._rung_velocity(targets, sheet))
@@ -871,7 +828,7 @@ class UVLMSolver:
         flat = points.reshape(-1, 3)
         xyz = tuple(np.ascontiguousarray(flat[:, k]) for k in range(3))
         return _wake_velocity(targets, xyz, *lattice_strengths(gamma, sheet.n_cols), sheet.n_cols, self.options, age,
-                              core, None, sheet.floor(points.shape[0]))
+                              core)
 
     def _leading_edge_suction(self, x, suction, pf, area, vf):
         """The leading-edge suction of the strips that shed, ``suction`` (ns,) per unit span [N/m] (thin-airfoil
@@ -918,12 +875,11 @@ class UVLMSolver:
         if targets.shape[0] == 0:
             return v
         for lat, (_, g_s, g_c) in zip(lattices, strengths):
-            v += _wake_velocity(targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age, lat.core_span, lat.core_chord,
-                                lat.floor())
+            v += _wake_velocity(targets, lat.rows(0), g_s, g_c, lat.n_cols, opt, lat.age, lat.core_span, lat.core_chord)
         for sheet, g in zip(sheets, sheet_strengths):
             if g is not None:
                 v += _wake_velocity(targets, (sheet.x, sheet.y, sheet.z), *g, sheet.n_cols, opt, sheet.field_age,
-                                    sheet.core_span, sheet.core_chord, sheet.floor(sheet.field_age.size))
+                                    sheet.core_span, sheet.core_chord)
                 v += self._rung_velocity(targets, sheet)
         return v
 
@@ -1036,49 +992,34 @@ def tied_ring_estimate(trailing_edge: np.ndarray) -> np.ndarray:
     return 2.0 * trailing_edge[0] - trailing_edge[1]
 
 
-def _floor(k: float, rows: int) -> tuple | None:
-    """(spanwise, chordwise) floor coefficients K [s] of ``rows`` vertex rows (cfd.biot_savart.strength_floor), None
-    for K = 0."""
-    if k <= 0.0:
-        return None
-    coefficients = np.full(rows, k)
-    return coefficients, coefficients
-
-
 def _grows_cores(opt: UVLMOptions) -> bool:
     return opt.core_viscosity > 0.0 or opt.core_eddy_coefficient > 0.0
 
 
 def _wake_velocity(points, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray,
-                   core_span: np.ndarray | None = None, core_chord: np.ndarray | None = None,
-                   floor: np.ndarray | None = None) -> np.ndarray:
+                   core_span: np.ndarray | None = None, core_chord: np.ndarray | None = None) -> np.ndarray:
     """Velocity [m/s] at ``points`` of a lattice with the wake's core on every segment (:class:`_FreeField`)."""
-    return _FreeField(xyz, g_span, g_chord, n_cols, opt, age, core_span, core_chord, floor).velocity(points)
+    return _FreeField(xyz, g_span, g_chord, n_cols, opt, age, core_span, core_chord).velocity(points)
 
 
 class _FreeField:
     """A lattice of free segments, the wake's core on every one (grown with the rows' ``age`` and, by Squire's eddy
     viscosity, with the segments' ``core_span`` and ``core_chord`` strengths, ``g_span`` and ``g_chord`` if None, when
-    the options say so; with ``floor``, the coefficients (spanwise, chordwise) per vertex row, at least the core those
-    strengths need for the step, cfd.biot_savart.strength_floor), whose velocity may be asked for at several sets of
-    points: its regularisation is made once, its treecode moments at the first sum that uses them. A sum is the
-    treecode's when ``opt.far_field_theta`` > 0 and the call is large (TREE_MIN_PAIRS), else the direct sum, in one
-    thread for small calls (PARALLEL_MIN_PAIRS)."""
+    the options say so), whose velocity may be asked for at several sets of points: its regularisation is made once,
+    its treecode moments at the first sum that uses them. A sum is the treecode's when ``opt.far_field_theta`` > 0 and
+    the call is large (TREE_MIN_PAIRS), else the direct sum, in one thread for small calls (PARALLEL_MIN_PAIRS)."""
 
     def __init__(self, xyz, g_span, g_chord, n_cols, opt: UVLMOptions, age: np.ndarray,
-                 core_span: np.ndarray | None = None, core_chord: np.ndarray | None = None,
-                 floor: np.ndarray | None = None):
+                 core_span: np.ndarray | None = None, core_chord: np.ndarray | None = None):
         self.xyz, self.g_span, self.g_chord, self.n_cols = xyz, g_span, g_chord, n_cols
         self.mirror, self.theta = opt.symmetry, opt.far_field_theta
-        span = g_span if core_span is None else core_span
-        chord = g_chord if core_chord is None else core_chord
         if _grows_cores(opt):
-            self.eps = aged_regularisation(*xyz, n_cols, opt.core_radius, age, span, chord, opt.core_viscosity,
+            self.eps = aged_regularisation(*xyz, n_cols, opt.core_radius, age,
+                                           g_span if core_span is None else core_span,
+                                           g_chord if core_chord is None else core_chord, opt.core_viscosity,
                                            opt.core_eddy_coefficient)
         else:
             self.eps = lattice_regularisation(*xyz, n_cols, 0, opt.core_radius, opt.core_radius)
-        if floor is not None:
-            strength_floor(*xyz, n_cols, *floor, span, chord, *self.eps)
         self._tree = None
 
     def velocity(self, points) -> np.ndarray:

@@ -150,7 +150,7 @@ def uvlm_options(case, freestream_velocity, moment_reference) -> UVLMOptions:
                        max_wake_rows=max_rows, moment_reference=np.asarray(moment_reference, dtype=float),
                        shed_fraction=aero.shed_fraction, far_field_theta=aero.far_field_theta,
                        suction_efficiency=aero.kept_suction, lesp_critical=aero.critical_lesp,
-                       lesp_reconnection_chords=aero.reconnection_chords, core_cfl=aero.vortex_core_cfl,
+                       lesp_reconnection_chords=aero.reconnection_chords,
                        wake_clearance=aero.wake_clearance, **core_growth(case))
 
 
@@ -296,13 +296,12 @@ class AeroSetup:
     def check(self, result: StepResult, t: float, step: int) -> None:
         """Refuse a diverged step (:meth:`diverged`): the free wake passed through the lattice."""
         if self.diverged(result):
-            floor = ("" if self.options.core_cfl is not None else
-                     ", give aero.vortex_core_cfl = 1 (cores as large as the step needs, docs/fidelity.md)")
+            # a prescribed wake is no remedy with leading-edge shedding, which refuses one (fsi.case.aero)
             prescribed = "" if self.options.lesp_critical is not None else " or set aero.wake = \"prescribed\""
             raise StageError(
                 f"the UVLM diverged at t = {t:.4g} s (step {step}): the free wake came too close to the "
                 f"wing; increase aero.vortex_core_radius (now {self.options.core_radius:g} m, try a quarter "
-                f"of a panel){floor}{prescribed}")
+                f"of a panel){prescribed}")
 
     def friction(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Skin friction per panel (nc, ns, 3) [N] of the right wing at a state (``cfd.drag``; zeros without

@@ -54,16 +54,6 @@ class Aero(Section):
         6.5e-5, ge=0.0, le=1e-2,
         description="Squire's a1 of the eddy viscosity delta = 1 + a1 Gamma / nu (6.5e-5: Bhagwat & Leishman 2000, "
                     "rotor tip vortices) for vortex_core_growth = 'lamb-oseen' [-]")
-    vortex_core_cfl: Optional[float] = Field(
-        None, gt=0.0, le=10.0,
-        description="a floor on the free vortices' cores: every free segment (the wake's, the leading-edge "
-                    "sheet's, and the wing's own where free points meet them) gets rc^2 >= |Gamma| dt / (2 pi C), C "
-                    "this number, so that it turns a point inside it by at most C radians in a step (the Lagrangian "
-                    "CFL condition of the explicit convection; cfd/biot_savart.py, strength_floor); none: the cores "
-                    "of vortex_core_radius and its growth. With leading_edge = 'lesp' in slow flight, 1 kept the "
-                    "bird wing finite over 10 cycles at 2 m/s and 20-30 degrees, where it blew up without "
-                    "(docs/fidelity.md); a numerical bound, not a converged model: it moves the attached flow's "
-                    "thrust by 4 % at 4 m/s and the lesp lift there from 0.20 to 0.05 N [-]")
     wake_clearance: float = Field(
         0.0, ge=0.0, le=0.1,
         description="free-wake vertices that cross a lifting surface in a step, or come closer to it than this, are put "
@@ -122,8 +112,6 @@ class Aero(Section):
             raise ValueError("`lesp_critical` goes with leading_edge = 'lesp'")
         if self.lesp_reconnection_chords is not None and self.leading_edge != "lesp":
             raise ValueError("`lesp_reconnection_chords` goes with leading_edge = 'lesp'")
-        if self.vortex_core_cfl is not None and self.wake != "free":
-            raise ValueError("`vortex_core_cfl` goes with wake = 'free' (a prescribed wake is not convected)")
         if self.leading_edge == "lesp" and self.wake != "free":
             raise ValueError("leading_edge = 'lesp' needs wake = 'free' (a prescribed wake would carry the shed "
                              "sheet through the wing)")

@@ -67,3 +67,15 @@ def test_very_slow_flight_with_the_wake_kept_off_the_wing_ends_finite():
     run = run_aero(_bird(1.0, 4.0, wake_clearance=2e-3, max_cycles=4))
     assert np.all(np.isfinite(run.all_forces)) and math.isfinite(run.cycle_change)
     assert run.periodic or run.cycles == 4
+
+
+def test_slow_flight_with_leading_edge_shedding_stops_with_the_divergence_message():
+    """With leading_edge = "lesp" the bird wing at 2 m/s and 25 degrees (10 mm core) still blows up (measured: step
+    267, cycle 7; docs/fidelity.md: the explicit convection inside the strong young cores, and a floor on the cores
+    that moved the blow-up instead of curing it): the run stops with the solver's divergence message (exit 1), which
+    names the core radius and no longer suggests the prescribed wake that leading-edge shedding refuses."""
+    from fsi.errors import StageError
+
+    with pytest.raises(StageError, match="diverged at .* increase aero.vortex_core_radius") as error:
+        run_aero(_bird(2.0, 25.0, leading_edge="lesp", vortex_core_radius=0.01))
+    assert error.value.exit_status == 1 and "prescribed" not in str(error.value)
