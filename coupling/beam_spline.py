@@ -30,8 +30,8 @@ arms normal to the axis.
 
 The chain is the skeleton's elements off the clamped root (fsi.builders: the root batten that lies on the
 root chord is clamped and carries nothing); they must form one path of strictly increasing station from the
-root to the tip. A branched skeleton (battens across the chord) has the chordwise rods the RBF needs, and is
-refused here with the node where it branches. Units: m.
+root to the tip. A branched skeleton (battens across the chord) is the RBF's to interpolate between its rods,
+and is refused here with the node where it branches. Units: m.
 
 Example (a spar cranked aft over its outer half; the chord at y = 0.75 m takes the two nodes around it)::
 

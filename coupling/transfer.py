@@ -35,10 +35,10 @@ rotations move the lattice through the translations they cause elsewhere only. W
 stations coincide with a spar's nodes the two links are the same operator.
 
 Beam spline (``mapping = "beam-spline"``, coupling.beam_spline): for a skeleton that is a single chain of
-rods along the span (a cranked or curved spar with no rods across the chord, whose twist the RBF cannot carry:
-docs/verification.md), H attaches each point to the chain at its spanwise station, linearly between the two
-nodes around it, and the links above carry the rotations from there; rows sum to one, so all that follows
-holds for it too.
+rods along the span (a spar cranked or curved in the wing's plane with no rods across the chord, whose twist the
+RBF cannot carry: docs/verification.md), H attaches each point to the chain at its spanwise station, linearly
+between the two nodes around it, and the links above carry the rotations from there; rows sum to one, so all
+that follows holds for it too.
 
 Loads (aero -> structure) are the transpose: the force F_a at x_a gives every node
 H_an F_a and the moment H_an (x_a - x_n) x F_a (H_an d_a x F_a with projected links),

@@ -189,7 +189,7 @@ def skin_masses(case, nodes: np.ndarray, skeleton: dict) -> tuple[np.ndarray, np
     the nodes as the aerodynamic loads do (the transpose), and under a rigid motion of the skeleton it moves rigidly
     (the transfer reproduces rigid motions exactly), so its rigid-body mass matrix is the film's."""
     points = np.asarray(skeleton["skin_points"], float).reshape(-1, 3)
-    transfer = _rbf_transfer(case, nodes, skeleton["elements"], skeleton["root_nodes"], points, None,
+    transfer = _transfer(case, nodes, skeleton["elements"], skeleton["root_nodes"], points, None,
                              "skin mass points",
                              "and the skin moves with the RBF (structure.skin_mass = \"interpolated\")",
                              ', or structure.skin_mass = "nodes"')
@@ -217,7 +217,7 @@ def build_transfer(case, model: BeamModel, lattice: np.ndarray):
     of [coupling] mapping, rbf_kernel / rbf_radius and links; UserError naming the key when it cannot work. The root
     chord lies on the clamped root (structure.skeleton: root nodes at y <= 1e-6): it does not deflect."""
     points = np.asarray(lattice, float).reshape(-1, 3)
-    return _rbf_transfer(case, model.nodes, model.elements, model.clamped, points, points[:, 1] <= 1e-6,
+    return _transfer(case, model.nodes, model.elements, model.clamped, points, points[:, 1] <= 1e-6,
                          "lattice points", "and would not follow the wing's deformation")
 
 
@@ -265,7 +265,7 @@ def _single_bent_chain(nodes: np.ndarray, elements: np.ndarray, root_nodes, link
     return float(np.linalg.norm(chain_line @ chord)) > CHORD_IN_HULL
 
 
-def _rbf_transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndarray, fixed, what: str,
+def _transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndarray, fixed, what: str,
                   consequence: str, other: str = ""):
     """coupling.transfer.Transfer of [coupling] from ``nodes`` (the skeleton's ``elements``, clamped at
     ``root_nodes``) to ``points``, or a UserError naming the key: an impossible interpolation, a single chain of rods

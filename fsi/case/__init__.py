@@ -92,10 +92,10 @@ _EXPECTED = {
 }
 
 
-def _section_keys(loc: tuple[Any, ...], model: type = None) -> list[str]:
+def _section_keys(loc: tuple[Any, ...]) -> list[str]:
     """The keys the section holding the key at ``loc`` takes (its model's fields), following the case's models
     through optional sections and lists of tables; [] where the path leaves them."""
-    model = Case if model is None else model
+    model = Case
     for part in loc[:-1]:
         if isinstance(part, int):
             continue
