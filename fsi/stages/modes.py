@@ -160,10 +160,14 @@ def _segments(points: np.ndarray, elements: np.ndarray) -> np.ndarray:
     return out.reshape(-1, 3)
 
 
+OBLIQUE = (0.5 * math.cos(math.radians(30.0)), 0.5 * math.sin(math.radians(30.0)))
+"""(c, s) of the cabinet projection (:func:`_oblique`): the chord drawn at half length, 30 degrees down."""
+
+
 def _oblique(points: np.ndarray) -> np.ndarray:
-    """Cabinet projection of wing-frame points: (y - 0.5 x cos 30, -z + 0.5 x sin 30): span to the right,
-    up (-z) up, the chord receding down-right (seen from ahead and above)."""
-    c, s = 0.5 * math.cos(math.radians(30.0)), 0.5 * math.sin(math.radians(30.0))
+    """Cabinet projection of wing-frame points: (y - c x, -z + s x), (c, s) = OBLIQUE = 0.5 (cos 30, sin 30): span
+    to the right, up (-z) up, the chord receding down-right (seen from ahead and above)."""
+    c, s = OBLIQUE
     return np.column_stack([points[:, 1] - c * points[:, 0], -points[:, 2] + s * points[:, 0]])
 
 
@@ -190,8 +194,8 @@ def _plot(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.nda
         ax.set_title(f"mode {k + 1}: {freqs[k]:.2f} Hz", fontsize=9)
         ax.tick_params(labelsize=6)
         # oblique: the chord recedes to the right and down, so the axes are not the span and the height alone
-        ax.set_xlabel("y - 0.43 x (span, chord receding) [m]", fontsize=7)
-        ax.set_ylabel("-z + 0.25 x (up) [m]", fontsize=7)
+        ax.set_xlabel(f"y - {OBLIQUE[0]:.2f} x (span, chord receding) [m]", fontsize=7)
+        ax.set_ylabel(f"-z + {OBLIQUE[1]:.2f} x (up) [m]", fontsize=7)
     fig.suptitle(f"{ctx.case.case.name}: natural modes of the wing skeleton (root clamped; grey: undeformed; largest "
                  "translation drawn at 10 % of the semi-span)", fontsize=10)
     fig.tight_layout()
