@@ -33,7 +33,8 @@ ABSOLUTE_FLOOR = 1e-14
 
 
 def loose_step(fluid: Fluid, structure: Structure, step: int, loads: np.ndarray) -> tuple[np.ndarray, int, float]:
-    """Advance step ``step`` loosely under the previous step's ``loads``; returns (new loads, 1, 0.0)."""
+    """Advance step ``step`` loosely under the previous step's ``loads``; returns (new loads, 1, nan): the explicit
+    scheme does not iterate, so it has no residual to report (a 0 read as perfect convergence in a user's trial)."""
     x = structure.advance(loads)
     _, x_dot = structure.interface()
     new = fluid.solve(step, x, x_dot)
@@ -42,7 +43,7 @@ def loose_step(fluid: Fluid, structure: Structure, step: int, loads: np.ndarray)
                             "is too large for the explicit scheme: use coupling.scheme = \"strong\" with "
                             "acceleration = \"iqn-ils\" (or \"periodic\")", 1, float("inf"))
     fluid.commit()
-    return new, 1, 0.0
+    return new, 1, float("nan")
 
 
 def strong_step(fluid: Fluid, structure: Structure, step: int, acceleration, tolerance: float,
@@ -121,7 +122,7 @@ class CoupledMarch:
             x, x_dot = self.structure.interface()
             self.loads = self.fluid.solve(0, x, x_dot)
             self.fluid.commit()
-            iterations, residual = 1, 0.0
+            iterations, residual = 1, float("nan")  # a solve on the given interface: nothing iterated
             self._structure_loads = np.zeros_like(self.loads)  # not the start's spike (class docstring)
         else:
             try:

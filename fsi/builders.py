@@ -136,6 +136,9 @@ def case_skeleton(case, lattice: np.ndarray) -> dict:
     from structure.skeleton import build_skeleton
 
     rods = case.structure.rods
+    problems = rods_off_the_planform(case, lattice)
+    if problems:
+        raise UserError(f"{case.source or 'case'}: " + "; ".join(problems))
     points, areas = panel_quadrature(lattice)
     sk = build_skeleton([np.asarray(r.points, dtype=float) for r in rods], [r.elements for r in rods],
                         panel_centroids(lattice), panel_areas(lattice), case.structure.skin_areal_density,
@@ -143,6 +146,33 @@ def case_skeleton(case, lattice: np.ndarray) -> dict:
     return {"nodes": sk.nodes, "elements": sk.elements, "element_rod": sk.element_rod,
             "node_skin_mass": sk.node_skin_mass, "root_nodes": sk.root_nodes, "skin_points": sk.skin_points,
             "skin_mass": sk.skin_mass}
+
+
+PLANFORM_MARGIN = 0.05
+"""How far a rod point may lie beyond the lattice's leading or trailing edge at its spanwise station, in local chords
+(plus 1e-3 of the semi-span, for the tip): the lattice's straight edges between its stations cut inside a curved
+planform's, and a spar on the leading edge must pass."""
+
+
+def rods_off_the_planform(case, lattice: np.ndarray) -> list[str]:
+    """Rod points ahead of the wing's leading edge or behind its trailing edge at their spanwise station (wing frame,
+    x forward: the lattice's edge rows interpolated in y), beyond PLANFORM_MARGIN: the skin does not reach them, and
+    the transfer would extrapolate the lattice's motion from them (the span is checked with the case,
+    fsi.case._rod_problems; a user's trial found a batten 44 mm behind the trailing edge accepted)."""
+    y_le, x_le = lattice[0, :, 1], lattice[0, :, 0]
+    y_te, x_te = lattice[-1, :, 1], lattice[-1, :, 0]
+    slack = 1e-3 * case.wing.semi_span
+    problems = []
+    for k, rod in enumerate(case.structure.rods):
+        for j, (x, y, _) in enumerate(np.asarray(rod.points, dtype=float)):
+            le, te = np.interp(y, y_le, x_le), np.interp(y, y_te, x_te)
+            margin = PLANFORM_MARGIN * abs(le - te) + slack
+            if x > le + margin or x < te - margin:
+                edge, at = ("ahead of the leading edge", le) if x > le else ("behind the trailing edge", te)
+                problems.append(f"structure.rods[{k}].points[{j}]: x = {x:g} m lies {edge} (x = {at:.4g} m at y = "
+                                f"{y:g} m): rods lie within the wing's planform (wing frame, x forward from the root "
+                                "leading edge)")
+    return problems
 
 
 def load_skeleton(path) -> dict:

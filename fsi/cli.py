@@ -108,6 +108,7 @@ def _check(args) -> int:
     from .case import case_to_toml, load_case
 
     from .pipeline import default_stages, plan_stages
+    from .plausibility import case_notes
     from .resources import time_warning
 
     cases = [load_case(path) for path in args.cases]
@@ -123,6 +124,8 @@ def _check(args) -> int:
         print(f"# fsi run {path} runs the stages: {', '.join(plan)}")
         note = time_warning(case, plan, case.run.workers)
         if note:
+            print(f"# note: {note}")
+        for note in case_notes(case):  # valid but implausible values (fsi.plausibility), as fsi run warns of them
             print(f"# note: {note}")
     return 0
 

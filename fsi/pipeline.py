@@ -23,8 +23,10 @@ from . import __version__
 from .case import Case, case_to_toml, sections_hash
 from .errors import CaseError, StageError, UserError
 from .executor import WORKER_TIMEOUT_S, Executor, make_executor, single_blas_thread
+from .plausibility import case_notes
 from .resources import WARN_SECONDS, memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
+from .stages.derivatives import hover_reference_error
 from .store import (RESULTS_MARKER, FolderLocked, claim_results_folder, discard_stage_folders, folder_lock,
                     fresh_stage_folder, install_stage_folder, recover_stage_folder, result_files, staging_folder,
                     write_json, write_text)
@@ -126,21 +128,27 @@ def plan_stages(case: Case, requested: list[str]) -> list[str]:
 def _preflight(case: Case, order: list[str]) -> None:
     """What the stages would find wrong with the case only when they run, found before any runs (UserError): the
     derivatives' perturbed runs about a trim that is given, not computed; a beam skeleton that cannot be built
-    (rods off the root, loose rods) or a transfer that cannot reach the lattice (rbf_radius)."""
+    (rods off the root or the planform, loose rods) or a transfer that cannot reach the lattice (rbf_radius)."""
     where = case.source or "case"
     d, t = case.derivatives, case.trim
     if "derivatives" in order and d is not None and not d.all_given() and t is not None and t.given:
         raise UserError(f"{where}: derivatives: perturbed runs need a computed trim ([trim] given = false) or all "
                         "six derivatives given")
+    trim_speed_known = t is not None and (t.given or "velocity" not in t.unknowns)  # else solved within its bounds > 0
+    if "derivatives" in order and d is not None and d.reference_speed is None and trim_speed_known \
+            and not case.flight.velocity > 0.0:
+        raise hover_reference_error(case)
     flexible = ("modes", "fsi", "trim", "derivatives")
-    if case.structure.model == "beam" and any(name in order for name in flexible):
+    if case.structure.model == "beam" and any(name in order for name in ("geometry",) + flexible):
         from .builders import build_beam_model, build_transfer, case_skeleton, wing_lattice
 
         try:
             lattice = wing_lattice(case)
-            model = build_beam_model(case, case_skeleton(case, lattice))
-            if any(name in order for name in flexible[1:]):
-                build_transfer(case, model, lattice)
+            skeleton = case_skeleton(case, lattice)  # the geometry stage's: rods within the planform
+            if any(name in order for name in flexible):
+                model = build_beam_model(case, skeleton)
+                if any(name in order for name in flexible[1:]):
+                    build_transfer(case, model, lattice)
         except UserError as error:  # the builders name the key; the message names the file too
             if isinstance(error, CaseError) or str(error).startswith(f"{where}:"):
                 raise
@@ -232,6 +240,9 @@ def run_pipeline(
         raise UserError(f"{case.source or 'case'}: [batch] declares a sweep of cases: run it with `fsi batch`")
     requested = stages if stages is not None else default_stages(case)
     order = plan_stages(case, requested)
+    if not quiet:
+        for note in case_notes(case):
+            print(f"fsi: note: {note}", file=sys.stderr, flush=True)
     workers = workers if workers is not None else case.run.workers
     # the scheduler is the caller's (the command line's): fsi.case refuses one in a case file (DESIGN.md §4)
     folder = case_folder(case, out)

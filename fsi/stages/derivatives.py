@@ -46,6 +46,21 @@ from .base import Stage, StageContext
 from .trim import AERO_SECTIONS, FLEXIBLE_FILES, GEOMETRY_FILES, flight_job
 
 
+SAMPLES_UNITS = ("X, Z [N]: the runs' cycle-mean forces in body axes (x forward, z down), M [N m] about the CG; "
+                 "X_stability, Z_stability [N]: the same forces in the trim's stability axes, which the derivatives "
+                 "are fitted in (summary.json); velocity [m/s]; angle_of_attack [rad]; pitch_rate [rad/s]; value: the "
+                 "perturbation of its series (u, w [m/s]; q [rad/s])")
+"""What samples.npz's arrays are (its ``units`` entry): a reader refitting the derivatives from the file must take
+the stability-axis forces (found in a user's trial: the body-axis X gave Xw of the opposite sign)."""
+
+
+def hover_reference_error(case) -> UserError:
+    """The error of a trim speed of 0 (hover) without [derivatives] reference_speed: the non-dimensional forms and
+    the eigenvectors' scales need a speed."""
+    return UserError(f"{case.source or 'case'}: derivatives.reference_speed: needed when the trim speed is 0 (hover): "
+                     "give the mean wing speed [m/s]")
+
+
 def condition(ctx: StageContext) -> dict:
     """The flight condition at trim (SI), with the reference quantities of the non-dimensional forms."""
     case, t = ctx.case, ctx.inputs["trim"].summary
@@ -53,8 +68,7 @@ def condition(ctx: StageContext) -> dict:
     U0 = float(t["velocity"])
     ref_speed = dcfg.reference_speed or U0
     if ref_speed <= 0.0:
-        raise UserError(f"{case.source or 'case'}: derivatives.reference_speed: needed when the trim speed is 0 (hover): "
-                        "give the mean wing speed [m/s]")
+        raise hover_reference_error(case)
     ref = Reference(speed=ref_speed, chord=dcfg.reference_chord or t["reference"]["chord"],
                     area=dcfg.reference_area or t["reference"]["area"], density=t["reference"]["density"])
     mass = float(t["mass"])
@@ -256,14 +270,16 @@ def run(ctx: StageContext) -> dict:
         "axes": "trim stability axes (x along the trim flight path, z down), moments about the CG",
     })
     if samples:
+        X, Z = np.array([s.X for s in samples]), np.array([s.Z for s in samples])
+        X_stability, Z_stability = body_to_stability(X, Z, alpha0)
         write_npz(ctx.dir / "samples.npz",
                   series=np.array([s.run.series for s in samples]),
                   value=np.array([s.run.value for s in samples]),
                   velocity=np.array([s.run.velocity for s in samples]),
                   angle_of_attack=np.array([s.run.angle_of_attack for s in samples]),
                   pitch_rate=np.array([s.run.pitch_rate for s in samples]),
-                  X=np.array([s.X for s in samples]), Z=np.array([s.Z for s in samples]),
-                  M=np.array([s.M for s in samples]))
+                  X=X, Z=Z, M=np.array([s.M for s in samples]), X_stability=X_stability, Z_stability=Z_stability,
+                  units=np.array(SAMPLES_UNITS))
     return summary
 
 
@@ -291,7 +307,8 @@ STAGE = Stage(
     # 8: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 9: as aero 5
     # 10: the least scattered round kept; a refinement tightens up to 30 times (MAX_TIGHTENING)
-    version="13",  # 11: as aero 6 and fsi 9; 12: as fsi 10; 13: as aero 7 and fsi 11
+    version="14",  # 11: as aero 6 and fsi 9; 12: as fsi 10; 13: as aero 7 and fsi 11; 14: samples.npz's units and
+    # stability-axis forces
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

@@ -46,6 +46,7 @@ from stability.wing_motion import Constant
 from ..builders import wing_kinematics
 from ..tables import read_load_table
 from ..errors import StageError
+from ..plausibility import dynamics_mass_note
 from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
 
@@ -198,9 +199,9 @@ def run(ctx: StageContext) -> dict:
     y0_multi = momentum_matched_state(model, y0) if d.initial_motion_of == "vehicle" else y0
     n = max(2, int(round(d.duration * f * d.samples_per_cycle)) + 1)
     t_eval = np.linspace(0.0, d.duration, n)
-    if abs(case.vehicle.mass - model.total_mass) > 0.01 * case.vehicle.mass:
-        ctx.warn(f"vehicle.mass = {case.vehicle.mass:g} kg but dynamics.body_mass + 2 wing_mass = {model.total_mass:g} kg; "
-                 "the dynamics stage uses the latter")
+    mass_note = dynamics_mass_note(case, model.total_mass)
+    if mass_note:
+        ctx.warn(mass_note)
 
     runs, stats = {}, {}
     cycles = d.duration * case.kinematics.frequency_hz

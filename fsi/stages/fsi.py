@@ -122,9 +122,9 @@ def largest_rotation(result: FsiRun) -> tuple[float, int, float]:
 
 
 def _write_iterations(ctx: StageContext, log) -> None:
-    """iterations.csv: per step (its sub-iterations and residual) or per cycle iteration of the periodic scheme
-    (one coupling iteration, the deformation change as the residual, the fluid's load change and the structure's
-    cycles to its periodic response)."""
+    """iterations.csv: per step (its sub-iterations and residual; nan for the loose scheme, which does not iterate,
+    and for the impulsive start) or per cycle iteration of the periodic scheme (one coupling iteration, the deformation
+    change as the residual, the fluid's load change and the structure's cycles to its periodic response)."""
     cycle = log.kind == "cycle"
     lines = ["cycle,iterations,residual,load_change,structure_cycles" if cycle else "step,iterations,residual"]
     for window, iterations, residual, change, structure_cycles in log.rows():

@@ -90,13 +90,19 @@ def settings_from_case(case) -> TrimSettings:
     )
 
 
+RESIDUAL_AXES = ("wind axes (x along the flight path, z down): X = X_w (thrust less drag), Z = Z_w + m g; M = M + the "
+                 "tail moment, about the CG [N, N m]; 'forces' are body axes (stability.trim.TrimResult)")
+"""What the summary's ``residual`` is (found in a user's trial: its X beside the body-axis ``forces`` X read as the
+same force)."""
+
+
 def run(ctx: StageContext) -> dict:
     case = ctx.case
     planform = planform_properties(np.load(ctx.inputs["geometry"].path("lattice.npz"))["vertices"])
     reference = {"chord": float(planform["mean_aerodynamic_chord"]), "area": float(planform["wing_area"]),
                  "density": float(case.flight.air_density)}
     common = {"reference": reference, "cg": list(case.vehicle.cg), "gravity": float(case.flight.gravity),
-              "pitch_inertia_from": case.vehicle.pitch_inertia_source,
+              "pitch_inertia_from": case.vehicle.pitch_inertia_source, "residual_axes": RESIDUAL_AXES,
               "tail_incidence_deg": case.tail.incidence_deg if case.tail is not None else None}
     if case.trim.given:
         return {

@@ -91,6 +91,14 @@ def test_resolved_case_round_trips(minimal_case):
             "structure.rods[0].points[1]",
             "lies outside the wing",
         ),
+        # a batten past the trailing edge (a user's trial: 44 mm behind it ran; the span alone was checked)
+        (
+            lambda d: d.update(structure={"model": "beam", "rods": [
+                {"name": "a", "points": [[0, 0, 0], [-2.0 * d["wing"]["root_chord"], 0.5 * d["wing"]["semi_span"], 0]],
+                 "section": {"diameter": 1e-3}, "material": {"E": 1e9, "G": 1e8, "density": 1e3}}]}),
+            "structure.rods[0].points[1]",
+            "behind the trailing edge",
+        ),
     ],
 )
 def test_bad_input_exits_2_naming_the_key_and_writes_nothing(tmp_path, capsys, minimal_case, mutate, key_path, expected):

@@ -95,6 +95,17 @@ def test_check_names_the_stages_run_will_run_and_refuses_what_run_refuses(tmp_pa
     assert status == 2 and "stage 'fsi' does not apply" in err
     assert main(["stability", str(CASES / "bird-wing.toml"), "--out", str(tmp_path / "out")]) == 2
     assert "stage 'stability' needs stage 'trim', which does not apply" in capsys.readouterr().err
+    # a trim speed of 0 (hover) without a reference speed: the derivatives stage would refuse it after the trim;
+    # check refuses it before any runs (found in a user's trial)
+    data = tomllib.loads((CASES / "given-derivatives.toml").read_text())
+    data["flight"]["velocity"] = 0.0
+    path = tmp_path / "hover.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert main(["check", str(path)]) == 2
+    assert "derivatives.reference_speed: needed when the trim speed is 0" in capsys.readouterr().err
+    data["derivatives"]["reference_speed"] = 3.0
+    path.write_text(tomli_w.dumps(data))
+    assert main(["check", str(path)]) == 0
 
 
 def test_every_command_takes_the_verbose_flag_its_internal_error_names():

@@ -3,6 +3,7 @@ stability and sweep stages flying coupled runs."""
 
 import csv
 import json
+import math
 
 import h5py
 import numpy as np
@@ -34,7 +35,8 @@ def test_fsi_stage_outputs_and_cache(tmp_path):
         rows = list(csv.DictReader(f))
     assert len(rows) == summary["cycles"] * summary["steps_per_cycle"]
     assert sum(int(r["iterations"]) for r in rows) == summary["coupling_iterations"]
-    assert max(float(r["residual"]) for r in rows) <= case.coupling.tolerance
+    assert math.isnan(float(rows[0]["residual"]))  # the impulsive start: nothing iterated
+    assert max(float(r["residual"]) for r in rows[1:]) <= case.coupling.tolerance
     with h5py.File(folder / "history.h5") as f:
         n, nodes = summary["steps_per_cycle"], f["nodes"].shape[0]
         assert f["nodal_displacement"].shape == (n, nodes, 6)
@@ -68,6 +70,7 @@ def test_a_failed_coupling_keeps_its_iterations_and_no_summary(tmp_path):
     assert (folder / "iterations.csv").is_file() and not (folder / "summary.json").exists()
     rows = (folder / "iterations.csv").read_text().split()
     assert rows[0] == "step,iterations,residual"
+    assert all(row.endswith(",1,nan") for row in rows[1:])  # one solve a step, no residual: loose does not iterate
     assert f"at step {rows[-1].split(',')[0]} " in str(error.value)  # the failing step is the file's last row
 
 

@@ -1,0 +1,91 @@
+"""Notes on case values that are valid but implausible, each naming its key: the slips of units a case file's ranges
+cannot refuse (a modulus in GPa, a density in g/cm^3, a CG metres from a wing of centimetres) and inputs that the
+case's other keys make the stages ignore. ``fsi check`` prints them, ``fsi run`` warns of them before its stages; none
+stops a run (found in users' trials: E = 120 for 120 GPa gave a first mode of 0.0009 Hz and a coupling that
+"diverged", and a CG 5 m behind a 0.12 m chord passed silently)."""
+
+from __future__ import annotations
+
+import math
+
+MODULUS_RANGE = (1e8, 2e12)
+"""Young's and shear moduli of rod materials [Pa]: from soft polymers (about 1e8-1e9) to carbon fibre (1-6e11) and
+diamond (1.2e12); outside it a value is more likely in another unit (GPa, MPa) than a real material's."""
+DENSITY_RANGE = (100.0, 25000.0)
+"""Densities of rod materials [kg/m^3]: from foams and balsa (100-200) to tungsten (19,300) and osmium (22,600)."""
+CG_SPANS = 1.0
+"""A vehicle CG farther than this many wing spans from the wing-root leading edge is noted."""
+
+
+def case_notes(case) -> list[str]:
+    """The notes on ``case`` (module docstring), in the order of the case's sections; [] when nothing is odd."""
+    where = case.source or "case"
+    notes = [f"{where}: {note}" for note in _rod_notes(case) + _vehicle_notes(case) + _ignored(case)]
+    return notes
+
+
+def _rod_notes(case) -> list[str]:
+    notes = []
+    if case.structure.model != "beam":
+        return notes
+    for k, rod in enumerate(case.structure.rods):
+        material = rod.material
+        if material is None:
+            continue
+        for name, unit in (("E", "Pa"), ("G", "Pa")):
+            value = getattr(material, name)
+            if not MODULUS_RANGE[0] <= value <= MODULUS_RANGE[1]:
+                notes.append(f"structure.rods[{k}].material.{name} = {value:g} {unit} is outside the moduli of "
+                             f"real rod materials ({MODULUS_RANGE[0]:g} to {MODULUS_RANGE[1]:g} Pa; carbon fibre "
+                             "about 1e11): given in GPa or MPa? (SI units: Pa)")
+        if not DENSITY_RANGE[0] <= material.density <= DENSITY_RANGE[1]:
+            notes.append(f"structure.rods[{k}].material.density = {material.density:g} kg/m^3 is outside the densities "
+                         f"of rod materials ({DENSITY_RANGE[0]:g} to {DENSITY_RANGE[1]:g}; carbon fibre about 1600): "
+                         "given in g/cm^3? (SI units: kg/m^3)")
+    return notes
+
+
+def _vehicle_notes(case) -> list[str]:
+    notes = []
+    span = 2.0 * case.wing.semi_span
+    distance = math.hypot(*case.vehicle.cg)  # from the wing-root leading edge (Vehicle.cg)
+    if distance > CG_SPANS * span:
+        notes.append(f"vehicle.cg = {list(case.vehicle.cg)} m lies {distance:.3g} m from the wing root's leading edge, "
+                     f"more than the wing span ({span:g} m): body axes from the wing-root leading edge, in m")
+    d = case.dynamics
+    if d is not None:
+        reach = math.hypot(case.wing.semi_span, case.wing.root_chord)
+        if math.dist(d.wing_cg, (0.0, 0.0, 0.0)) > reach:
+            notes.append(f"dynamics.wing_cg = {list(d.wing_cg)} m lies farther from the hinge than any point of the "
+                         f"wing ({reach:.3g} m: wing.semi_span and wing.root_chord)")
+        mass = dynamics_mass_note(case, d.body_mass + 2.0 * d.wing_mass)
+        notes += [mass] if mass else []
+    return notes
+
+
+def dynamics_mass_note(case, total: float) -> str | None:
+    """The note (and the dynamics stage's warning) when [vehicle] mass and the multi-body model's ``total`` mass [kg]
+    differ by more than 1 %."""
+    if abs(case.vehicle.mass - total) <= 0.01 * case.vehicle.mass:
+        return None
+    return (f"vehicle.mass = {case.vehicle.mass:g} kg but dynamics.body_mass + 2 wing_mass = {total:g} kg; the "
+            "dynamics stage uses the latter")
+
+
+def _ignored(case) -> list[str]:
+    """Inputs the stages will not use, as the case's other keys decide."""
+    notes = []
+    d, s = case.derivatives, case.stability
+    if d is not None and s is not None and not s.include_pitch_rate_derivatives:
+        keys = [f"derivatives.{name}" for name in ("Xq", "Zq", "Mq") if getattr(d, name) is not None]
+        keys += ["derivatives.pitch_rate_steps"] if d.pitch_rate_steps else []
+        if keys:
+            notes.append(f"{', '.join(keys)}: Xq, Zq, Mq are left out of the eigen-analysis "
+                         "(stability.include_pitch_rate_derivatives is false)")
+    dyn = case.dynamics
+    if dyn is not None and dyn.loads != "quasi-steady":
+        set_keys = [name for name in ("lift_slope", "cd0", "cd90") if name in dyn.model_fields_set]
+        if set_keys:
+            notes.append(", ".join(f"dynamics.{name}" for name in set_keys)
+                         + f" not used: dynamics.loads = {dyn.loads!r} (they are the quasi-steady loads')")
+    return notes

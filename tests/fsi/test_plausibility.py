@@ -1,0 +1,80 @@
+"""Valid but implausible case values are noted, naming the key (fsi.plausibility): the unit slips two users' trials
+made (a modulus in GPa, a density in g/cm^3, a CG metres from the wing) and inputs the case's other keys make the
+stages ignore; `fsi check` prints the notes and still passes; no bundled case has any."""
+
+from __future__ import annotations
+
+import tomllib
+
+import pytest
+import tomli_w
+
+from casedata import CASES
+from fsi.case import load_case, parse_case
+from fsi.cli import main
+from fsi.plausibility import case_notes
+
+
+def _case(name: str, edit) -> object:
+    data = tomllib.loads((CASES / name).read_text())
+    edit(data)
+    return parse_case(data, CASES / name)
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in CASES.glob("*.toml")))
+def test_the_bundled_cases_have_no_notes(name):
+    assert case_notes(load_case(CASES / name)) == []
+
+
+@pytest.mark.parametrize("key, value, expected", [
+    ("E", 120.0, "structure.rods[1].material.E = 120 Pa"),  # 120 GPa given as 120
+    ("G", 5.0e3, "structure.rods[1].material.G = 5000 Pa"),  # 5 GPa in MPa
+    ("density", 1.6, "structure.rods[1].material.density = 1.6 kg/m^3"),  # 1.6 g/cm^3
+])
+def test_a_rod_material_in_the_wrong_unit_is_noted(key, value, expected):
+    def edit(data):
+        data["structure"]["rods"][1]["material"][key] = value
+
+    notes = case_notes(_case("flexible-bird-wing.toml", edit))
+    assert len(notes) == 1 and expected in notes[0] and "flexible-bird-wing.toml" in notes[0]
+
+
+def test_a_cg_far_from_the_wing_is_noted():
+    notes = case_notes(_case("dove-rigid.toml", lambda data: data["vehicle"].update(cg=[-5.0, 0.0, 0.01])))
+    assert len(notes) == 1 and "vehicle.cg = [-5.0, 0.0, 0.01]" in notes[0]
+
+
+def test_pitch_rate_derivatives_left_out_of_the_eigen_analysis_are_noted():
+    notes = case_notes(_case("given-derivatives.toml", lambda data: data["derivatives"].update(Mq=-1e-3)))
+    assert len(notes) == 1 and "derivatives.Mq" in notes[0] and "include_pitch_rate_derivatives" in notes[0]
+
+    def with_q(data):
+        data["derivatives"]["Mq"] = -1e-3
+        data["stability"]["include_pitch_rate_derivatives"] = True
+
+    assert case_notes(_case("given-derivatives.toml", with_q)) == []
+
+
+def test_the_multibody_inputs_are_noted():
+    def edit(data):
+        data["dynamics"]["wing_cg"] = [0.0, 3.0, 0.0]
+        data["vehicle"]["mass"] *= 1.5
+        data["dynamics"]["loads"] = "none"
+
+    notes = case_notes(_case("multibody-forward-flight-quasi-steady.toml", edit))
+    text = "\n".join(notes)
+    assert "dynamics.wing_cg = [0.0, 3.0, 0.0]" in text
+    assert "dynamics stage uses the latter" in text
+    # the quasi-steady loads' keys the case gives are not used without the quasi-steady loads
+    given = [k for k in ("lift_slope", "cd0", "cd90")
+             if k in tomllib.loads((CASES / "multibody-forward-flight-quasi-steady.toml").read_text())["dynamics"]]
+    assert given and all(f"dynamics.{k}" in text for k in given)
+
+
+def test_check_prints_the_notes_and_passes(tmp_path, capsys):
+    data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+    data["structure"]["rods"][0]["material"]["E"] = 120.0
+    path = tmp_path / "gpa.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert main(["check", str(path)]) == 0
+    assert "# note: " in capsys.readouterr().out
