@@ -281,26 +281,53 @@ def structure_periodic_response(structure, loads: np.ndarray, test: PeriodicityT
                         "[structure] damping (the periodic scheme needs it) or use coupling.scheme = \"strong\"")
 
 
+def periodic_derivative(x: np.ndarray, period: float) -> np.ndarray:
+    """dx/dt (N, ...) of a periodic history ``x`` (N, ...) sampled at N equal steps of one ``period`` [s] (sample k
+    at t = k T / N): the derivative of its trigonometric interpolant (FFT along the first axis), exact for every
+    harmonic below the Nyquist frequency; with N even the Nyquist term, whose derivative the samples do not
+    determine, is dropped."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    spectrum = np.fft.rfft(x, axis=0)
+    k = np.arange(spectrum.shape[0], dtype=float)
+    if n % 2 == 0:
+        k[-1] = 0.0
+    factor = (2j * np.pi / period) * k
+    return np.fft.irfft(spectrum * factor.reshape((-1,) + (1,) * (x.ndim - 1)), n, axis=0)
+
+
 def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolerance: float, max_iterations: int,
                     on_step: Callable[[int, np.ndarray], Sequence[float]], load_test: PeriodicityTest,
-                    time_scale: float, structure_cycles: int = 200, log=None) -> PeriodicOutcome:
+                    period: float, structure_cycles: int = 200, log=None) -> PeriodicOutcome:
     """The periodic coupling of the reference study (Yang et al.; ``coupling`` package docs).
 
     Iteration i: the fluid (coupling.interfaces.Fluid) flies one whole cycle, continuing its wake, on the
-    deformation history D_i (x and x' at every phase; D_1 = 0, the rigid wing), step by step committed, and
+    deformation history D_i (the interface displacement x at every phase; D_1 = 0, the rigid wing) with its
+    velocity x' = dD_i/dt (:func:`periodic_derivative` over the ``period`` [s]), step by step committed, and
     ``on_step(step, loads)`` returns the caller's monitored signals (the body loads X, Z, M) of each step;
     the structure is loaded with that cycle's interface loads until its response is periodic
     (:func:`structure_periodic_response`, waveform test at a tenth of ``tolerance``), giving D~_i; the
-    deformation change |D~_i - D_i| / |D~_i| (velocities scaled by ``time_scale`` = T / 2 pi to lengths) and
-    the fluid's cycle change (``load_test`` on the monitored signals of cycles i and i - 1) are logged; both
-    below their tolerances end the iteration, else D_i+1 = acceleration(D_i, D~_i) on the whole history.
-    Without convergence in ``max_iterations`` cycles it raises CouplingError.
+    deformation change |D~_i - D_i| / |D~_i| and the fluid's cycle change (``load_test`` on the monitored signals
+    of cycles i and i - 1) are logged; both below their tolerances end the iteration, else D_i+1 =
+    acceleration(D_i, D~_i) on the whole history. Without convergence in ``max_iterations`` cycles it raises
+    CouplingError.
+
+    Why the velocity is the history's own derivative, as a moving CFD mesh's grid velocity follows from its
+    positions, and not the structure's (Newmark's) velocity: the step does not resolve a stiff wing's modes (omega
+    dt >> 1) and average acceleration leaves their oscillation undamped in v while the sampled x hardly shows it.
+    Measured on the bundled flexible bird wing 1000 times stiffer (first mode 870 Hz, omega dt = 14): the
+    structure's velocity scaled by T / 2 pi was 10 times the displacement and changed by 40-140 % from one cycle
+    iteration to the next, and the iteration, on x and that velocity, did not converge in 30 (deformation change
+    1.0-1.2 for 6 iterations, then 1e-3 to 5e-3); with the derivative it converges in 8 (measured 2026-12-24). On
+    the heavy spar wing of the tests the periodic solution agrees with the strong scheme's as before (forces within
+    1.2e-3 of their amplitude, displacements within 1.0e-3, tests/fsi/test_fsi_runs.py) in 8 cycle iterations
+    instead of 10.
     """
     if getattr(structure, "added_mass", None) is not None:
         raise ValueError("the periodic scheme has no iterate to balance a structure's added mass (coupling.beam)")
     n = steps_per_cycle
     m = fluid.points.shape[0]
-    D = np.zeros((2, n, m, 3))  # x and x' * time_scale, by phase
+    D = np.zeros((n, m, 3))  # x by phase
     # every interface coordinate in one group: the largest swing of the wing is the scale
     structure_test = PeriodicityTest(0.1 * tolerance, groups=(tuple(range(3 * m)),), measure="waveform")
     acceleration.initialize()
@@ -310,9 +337,10 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
     for iteration in range(1, max_iterations + 1):
         loads = np.empty((n, m, 3))
         signals = []
+        velocity = periodic_derivative(D, period)
         for k in range(n):
             step = (iteration - 1) * n + k
-            loads[k] = fluid.solve(step, D[0, k], D[1, k] / time_scale)
+            loads[k] = fluid.solve(step, D[k], velocity[k])
             fluid.commit()
             signals.append(on_step(step, loads[k]))
         signals = np.asarray(signals, dtype=float)
@@ -322,8 +350,8 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
         if previous_signals is not None:
             change = load_test.change(previous_signals, signals)
         previous_signals = signals
-        x, v, structure_cycles_run = structure_periodic_response(structure, loads, structure_test, structure_cycles)
-        D_tilde = np.stack([x, v * time_scale])
+        D_tilde, _, structure_cycles_run = structure_periodic_response(structure, loads, structure_test,
+                                                                       structure_cycles)
         r = float(np.linalg.norm(D_tilde - D))
         scale = float(np.linalg.norm(D_tilde))
         deformation = r / scale if scale > 0.0 else (0.0 if r == 0.0 else np.inf)  # as the strong scheme's

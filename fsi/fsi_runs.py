@@ -273,7 +273,7 @@ def _run_periodic(setup, solver, fluid, structure, acceleration, cfg, log, progr
 
     outcome = periodic_scheme(fluid, structure, n, acceleration, cfg.tolerance, cfg.max_iterations, on_step,
                               PeriodicityTest(setup.periodic_tolerance, groups=LOAD_GROUPS),
-                              time_scale=setup.kinematics.period / (2.0 * np.pi), log=log)
+                              period=setup.kinematics.period, log=log)
     # The last cycle's structural response: periodic under the last loads, so one more cycle from its present
     # state (phase 0) repeats it; kept at phases 1..n-1, 0, rolled by one to phase order like the loads.
     for j in range(1, n + 1):

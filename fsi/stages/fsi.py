@@ -290,7 +290,8 @@ STAGE = Stage(
     # the skeleton's span (a single spar: along it, coupling.rbf)
     # 10: IQN-ILS keeps the accepted iterate's column (coupling.acceleration); 11: as aero 7
     # 12: the largest nodal rotation in the summary, with its warning (largest_rotation)
-    version="12",
+    # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic)
+    version="13",
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -31,8 +31,10 @@ def test_the_three_schemes_agree_on_the_periodic_solution():
     last cycle's forces within 1 % of the force amplitude (the issue's bound; measured: loose 0.72 %, its
     one-step load lag at 20 steps per cycle), and the same tip deflection within 3 % (loose 2.4 %). The periodic
     scheme has no lag: its forces within 2e-3 of the amplitude and its nodal displacements within 3e-3 of their
-    largest (measured 4.3e-4 and 8.0e-4 on X and Z, 9.9e-4 on the displacements: the strong run's own vibration
-    left after 5 cycles; a review put the periodic scheme's loads one step late and measured 6.0e-3 on X and
+    largest (measured 1.2e-3 and 1.0e-3 on X and Z, 1.0e-3 on the displacements: the strong run's own vibration
+    left after 5 cycles, and the 0.8 % by which Newmark's velocity of the strong run exceeds the time derivative the
+    periodic scheme flies (coupling.periodic.periodic_derivative; 4.3e-4 and 8.0e-4 with the structure's velocity,
+    before 2026-12-24); a review put the periodic scheme's loads one step late and measured 6.0e-3 on X and
     6.8e-3 on the displacements, which the 1 % bound let through)."""
     runs = {s: _fsi(scheme=s)[1] for s in ("loose", "strong", "periodic")}
     ref = runs["strong"]
@@ -100,6 +102,35 @@ def test_a_stiff_wing_gives_the_rigid_forces():
         assert abs(stiff.mean["XYZ"[k]] - rigid.mean["XYZ"[k]]) < 1e-3 * amp[k]
     _, soft = _fsi()
     assert stiff.tip_deflection_amplitude < 2e-4 * soft.tip_deflection_amplitude
+
+
+def test_the_periodic_scheme_converges_on_a_stiff_bird_wing():
+    """The bundled flexible bird wing 1000 times stiffer (E and G of every rod; first mode 870 Hz, omega dt = 14 at
+    its 40 steps per cycle) with the periodic scheme: the fluid flies each deformation history with its own time
+    derivative (coupling.periodic.periodic_derivative), so the stiff modes the step does not resolve, whose
+    oscillation Newmark's average acceleration leaves undamped in the structure's velocity, do not enter it. A
+    user's trial found the iteration, then on the displacement and that velocity, not converged in 30 cycle
+    iterations (deformation change 1.0-1.2 for 6, then 1e-3 to 5e-3); now 8 (measured, residuals falling 1, 0.51,
+    0.16, 0.072, 0.031, 0.017, 0.010, 3.2e-4), asserted within 12; the cycle means are the rigid wing's within 2e-3
+    of the force amplitude (measured 3.2e-4 on X, 2.1e-4 on Z: the stiff wing's own deflection)."""
+    import tomllib
+
+    from casedata import CASES
+
+    data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+    for rod in data["structure"]["rods"]:
+        rod["material"].update(E=1000.0 * rod["material"]["E"], G=1000.0 * rod["material"]["G"])
+    data["coupling"].update(scheme="periodic", max_iterations=12)
+    case = parse_case(data, CASES / "flexible-bird-wing.toml")
+    lattice = wing_lattice(case)
+    run = run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+    assert run.periodic and run.iterations.kind == "cycle" and run.cycles <= 12
+    residuals = run.iterations.residuals
+    assert residuals[-1] <= case.coupling.tolerance and residuals[2] < 0.5 * residuals[1]
+    rigid = run_aero(case, wing_vertices=lattice)
+    amp = _amplitude(rigid.forces)
+    for k in (0, 2):
+        assert abs(run.mean["XYZ"[k]] - rigid.mean["XYZ"[k]]) < 2e-3 * amp[k]
 
 
 def test_periodic_energy_balance():
