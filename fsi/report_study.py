@@ -108,8 +108,7 @@ def case_table(found: list[CaseResults]) -> Table:
         row("lattice panels per wing", lambda f: f"{f.case.wing.chordwise_panels} x {f.case.wing.spanwise_panels}"),
         row("steps per cycle", lambda f: str(f.case.aero.steps_per_cycle)),
         row("wake", lambda f: f.case.aero.wake),
-        row("tail", lambda f: "tunable moment (trim)" if f.case.trim is not None and f.case.trim.tail
-            else ("UVLM surface" if f.case.tail is not None else "none")),
+        row("tail", _tail_model),
         row("results folder", lambda f: str(f.folder)),
     ]
     return Table(("", *_names(found)), tuple(rows), "the vehicle, its motion and the models (SI units)")
@@ -236,7 +235,17 @@ def derivatives_table(found: list[CaseResults]) -> Table | None:
                     derivative_verdict(s, name, r2_min) if name in s else DASH]
         rows.append(tuple(row))
     return Table(tuple(columns), tuple(rows), "cycle-averaged stability derivatives at trim (trim stability axes, "
-                 "moments about the CG, SI), least-squares slopes of the perturbed runs' cycle means")
+                 "moments about the CG, SI), least-squares slopes of the perturbed runs' cycle means, or the values the "
+                 "case gives ([derivatives]; no fit then)")
+
+
+def _tail_model(found) -> str:
+    """The cases table's tail: the trim's tunable moment, a UVLM surface ([tail]), or none (a given trim balances no
+    moment: its tail moment is 0; found in a user's trial, the given-derivatives case read "tunable moment")."""
+    trim = found.case.trim
+    if trim is not None and trim.tail and not trim.given:
+        return "tunable moment (trim)"
+    return "UVLM surface" if found.case.tail is not None else "none"
 
 
 def _phase(degrees) -> str:
