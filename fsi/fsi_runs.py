@@ -43,6 +43,7 @@ from coupling.fluid import FlappingWing
 from coupling.interfaces import CouplingError, IterationLog
 from coupling.periodic import LOAD_GROUPS, CycleOutcome, PeriodicityTest, periodic_scheme
 from coupling.schemes import CoupledMarch
+from structure.energy import periodic_work_balance
 from structure.frame import PrescribedFrame
 from structure.modal import solve_modes
 from structure.model import BeamModel, rayleigh_coefficients, rayleigh_damping
@@ -80,6 +81,9 @@ class FsiRun(AeroRun):
     lattice_deflection: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0, 3)))  # (n_t, nc+1, ns+1, 3)
     damping: tuple = (0.0, 0.0)  # Rayleigh a, b [1/s, s]
     model: Optional[BeamModel] = None
+    # the last cycle's work balance [J per cycle] (structure.energy.periodic_work_balance): the aerodynamic loads'
+    # work on the elastic motion, the flapping frame's, the damping's dissipation, and their imbalance
+    energy: dict = field(default_factory=dict)
 
     @property
     def tip_deflection_amplitude(self) -> float:
@@ -172,11 +176,12 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     except (CouplingError, StageError) as error:
         raise CouplingFailed(str(error), log) from None
     u, v, f, lattice_x = history.last_cycle()
+    energy = periodic_work_balance(model, integrator.frame_ops, frame, result.t, u, v, f, damping)
     return FsiRun(
         **vars(result), scheme=cfg.scheme, coupling_iterations=log.total, iterations=log, nodes=model.nodes,
         elements=model.elements, tip_node=tip, nodal_displacement=u, nodal_velocity=v, nodal_loads=f,
         tip_deflection=-u[:, tip, 2], tip_twist=u[:, tip, 4], lattice_deflection=lattice_x, damping=(a_r, b_r),
-        model=model)
+        model=model, energy=energy)
 
 
 def skeleton_frame(setup: AeroSetup, g: float, attitude: float) -> PrescribedFrame:

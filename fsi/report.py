@@ -13,7 +13,7 @@ _KEYS = {
                  "tail_area", "tail_volume"),
     "modes": ("frequencies_hz",),
     "aero": ("mean", "lift", "thrust", "periodic", "cycles"),
-    "fsi": ("mean", "lift", "thrust", "coupling_iterations", "tip_deflection_amplitude"),
+    "fsi": ("mean", "lift", "thrust", "coupling_iterations", "tip_deflection_amplitude", "energy_per_cycle"),
     "trim": ("velocity", "angle_of_attack_deg", "mass", "tail_moment", "tail_incidence_deg", "pitch_inertia",
              "residual", "residual_axes"),
     "derivatives": ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw", "fit_r2", "periodic_tolerance"),

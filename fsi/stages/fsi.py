@@ -9,7 +9,9 @@ lift, thrust, periodic, cycle_change, cycles, steps_per_cycle, panels, wake_pane
 coupling_iterations, tip_deflection_amplitude; plus the scheme, the mean iterations per
 window, the tip twist amplitude, the largest nodal rotation (``max_rotation_deg``, its node and its part about
 that rod's own axis, ``max_rotation_torsion_deg``; with a warning beyond the linear beam's small rotations,
-SMALL_ROTATION_DEG) and the rigid wing's figures.
+SMALL_ROTATION_DEG), the last cycle's work balance (``energy_per_cycle``: the aerodynamic loads' work on the
+elastic motion, the flapping frame's, the structural damping's dissipation [J per cycle] and their imbalance
+relative to the largest, which a periodic response makes small: structure.energy) and the rigid wing's figures.
 
 Files: iterations.csv (per step or per cycle: iterations, residual, load change; written
 also when the coupling fails), history.h5 (the last cycle: forces, moments, pressure jumps,
@@ -104,6 +106,9 @@ def run(ctx: StageContext) -> dict:
         "parasite_mean": result.parasite_mean,
         "rayleigh_alpha": result.damping[0],
         "rayleigh_beta": result.damping[1],
+        "energy_per_cycle": {"aero_work_J": result.energy["external"], "frame_work_J": result.energy["frame"],
+                             "damping_dissipation_J": result.energy["damping"],
+                             "imbalance": result.energy["imbalance"]},
         "rigid": {"mean": aero["mean"], "lift": aero["lift"], "thrust": aero["thrust"]},
     }
 
@@ -290,7 +295,8 @@ STAGE = Stage(
     # the skeleton's span (a single spar: along it, coupling.rbf)
     # 10: IQN-ILS keeps the accepted iterate's column (coupling.acceleration); 11: as aero 7
     # 12: the largest nodal rotation in the summary, with its warning (largest_rotation)
-    # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic)
+    # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic);
+    # energy_per_cycle
     version="13",
     func=run,
     applies=lambda case: case.structure.model == "beam",

@@ -174,6 +174,10 @@ def test_periodic_energy_balance():
     assert w_damp > 0
     assert abs(w_aero + w_frame - w_damp) < 1e-3 * w_damp, (w_aero, w_frame, w_damp)
     assert abs(w_aero) > 0.1 * w_damp
+    # the run's own balance (structure.energy, the fsi summary's energy_per_cycle) is these sums
+    np.testing.assert_allclose([r.energy["external"], r.energy["frame"], r.energy["damping"]],
+                               [w_aero, w_frame, w_damp], rtol=1e-9)
+    assert abs(r.energy["imbalance"]) < 1e-3
 
 
 def test_a_diverging_coupling_stops_with_a_message():

@@ -31,6 +31,8 @@ def test_fsi_stage_outputs_and_cache(tmp_path):
     assert DESIGN_KEYS <= set(summary)
     assert summary["periodic"] and summary["scheme"] == "strong"
     assert summary["tip_deflection_amplitude"] > 1e-3
+    energy = summary["energy_per_cycle"]  # the last cycle's work balance, small once periodic (structure.energy)
+    assert energy["damping_dissipation_J"] > 0.0 and abs(energy["imbalance"]) < 0.01  # measured 2.0e-3
     with open(folder / "iterations.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == summary["cycles"] * summary["steps_per_cycle"]
