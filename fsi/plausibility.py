@@ -20,8 +20,7 @@ CG_SPANS = 1.0
 def case_notes(case) -> list[str]:
     """The notes on ``case`` (module docstring), in the order of the case's sections; [] when nothing is odd."""
     where = case.source or "case"
-    notes = [f"{where}: {note}" for note in _rod_notes(case) + _vehicle_notes(case) + _ignored(case)]
-    return notes
+    return [f"{where}: {note}" for note in _rod_notes(case) + _vehicle_notes(case) + _ignored(case)]
 
 
 def _rod_notes(case) -> list[str]:

@@ -8,9 +8,9 @@ Euler, Coriolis and geometric terms, D_K u + D_C v, structure.frame), equals the
     W_ext + W_frame = W_damp,   W = int_cycle v . f dt,
     f_frame = f_0(t) - D_K(t) u - D_C(t) v,   W_damp = int v . C v dt.
 
-The integrals are the trapezoidal sums over the cycle's samples, wrapped round (periodic): with Newmark's average
-acceleration (trapezoidal in v and a) the discrete energy identity the step satisfies, so the balance holds to the
-response's own departure from periodicity (the coupled spar of the tests: 2.4e-4 of W_damp after 12 cycles, 1e-2
+The integrals are the sums dt (v_k + v_k+1)/2 . (f_k + f_k+1)/2 over the cycle's steps, wrapped round (periodic):
+with Newmark's average acceleration (trapezoidal in v and a) the discrete energy identity the step satisfies, so the
+balance holds to the response's own departure from periodicity (the coupled spar of the tests: 2.4e-4 of W_damp after 12 cycles, 1e-2
 after 5; tests/fsi/test_fsi_runs.py). Units: J per cycle.
 """
 
@@ -24,7 +24,7 @@ from .model import BeamModel
 
 def cycle_work(values: np.ndarray, rates: np.ndarray, dt: float) -> float:
     """int v . f dt [J] over one cycle of N samples (N, n) of a force-like ``values`` and a rate ``rates`` at equal
-    steps dt [s], by the trapezoidal rule wrapped round (sample N is sample 0)."""
+    steps dt [s]: each step's mean rate times its mean force (module docstring), wrapped round (sample N is 0)."""
     following = np.roll(np.arange(len(values)), -1)
     return float(dt * np.sum(0.25 * (rates + rates[following]) * (values + values[following])))
 
