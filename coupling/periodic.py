@@ -14,6 +14,11 @@ After each cycle from the second on, the cycle is compared with the previous one
   of any sample, max_t |x_k(t) - x_k-1(t)|, divided by the group's amplitude, so a
   lingering free vibration that leaves the means alone is caught too.
 
+Where a group's largest cycle mean exceeds its amplitude (a steady or nearly steady run: a wing
+that does not flap) that mean is the scale instead (:meth:`PeriodicityTest.scales`): a swing that
+vanishes is no measure, and a steady wing was never called periodic (cycle change 3.2 after 3
+cycles of a prescribed wake that had settled to 0.2 % of its lift; a user's trial, 2026-12-24).
+
 The run is periodic when the change is below the tolerance. A one-cycle change measures
 what the last cycle moved, not what is left: a transient that decays by a factor q per
 cycle still has q / (1 - q) times the change to go, which for a lightly damped mode
@@ -69,19 +74,26 @@ class PeriodicityTest:
         cur = np.asarray(current, dtype=float).reshape(len(current), -1)
         if prev.shape != cur.shape:
             raise ValueError(f"cycles of different shapes {prev.shape} and {cur.shape}")
-        groups = self.groups or tuple((j,) for j in range(cur.shape[1]))
-        half_range = 0.5 * (cur.max(axis=0) - cur.min(axis=0))
         if self.measure == "means":
             delta = np.abs(cur.mean(axis=0) - prev.mean(axis=0))
         else:
             delta = np.abs(cur - prev).max(axis=0)
-        worst = 0.0
+        return float(np.max(delta / self.scales(cur[None])))
+
+    def scales(self, cycles: np.ndarray) -> np.ndarray:
+        """Each signal's scale (signals,) over ``cycles`` (cycles, steps, signals): its group's amplitude, the largest
+        half peak-to-peak range of the group's signals over a cycle, or where it is larger (a steady or nearly steady
+        run, whose swing would make any change large) the largest magnitude of a group signal's cycle mean; not below
+        the group's floor."""
+        groups = self.groups or tuple((j,) for j in range(cycles.shape[2]))
+        half_range = 0.5 * (cycles.max(axis=1) - cycles.min(axis=1)).max(axis=0)
+        mean = np.abs(cycles.mean(axis=1)).max(axis=0)
+        scales = np.empty(cycles.shape[2])
         for g, members in enumerate(groups):
             members = list(members)
             floor = self.floor[min(g, len(self.floor) - 1)]
-            scale = max(float(half_range[members].max()), floor)
-            worst = max(worst, float(delta[members].max()) / scale)
-        return worst
+            scales[members] = max(float(half_range[members].max()), float(mean[members].max()), floor)
+        return scales
 
     def periodic(self, change: float) -> bool:
         return bool(change < self.tolerance)
@@ -133,8 +145,10 @@ class CycleScatter:
             return 0
         return int(np.ceil(np.log(tolerance / last) / np.log(self.decay)))
 
-    def describe(self, tolerance: float, names: Sequence[str], cycles_key: str = "aero.max_cycles") -> str:
-        """What the window shows and what to do, for a warning (``cycles_key``: the setting of the cycle count)."""
+    def describe(self, tolerance: float, names: Sequence[str], cycles_key: str = "aero.max_cycles",
+                 free_wake: bool = True) -> str:
+        """What the window shows and what to do, for a warning (``cycles_key``: the setting of the cycle count;
+        ``free_wake``: whether the run's wake is free, the one that can scatter)."""
         window = self.changes[self.first_cycle - 2:]
         span = f"cycles {self.first_cycle}-{self.last_cycle}"
         moved = f"the cycle changes into and over {span} are {', '.join(f'{c:.2g}' for c in window)}"
@@ -148,11 +162,16 @@ class CycleScatter:
             return (f"{moved}: they neither fall nor grow, but the cycle means move one way over {span} (a slow "
                     f"transient, or a state still changing; more cycles would tell: raise {cycles_key})")
         averages = ", ".join(f"{n} = {m:.4g} +- {e:.2g}" for n, m, e in zip(names, self.means, self.standard_errors))
+        cycles = self.last_cycle - self.first_cycle + 1
+        if not free_wake:  # a prescribed wake does not scatter: a slow transient, which more cycles show
+            return (f"{moved}: over {cycles} cycles they show no trend (factor {self.decay:.2g} per cycle, within the "
+                    f"scatter); a prescribed wake does not scatter, so a transient too slow to show: raise "
+                    f"{cycles_key}; averaged over {span}: {averages}")
         return (f"{moved}: they neither fall nor grow (factor {self.decay:.2g} per cycle, within the scatter), so the "
                 f"cycle means scatter about their average, which more cycles will not make periodic (a chaotic free "
                 f"wake, as in slow flight or with leading-edge shedding; or a transient too slow to show in "
-                f"{self.last_cycle - self.first_cycle + 1} cycles); averaged over {span}: {averages} (standard errors "
-                f"of independent cycles, {self.relative_error:.2g} of the amplitude)")
+                f"{cycles} cycles); averaged over {span}: {averages} (standard errors of independent cycles, "
+                f"{self.relative_error:.2g} of the amplitude)")
 
     def summary(self, names: Sequence[str]) -> dict:
         """The summary.json form: the window, the trend, and the averages with their standard errors by name (null
@@ -177,12 +196,7 @@ def cycle_scatter(cycles: Sequence[np.ndarray], test: PeriodicityTest) -> CycleS
     logs = np.log(np.maximum(np.array(changes[n - size - 1:]), 1e-300))  # the changes into and within the window
     slope, margin = _slope(logs, TREND_CONFIDENCE)
     means = window.mean(axis=1)  # (size, signals): the cycle means
-    groups = test.groups or tuple((j,) for j in range(means.shape[1]))
-    half_range = 0.5 * (window.max(axis=1) - window.min(axis=1)).max(axis=0)
-    scales = np.empty(means.shape[1])
-    for g, members in enumerate(groups):
-        members = list(members)
-        scales[members] = max(float(half_range[members].max()), test.floor[min(g, len(test.floor) - 1)])
+    scales = test.scales(window)
     # a factor within 1e-9 of 1, or means that move by less than 1e-12 of their amplitude over the window, are
     # round-off, not a trend (a noise-free run would otherwise be classified by its last bits)
     if slope + margin < 0.0 and slope < -1e-9:

@@ -118,7 +118,7 @@ class AeroRun:
                     f"needs two; tolerance {tolerance:g})")
         key = "aero.max_cycles" if aero.cycles is None else "aero.cycles"
         if self.scatter is not None:
-            text += "; " + self.scatter.describe(tolerance, SIGNALS, key)
+            text += "; " + self.scatter.describe(tolerance, SIGNALS, key, free_wake=aero.wake == "free")
         else:  # coupling.periodic.cycle_scatter: a window of three cycles after the start-up
             text += (f"; too few cycles to tell a transient from a scatter (4 or more needed): raise {key} to see "
                      "which")

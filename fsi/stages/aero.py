@@ -117,6 +117,7 @@ STAGE = Stage(
     # 5: the suction efficiency and the shedding strips drop a swept segment's whole in-plane force
     # 7: the LESP's quadrature converges (linear between the collocation points), a strip's shedding authority is
     # compared with its surface's median strip's (cfd.leading_edge, cfd.uvlm)
-    version="7",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
+    # 8: a group's cycle mean is the periodicity test's scale where it exceeds the swing (coupling.periodic)
+    version="8",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
     func=run,
 )

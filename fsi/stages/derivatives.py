@@ -308,7 +308,7 @@ STAGE = Stage(
     # 9: as aero 5
     # 10: the least scattered round kept; a refinement tightens up to 30 times (MAX_TIGHTENING)
     version="14",  # 11: as aero 6 and fsi 9; 12: as fsi 10; 13: as aero 7 and fsi 11; 14: samples.npz's units and
-    # stability-axis forces, and as fsi 13
+    # stability-axis forces; as aero 8 and fsi 13
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

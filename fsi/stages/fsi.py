@@ -296,7 +296,7 @@ STAGE = Stage(
     # 10: IQN-ILS keeps the accepted iterate's column (coupling.acceleration); 11: as aero 7
     # 12: the largest nodal rotation in the summary, with its warning (largest_rotation)
     # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic);
-    # energy_per_cycle
+    # energy_per_cycle; as aero 8
     version="13",
     func=run,
     applies=lambda case: case.structure.model == "beam",

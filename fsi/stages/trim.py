@@ -216,7 +216,7 @@ STAGE = Stage(
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 8: as aero 5
-    version="12",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as fsi 13
+    version="12",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

@@ -57,6 +57,9 @@ def test_scattering_cycle_means_are_averaged_with_their_standard_error():
     np.testing.assert_allclose(scatter.relative_error, se / 1.0, rtol=1e-6)  # the wave's half range is 1
     text = scatter.describe(1e-6, ["X"])
     assert "neither fall nor grow" in text and "X = " in text and "averaged over cycles 17-30" in text
+    # a prescribed wake does not scatter: no trend there is a slow transient, not a chaotic wake (a user's trial)
+    text = scatter.describe(1e-6, ["X"], free_wake=False)
+    assert "chaotic" not in text and "transient too slow" in text and "raise aero.max_cycles" in text
     assert scatter.summary(["X"])["mean"]["X"] == scatter.means[0]
     inside = 0
     for seed in range(400):
@@ -99,3 +102,13 @@ def test_a_drifting_or_slowly_falling_mean_is_not_called_scatter():
 def test_periodic_and_short_runs_have_no_scatter():
     assert run_cycles(lambda k: (_wave(k),), STEPS, 10, PeriodicityTest(1e-3, groups=((0,),))).scatter is None
     assert cycle_scatter([np.zeros((STEPS, 1))] * 3, TEST) is None  # no window of 3 after the first
+
+
+def test_a_steady_run_is_measured_against_its_mean():
+    """A run that does not flap has no swing to measure a change by: its cycle means' change is measured against
+    the largest cycle mean of the group (PeriodicityTest.scales), so a steady load settling by 1e-5 of itself is
+    periodic at 1e-3; a flapping run, whose swing exceeds its mean, is measured against its swing as before."""
+    steady = [np.full((STEPS, 1), 0.27 * (1.0 + 1e-5 * k)) for k in range(2)]
+    assert TEST.change(steady[0], steady[1]) == pytest.approx(1e-5, rel=1e-3)
+    flapping = [(0.2 + _wave(np.arange(STEPS)) + 1e-4 * k)[:, None] for k in range(2)]
+    assert TEST.change(flapping[0], flapping[1]) == pytest.approx(1e-4, rel=1e-6)  # the wave's half range is 1
