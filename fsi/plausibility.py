@@ -1,5 +1,6 @@
 """Notes on case values that are valid but implausible, each naming its key: the slips of units a case file's ranges
-cannot refuse (a modulus in GPa, a density in g/cm^3, a CG metres from a wing of centimetres) and inputs that the
+cannot refuse (a modulus in GPa, a density in g/cm^3, a CG metres from a wing of centimetres, an amplitude in radians,
+a vortex core of chords, a coarse time step) and inputs that the
 case's other keys make the stages ignore. ``fsi check`` prints them, ``fsi run`` warns of them before its stages; none
 stops a run (found in users' trials: E = 120 for 120 GPa gave a first mode of 0.0009 Hz and a coupling that
 "diverged", and a CG 5 m behind a 0.12 m chord passed silently)."""
@@ -15,12 +16,39 @@ DENSITY_RANGE = (100.0, 25000.0)
 """Densities of rod materials [kg/m^3]: from foams and balsa (100-200) to tungsten (19,300) and osmium (22,600)."""
 CG_SPANS = 1.0
 """A vehicle CG farther than this many wing spans from the wing-root leading edge is noted."""
+CORE_CHORDS = 0.5
+"""A wake vortex core larger than this share of the root chord is noted (the cases use a few mm on chords of about
+0.1 m: a core of chords smears the wake's vorticity over the wing; a user's trial gave 0.2 m on a 0.08 m chord and
+saw the thrust move by 15 % without a word)."""
+SMALL_FLAP_DEG = 1.5
+"""A flap amplitude between 0 and this [deg] is noted: a value in radians typed into a key in degrees."""
+FEW_STEPS = 20
+"""Fewer steps per cycle than this are noted: on the bird wing 20 steps moved the lift by 36 % from 40 (and the
+run was not periodic in 10 cycles; a user's trial), 40 to 80 by 0.4 %."""
 
 
 def case_notes(case) -> list[str]:
     """The notes on ``case`` (module docstring), in the order of the case's sections; [] when nothing is odd."""
     where = case.source or "case"
-    return [f"{where}: {note}" for note in _rod_notes(case) + _vehicle_notes(case) + _ignored(case)]
+    notes = _aero_notes(case) + _rod_notes(case) + _vehicle_notes(case) + _ignored(case)
+    return [f"{where}: {note}" for note in notes]
+
+
+def _aero_notes(case) -> list[str]:
+    notes = []
+    aero, kinematics, chord = case.aero, case.kinematics, case.wing.root_chord
+    if aero.vortex_core_radius > CORE_CHORDS * chord:
+        notes.append(f"aero.vortex_core_radius = {aero.vortex_core_radius:g} m is more than {CORE_CHORDS:g} of the "
+                     f"root chord ({chord:g} m): the cores smear the wake over the wing (the cases take a few mm; "
+                     "with leading_edge = 'lesp' about a step's travel)")
+    if 0.0 < kinematics.flap_amplitude_deg < SMALL_FLAP_DEG and not kinematics.flap_fourier_sin_deg \
+            and not kinematics.flap_fourier_cos_deg:
+        notes.append(f"kinematics.flap_amplitude_deg = {kinematics.flap_amplitude_deg:g} deg: given in radians? (the "
+                     "key is in degrees)")
+    if aero.steps_per_cycle < FEW_STEPS:
+        notes.append(f"aero.steps_per_cycle = {aero.steps_per_cycle} is coarse: on the bird wing 20 steps moved the "
+                     "lift by 36 % from 40, and 40 to 80 by 0.4 %")
+    return notes
 
 
 def _rod_notes(case) -> list[str]:

@@ -78,3 +78,13 @@ def test_check_prints_the_notes_and_passes(tmp_path, capsys):
     path.write_text(tomli_w.dumps(data))
     assert main(["check", str(path)]) == 0
     assert "# note: " in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda d: d["aero"].update(vortex_core_radius=0.2), "aero.vortex_core_radius = 0.2 m"),  # 2.5 chords
+    (lambda d: d["kinematics"].update(flap_amplitude_deg=0.52), "kinematics.flap_amplitude_deg = 0.52 deg"),  # rad
+    (lambda d: d["aero"].update(steps_per_cycle=8), "aero.steps_per_cycle = 8 is coarse"),
+])
+def test_implausible_aero_and_kinematics_values_are_noted(edit, expected):
+    notes = case_notes(_case("rigid-flapping-wing.toml", edit))
+    assert len(notes) == 1 and expected in notes[0]
