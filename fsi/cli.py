@@ -7,7 +7,7 @@
     fsi report CASE.toml                a summary of what has been computed
 
 Exit status: 0 success, 2 user error (bad case file, unknown stage, ...),
-1 failure of a computation, 130 interrupted.
+1 failure of a computation, 130 interrupted (143 terminated by SIGTERM).
 """
 
 from __future__ import annotations
@@ -197,14 +197,26 @@ class _Interrupts:
     """Ctrl-C noted as it arrives (then raised as usual): a SIGINT that lands inside a numba kernel surfaces as
     whatever exception the kernel's caller then meets (a SystemError "returned a result with an exception set", not
     always chained to the KeyboardInterrupt: measured in 2 of 6 tries, tests/fsi/test_crash_safety.py), so whether
-    the run was interrupted is read from this note, not from the exception."""
+    the run was interrupted is read from this note, not from the exception. SIGTERM (kill, timeout, a batch
+    system's end of a job) is taken the same way, so that the workers are stopped before the process ends (Python's
+    default ends it at once and left the fork server and its workers running: a user's trial); its exit status is
+    143."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self):
         self.seen = False
+        self.signum = None
         self._previous = None
+
+    @property
+    def status(self) -> int:
+        """The exit status of the interruption: 128 + the signal's number (130 for SIGINT, 143 for SIGTERM)."""
+        return 128 + int(self.signum if self.signum is not None else signal.SIGINT)
 
     def _handler(self, signum, frame):
         self.seen = True
+        self.signum = self.signum or signum
         if _in_ctypes_callback(frame):
             # An exception raised in a ctypes callback is printed and dropped ("Exception ignored on calling ctypes
             # callback function") and the run goes on to exit 0 (seen once in CI: llvmlite's object-cache callback,
@@ -221,13 +233,14 @@ class _Interrupts:
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handler)
+            self._previous = {signum: signal.signal(signum, self._handler) for signum in self.SIGNALS}
         return self
 
     def __exit__(self, *exc):
         if self._previous is not None:
             previous, self._previous = self._previous, None
-            signal.signal(signal.SIGINT, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
         return False
 
 
@@ -250,17 +263,17 @@ def main(argv: Optional[list[str]] = None) -> int:
             return _run(args, [args.command], lambda: interrupts.seen)
         except KeyboardInterrupt:
             print("fsi: interrupted", file=sys.stderr)
-            return 130
+            return interrupts.status
         except (UserError, StageError) as error:
             if interrupts.seen:  # e.g. a worker's job failed because Ctrl-C reached it too
                 print("fsi: interrupted", file=sys.stderr)
-                return 130
+                return interrupts.status
             print(f"fsi: {'error' if isinstance(error, UserError) else 'failed'}: {error}", file=sys.stderr)
             return error.exit_status
         except Exception as error:  # a bug: one line, the traceback with -v
             if interrupts.seen or _from_interrupt(error):
                 print("fsi: interrupted", file=sys.stderr)
-                return 130
+                return interrupts.status
             return _internal_error(args, error)
 
 

@@ -45,7 +45,7 @@ import threading
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 import time
-from concurrent.futures import CancelledError, as_completed
+from concurrent.futures import FIRST_COMPLETED, CancelledError, wait
 from contextlib import contextmanager
 from typing import Any, Callable, Iterable, Iterator, Optional
 
@@ -54,7 +54,8 @@ from .errors import StageError, UserError
 WORKER_TIMEOUT_S = 120.0
 """Seconds a Dask cluster may have no worker while runs wait before the stage fails (``--worker-timeout``)."""
 POLL_S = 1.0
-"""Seconds between looks at a Dask cluster's workers while no run finishes."""
+"""Seconds between looks at a Dask cluster's workers, or at whether a local executor was stopped, while no run
+finishes."""
 STOP_WAIT_S = 30.0
 """Seconds a stopped Dask executor waits for the calls in flight on its client (each returns within POLL_S, or an
 RPC's time to fail on a lost scheduler) before it closes the client anyway."""
@@ -210,7 +211,7 @@ class LocalExecutor(Executor):
                     futures[pool.submit(func, item)] = index
                 except RuntimeError:  # shut down meanwhile by another thread that found it broken
                     raise BrokenProcessPool("the pool was shut down") from None
-            for future in as_completed(futures):
+            for future in self._completed(futures):
                 error = future.exception()
                 if isinstance(error, BrokenProcessPool):
                     raise error
@@ -218,6 +219,7 @@ class LocalExecutor(Executor):
             finished = True
         except BrokenProcessPool:
             self._abandon(pool)
+            self._refuse_when_stopped()  # its workers were ended by stop(), not lost
             raise StageError("a worker process died (killed, or out of memory: each worker needs the memory of one run, "
                              "fsi check's estimate; fewer --workers need less); the runs that finished are kept and a "
                              "rerun computes only the missing ones") from None
@@ -228,6 +230,18 @@ class LocalExecutor(Executor):
                         future.cancel()
                 else:  # the runs in flight are stopped too
                     self._abandon(pool)
+
+    def _completed(self, futures) -> Iterator:
+        """``futures`` as they complete, as as_completed gives them, but ending in StageError once the executor is
+        stopped: a pool abandoned by stop() from another thread (fsi batch's Ctrl-C) never completes the futures
+        its terminated workers were running, and a caller waiting on them would hang (a user's trial: fsi batch
+        --workers 2 did not exit after SIGINT in 5 of 6 tries)."""
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+            yield from done
+            if not done:
+                self._refuse_when_stopped()
 
     def stop(self) -> None:
         with self._lock:  # a pool being started now sees stopped, or is the one abandoned

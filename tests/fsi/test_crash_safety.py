@@ -195,3 +195,34 @@ def test_ctrl_c_stops_a_pooled_batch_and_its_workers(tmp_path):
         raise AssertionError("processes of the batch's group are still running")
     assert not (out / "c1" / "aero" / "summary.json").exists() and not (out / "c2" / "aero" / "summary.json").exists()
     all_files_complete(out)
+
+
+def test_sigterm_to_the_command_alone_stops_its_workers_and_exits_143(tmp_path):
+    """SIGTERM to the fsi process alone (kill, timeout, a batch system ending a job), while two cases fly on two
+    workers: taken as an interruption, so the pool is stopped before the process ends: exit 143 with the one line,
+    and no process of its group left (Python's default ended the process at once and left the fork server and the
+    workers running, re-parented: a user's trial)."""
+    paths = []
+    for name in ("t1", "t2"):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(tomli_w.dumps({**CASE, "case": {"name": name}, "aero": {"steps_per_cycle": 40, "cycles": 12}}))
+        paths.append(str(path))
+    out = tmp_path / "out"
+    proc = fsi(["batch", *paths, "--stages", "aero", "--out", str(out), "--workers", "2"], start_new_session=True)
+    for name in ("t1", "t2"):
+        inside_stage(proc, out / name / "aero", 0.0)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGTERM)
+    status, err = finished(proc, 60)
+    assert status == 143, err
+    assert "fsi: interrupted" in err and "Traceback" not in err, err
+    deadline = time.time() + 10
+    while time.time() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        raise AssertionError("processes of the command's group are still running")
+    all_files_complete(out)

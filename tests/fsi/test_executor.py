@@ -84,3 +84,41 @@ def test_threads_share_a_local_executor_and_stop_ends_them_all(tmp_path):
         assert not (tmp_path / "c.log").exists()
     finally:
         executor.close()
+
+
+def test_a_caller_waiting_on_runs_that_stop_ends_is_told_so(tmp_path):
+    """stop() from another thread (fsi batch's Ctrl-C) terminates the workers of a shared pool; a case's thread
+    waiting on the runs those workers had must end too, with the StageError of a stop (not of a lost worker), and
+    not wait for them forever: a user's trial found fsi batch --workers 2 hung after SIGINT in 5 of 6 tries, its case
+    threads in as_completed on futures the abandoned pool never completed (LocalExecutor._completed; after it 0 of
+    5 hung). Here the pool mostly notices its workers' end first, and the stop's error must be said then too."""
+    import threading
+    import time
+
+    from fsi.errors import StageError
+    from jobsamples import CountedJob, square
+
+    executor = make_executor(2)
+    executor.shared = True
+    outcome = {}
+
+    def wait_for_runs():
+        try:
+            list(executor.outcomes(square, [CountedJob(float(k), str(tmp_path / "a.log"), seconds=60.0)
+                                            for k in range(2)]))
+        except StageError as error:
+            outcome["error"] = error
+
+    try:
+        waiting = threading.Thread(target=wait_for_runs, daemon=True)
+        waiting.start()
+        deadline = time.monotonic() + 30.0
+        while not (tmp_path / "a.log").exists() or len((tmp_path / "a.log").read_text().splitlines()) < 2:
+            assert time.monotonic() < deadline, "the runs did not start"
+            time.sleep(0.05)
+        executor.stop()
+        waiting.join(10.0)
+        assert not waiting.is_alive(), "the caller still waits on runs whose workers were stopped"
+        assert "stopped" in str(outcome["error"])
+    finally:
+        executor.close()
