@@ -28,7 +28,8 @@ from .resources import WARN_SECONDS, memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
 from .stages.derivatives import hover_reference_error
 from .store import (RESULTS_MARKER, FolderLocked, claim_results_folder, discard_stage_folders, folder_lock,
-                    fresh_stage_folder, install_stage_folder, recover_stage_folder, result_files, staging_folder,
+                    file_digest, fresh_stage_folder, install_stage_folder, recover_stage_folder, result_digests,
+                    result_files, staging_folder,
                     write_json, write_text)
 
 
@@ -157,15 +158,14 @@ def _preflight(case: Case, order: list[str]) -> None:
 
 def content_digest(path: Path) -> str:
     """SHA-256 of a result file's content (for .npz the arrays, not the zip's timestamps)."""
+    if path.suffix != ".npz":
+        return file_digest(path)
     digest = hashlib.sha256()
-    if path.suffix == ".npz":
-        with np.load(path) as data:
-            for key in sorted(data.files):
-                array = data[key]
-                digest.update(f"{key}:{array.dtype.str}:{array.shape}".encode())
-                digest.update(np.ascontiguousarray(array).tobytes())
-    else:
-        digest.update(path.read_bytes())
+    with np.load(path) as data:
+        for key in sorted(data.files):
+            array = data[key]
+            digest.update(f"{key}:{array.dtype.str}:{array.shape}".encode())
+            digest.update(np.ascontiguousarray(array).tobytes())
     return digest.hexdigest()
 
 
@@ -364,6 +364,7 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
     summary["version"] = f"{__version__}/{stage.version}"
     summary["wall_time_s"] = time.perf_counter() - start
     summary["result_files"] = result_files(work)
+    summary["result_digests"] = result_digests(work, summary["result_files"])
     try:
         write_json(work / "summary.json", summary)
     except ValueError as error:  # a NaN/inf in the figures: never written as a result, nor its files

@@ -8,6 +8,7 @@ leaves either the old file or the new one, never a torn file.
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import io
 import json
 import math
@@ -269,6 +270,22 @@ def result_files(folder: str | Path) -> dict[str, int]:
     folder = Path(folder)
     return {p.relative_to(folder).as_posix(): p.stat().st_size for p in sorted(folder.rglob("*"))
             if p.is_file() and not p.is_symlink() and p.name not in (STAGE_MARKER, "summary.json")}
+
+
+def result_digests(folder: str | Path, names) -> dict[str, str]:
+    """SHA-256 of the bytes of each file ``names`` in ``folder``: the summary keeps them beside the sizes
+    (:func:`result_files`), so that a file changed in place at its size is found too (a user's trial: one byte flipped
+    in aero/history.h5 left the stage up to date and its data unreadable)."""
+    return {name: file_digest(Path(folder) / name) for name in names}
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def claim_results_folder(folder: str | Path) -> bool:

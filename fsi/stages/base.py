@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional
 
-from ..store import read_json
+from ..store import file_digest, read_json
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..case import Case
@@ -99,15 +99,20 @@ class StageResult:
     @staticmethod
     def damaged(folder: Path, summary: dict) -> Optional[str]:
         """The first of the files listed in ``summary['result_files']`` (fsi.store.result_files) that is missing,
-        not a plain file or of another size in ``folder``, or None (all there; a summary without the list, written
-        by an earlier version, is taken as it is)."""
+        not a plain file, of another size in ``folder`` or, where the summary keeps its digest
+        (``result_digests``, fsi.store.result_digests), of other bytes; or None (all there; a summary without the
+        lists, written by an earlier version, is taken as it is)."""
         files = summary.get("result_files")
         if not isinstance(files, dict):
             return None
+        digests = summary.get("result_digests")
+        digests = digests if isinstance(digests, dict) else {}
         for name, size in files.items():
             path = folder / name
             try:
                 if path.is_symlink() or not path.is_file() or path.stat().st_size != size:
+                    return name
+                if name in digests and file_digest(path) != digests[name]:
                     return name
             except (OSError, ValueError):  # a name no file system takes
                 return name

@@ -88,8 +88,8 @@ def test_links_inside_a_results_folder_are_not_followed(tmp_path, capsys):
 
 
 def test_a_result_file_gone_or_changed_makes_its_stage_run_again(tmp_path, capsys):
-    """A file a stage wrote that was deleted or replaced since (its size is in the summary), or a summary that is
-    not a JSON object, makes that stage not up to date: it is computed again, with a note naming the file, instead
+    """A file a stage wrote that was deleted or replaced since (its size and digest are in the summary), or a summary
+    that is not a JSON object, makes that stage not up to date: it is computed again, with a note naming the file, instead
     of failing the stages that read it with an internal error (found in a review)."""
     case = _case(tmp_path, output_directory=str(tmp_path / "out"))
     assert main(["aero", str(case), "-q"]) == 0
@@ -105,6 +105,15 @@ def test_a_result_file_gone_or_changed_makes_its_stage_run_again(tmp_path, capsy
     assert main(["aero", str(case), "-v"]) == 0  # both computed again: now up to date
     out = capsys.readouterr().out
     assert "[geometry] up to date" in out and "[aero] up to date" in out
+    # one byte changed in place, the size kept (a user's trial: aero/history.h5 stayed "up to date", unreadable):
+    # the summary's digests find it
+    history = tmp_path / "out" / "myproject" / "aero" / "history.h5"
+    data = bytearray(history.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    history.write_bytes(bytes(data))
+    assert main(["aero", str(case)]) == 0
+    assert f"{history} is missing or changed since the stage wrote it: computed again" in capsys.readouterr().err
+    assert bytes(data) != history.read_bytes()
 
 
 def test_paths_no_file_system_takes_are_refused_naming_the_key(tmp_path, capsys):
