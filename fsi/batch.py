@@ -22,6 +22,7 @@ the cases name).
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import tomllib
 from concurrent.futures import ThreadPoolExecutor, as_completed
@@ -31,7 +32,7 @@ from typing import Callable, Optional
 from .batch_progress import BatchProgress, CaseRuns
 from .errors import CaseError, StageError, UserError
 from .executor import single_blas_thread
-from .store import read_json, write_text
+from .store import FolderLocked, folder_lock, read_json, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
            "Mw", "eigenvalues_1_s", "stable", "critical_cg", "state")
@@ -123,8 +124,6 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
     """The ``fsi batch`` command (module docstring); exit status 0, or 1 when a case failed. ``workers``: None takes
     the first case's ``[run] workers`` (as its ``[run.cluster]``: one pool serves every case)."""
     from .case import parse_case
-    from .executor import make_executor
-    from .report import load_results
 
     cases = read_cases(paths)
     first = parse_case(cases[0][1], cases[0][2])
@@ -134,6 +133,35 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
         if not _ours(path, line):
             raise UserError(f"{path} exists and was not written by fsi batch: it is not overwritten; move it away "
                             "or give another --out")
+    # One batch at a time on a folder: two would share out its cases and fail the others as "in use", and the last
+    # to end would write a table of the two (a user's trial). The lock (.lock, flock) dies with its process.
+    lock = folder_lock(table_dir, wait=False)
+    try:
+        lock.__enter__()
+    except FolderLocked:
+        raise UserError(f"{table_dir} is in use by another fsi batch (its tables batch.csv and batch.md would be "
+                        "written by both): wait for it, or give another --out") from None
+    except OSError as error:  # a folder that cannot be written: the stages may all be up to date; the tables say
+        if error.errno not in (errno.EACCES, errno.EPERM, errno.EROFS):
+            raise
+        lock = None
+    try:
+        return _run_batch(cases, first, table_dir, out, stages, force, workers, scheduler, quiet, cluster_prologue,
+                          worker_timeout, interrupted)
+    finally:
+        if lock is not None:
+            lock.__exit__(None, None, None)
+
+
+def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force: bool, workers: Optional[int],
+               scheduler: Optional[str], quiet: bool, cluster_prologue: tuple[str, ...], worker_timeout: float,
+               interrupted: Callable[[], bool]) -> int:
+    """:func:`run_batch` with its folder locked."""
+    from .case import parse_case
+    from .executor import make_executor
+    from .report import load_results
+
+    csv_path, md_path = table_dir / "batch.csv", table_dir / "batch.md"
     # paths absolute before the jobs leave this process: a worker (a cluster node) resolves them in its own folder
     out = str(Path(out).expanduser().resolve()) if out else None
     for _, raw, _source in cases:

@@ -224,3 +224,17 @@ def test_a_stage_not_up_to_date_is_left_blank_in_the_table(tmp_path, capsys):
     assert row["velocity_m_s"] != "" and row["Xu"] == ""
     assert row["state"] == "done (not up to date, left blank: derivatives)"
     capsys.readouterr()
+
+
+def test_a_second_batch_on_a_folder_in_use_is_refused(tmp_path, capsys):
+    """Two batches on one --out shared out its cases, failed each other's as "in use" and left a table of both (a
+    user's trial): while one batch holds the folder (its lock), another is refused at once, naming it, and runs
+    nothing."""
+    from fsi.store import folder_lock
+
+    out = tmp_path / "out"
+    with folder_lock(out, wait=False):  # the first batch, still running
+        assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out)]) == 2
+        assert f"{out} is in use by another fsi batch" in capsys.readouterr().err
+        assert not (out / "one").exists() and not (out / "batch.csv").exists()
+    assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out), "-q"]) == 0
