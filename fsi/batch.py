@@ -32,7 +32,7 @@ from typing import Callable, Optional
 from .batch_progress import BatchProgress, CaseRuns
 from .errors import CaseError, StageError, UserError
 from .executor import single_blas_thread
-from .store import FolderLocked, folder_lock, read_json, write_text
+from .store import FolderLocked, folder_lock, read_json, text_or_none, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
            "Mw", "eigenvalues_1_s", "stable", "critical_cg", "state")
@@ -196,8 +196,9 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
         rows.append(table_row(name, found.folder, state, found.fresh))
         print(f"{name}: {state}")
     table_dir.mkdir(parents=True, exist_ok=True)
-    write_text(csv_path, _csv(rows))
-    write_text(md_path, _markdown(rows))
+    for path, text in ((csv_path, _csv(rows)), (md_path, _markdown(rows))):
+        if text_or_none(path) != text:  # an up-to-date batch writes nothing: it also reads a read-only folder
+            write_text(path, text)
     if not quiet:
         print(f"table: {csv_path} and {md_path}")
     return 1 if any(state != "done" for state in states) else 0

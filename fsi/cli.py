@@ -167,10 +167,14 @@ def _batch(args, interrupted) -> int:
 
 
 def _report(args) -> int:
-    from .case import load_case
+    from .batch import read_cases
+    from .case import load_case, parse_case
     from .report import load_results, report_text
 
-    cases = [load_case(path) for path in args.cases]
+    cases = []
+    for path in args.cases:  # a case file declaring a sweep reports its cases, as fsi batch ran them
+        case = load_case(path)
+        cases += [case] if case.batch is None else [parse_case(raw, source) for _, raw, source in read_cases([path])]
     names = [case.case.name for case in cases]
     if len(set(names)) < len(names):
         raise UserError(f"fsi report: two of the cases have the same [case] name ({', '.join(names)}): "

@@ -30,7 +30,7 @@ from .stages.derivatives import hover_reference_error
 from .store import (RESULTS_MARKER, FolderLocked, claim_results_folder, discard_stage_folders, folder_lock,
                     file_digest, fresh_stage_folder, install_stage_folder, recover_stage_folder, result_digests,
                     result_files, staging_folder,
-                    write_json, write_text)
+                    text_or_none, write_json, write_text)
 
 
 @dataclass
@@ -182,6 +182,24 @@ def stage_hash(stage: Stage, case: Case, inputs: dict[str, StageResult]) -> str:
     return sections_hash(case, reads, extra={"stage": stage.name, "version": stage.version, "needs": upstream})
 
 
+def _locked(folder: Path, wait: bool, quiet: bool):
+    """The results folder's lock, entered (fsi.store.folder_lock): at once, or after saying that another run holds it
+    and waiting for that one (a second run on a busy folder waited without a word: a user's trial)."""
+    lock = folder_lock(folder, wait=False)
+    try:
+        lock.__enter__()
+        return lock
+    except FolderLocked:
+        if not wait:
+            raise
+    if not quiet:
+        print(f"fsi: results folder {folder} is in use by another run: waiting for it (Ctrl-C stops)", file=sys.stderr,
+              flush=True)
+    lock = folder_lock(folder, wait=True)
+    lock.__enter__()
+    return lock
+
+
 def _remove_new_folder(folder: Path) -> None:
     """Remove a results folder this run made and left with nothing but its marker, case.toml and lock (a user error
     found before anything was computed: 'nothing is written'); anything else in it keeps it."""
@@ -194,13 +212,6 @@ def _remove_new_folder(folder: Path) -> None:
         folder.rmdir()
     except OSError:
         pass
-
-
-def _text_or_none(path: Path) -> Optional[str]:
-    try:
-        return path.read_text()
-    except (OSError, UnicodeDecodeError):
-        return None
 
 
 def case_folder(case: Case, out: str | Path) -> Path:
@@ -256,8 +267,7 @@ def run_pipeline(
         blas = single_blas_thread()  # as in every local worker: the same results on any worker count
         read_only = None  # why the results folder cannot be written, when it cannot
         try:
-            lock = folder_lock(folder, wait=wait_for_lock)
-            lock.__enter__()
+            lock = _locked(folder, wait_for_lock, quiet)
         except FolderLocked:
             raise UserError(f"results folder {folder} is in use by another run") from None
         except OSError as error:
@@ -266,7 +276,7 @@ def run_pipeline(
             lock, read_only = None, error.strerror or str(error)  # read-only: an up-to-date run only reads it
         try:
             resolved = case_to_toml(case)
-            if read_only is None and _text_or_none(folder / "case.toml") != resolved:
+            if read_only is None and text_or_none(folder / "case.toml") != resolved:
                 write_text(folder / "case.toml", resolved)
             results: dict[str, StageResult] = {}
             for name in order:

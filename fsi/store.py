@@ -263,6 +263,14 @@ STAGE_MARKER = ".fsi-stage"
 """The file that marks a stage's folder as made by fsi (the only folders it deletes)."""
 
 
+def text_or_none(path: Path) -> str | None:
+    """A text file's content, or None when it cannot be read as text (absent, a folder, not UTF-8)."""
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
 def result_files(folder: str | Path) -> dict[str, int]:
     """Sizes [bytes] of the files a stage wrote into ``folder`` (paths relative to it), but its marker and summary: the
     list its summary keeps, so that a result file deleted, truncated or replaced since makes the stage not up to date

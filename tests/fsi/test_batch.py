@@ -238,3 +238,15 @@ def test_a_second_batch_on_a_folder_in_use_is_refused(tmp_path, capsys):
         assert f"{out} is in use by another fsi batch" in capsys.readouterr().err
         assert not (out / "one").exists() and not (out / "batch.csv").exists()
     assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out), "-q"]) == 0
+
+
+def test_fsi_report_of_a_sweep_file_reports_its_cases(tmp_path, capsys):
+    """fsi report on the case file that declares a sweep reports the cases fsi batch made of it (it said "no results
+    of case 'sw'": a user's trial)."""
+    swept = _write(tmp_path, "sw", batch={"vary": {"flight.velocity": [4.0, 6.0]}})
+    out = tmp_path / "out"
+    assert main(["batch", str(swept), "--stages", "geometry", "--out", str(out), "-q"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(swept), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "case sw--velocity-4" in text and "case sw--velocity-6" in text

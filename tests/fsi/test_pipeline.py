@@ -79,6 +79,30 @@ def test_locked_folder_is_refused_without_waiting(tmp_path):
             run_pipeline(case, tmp_path, stages=["geometry"], quiet=True, wait_for_lock=False)
 
 
+def test_a_run_waiting_for_a_locked_folder_says_so(tmp_path, capsys):
+    """A second run on a folder in use waits for the first, and says so at once (it waited 23 s without a word in a
+    user's trial), then runs."""
+    import threading
+
+    case = parse_case(GEOMETRY_CASE)
+    held, release = threading.Event(), threading.Event()
+
+    def first_run():
+        with folder_lock(tmp_path / "cache"):
+            held.set()
+            release.wait(30)
+
+    holder = threading.Thread(target=first_run, daemon=True)
+    holder.start()
+    held.wait(30)
+    timer = threading.Timer(1.0, release.set)
+    timer.start()
+    outcomes = run_pipeline(case, tmp_path, stages=["geometry"])
+    holder.join(30)
+    assert "is in use by another run: waiting for it" in capsys.readouterr().err
+    assert [o.name for o in outcomes] == ["geometry"]
+
+
 def test_unknown_stage_is_a_user_error(tmp_path):
     with pytest.raises(UserError, match="unknown or unavailable stage"):
         run_pipeline(parse_case(GEOMETRY_CASE), tmp_path, stages=["nonsense"], quiet=True)
