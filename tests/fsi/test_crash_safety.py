@@ -166,10 +166,13 @@ def test_ctrl_c_in_a_ctypes_callback_is_delivered_again():
     assert interrupts.seen
 
 
-def test_ctrl_c_stops_a_pooled_batch_and_its_workers(tmp_path):
-    """SIGINT to the process group (a terminal's Ctrl-C) while two cases fly on two workers (fsi.batch: the cases in
-    threads, their runs on one pool): exit 130 with the one line, no traceback, no torn file, and no process of the
-    group left behind (the pool is stopped, and no case thread starts another job)."""
+@pytest.mark.parametrize("signum, to_group, expected", [(signal.SIGINT, True, 130), (signal.SIGTERM, False, 143)])
+def test_an_interruption_stops_a_pooled_batch_and_its_workers(tmp_path, signum, to_group, expected):
+    """While two cases fly on two workers (fsi.batch: the cases in threads, their runs on one pool): SIGINT to the
+    process group (a terminal's Ctrl-C) exits 130, SIGTERM to the fsi process alone (kill, timeout, a batch system
+    ending a job) 143; either way the one line, no traceback, no torn file, no stage result, and no process of the
+    group left behind: the pool is stopped and no case thread starts another job (SIGTERM, at Python's default, ended
+    the process at once and left the fork server and its workers running, re-parented: a user's trial)."""
     paths = []
     for name in ("c1", "c2"):
         path = tmp_path / f"{name}.toml"
@@ -180,9 +183,12 @@ def test_ctrl_c_stops_a_pooled_batch_and_its_workers(tmp_path):
     for name in ("c1", "c2"):
         inside_stage(proc, out / name / "aero", 0.0)
     time.sleep(0.3)
-    os.killpg(proc.pid, signal.SIGINT)
+    if to_group:
+        os.killpg(proc.pid, signum)
+    else:
+        proc.send_signal(signum)
     status, err = finished(proc, 60)
-    assert status == 130, err
+    assert status == expected, err
     assert "fsi: interrupted" in err and "Traceback" not in err and "internal error" not in err, err
     deadline = time.time() + 10
     while time.time() < deadline:
@@ -194,35 +200,4 @@ def test_ctrl_c_stops_a_pooled_batch_and_its_workers(tmp_path):
     else:
         raise AssertionError("processes of the batch's group are still running")
     assert not (out / "c1" / "aero" / "summary.json").exists() and not (out / "c2" / "aero" / "summary.json").exists()
-    all_files_complete(out)
-
-
-def test_sigterm_to_the_command_alone_stops_its_workers_and_exits_143(tmp_path):
-    """SIGTERM to the fsi process alone (kill, timeout, a batch system ending a job), while two cases fly on two
-    workers: taken as an interruption, so the pool is stopped before the process ends: exit 143 with the one line,
-    and no process of its group left (Python's default ended the process at once and left the fork server and the
-    workers running, re-parented: a user's trial)."""
-    paths = []
-    for name in ("t1", "t2"):
-        path = tmp_path / f"{name}.toml"
-        path.write_text(tomli_w.dumps({**CASE, "case": {"name": name}, "aero": {"steps_per_cycle": 40, "cycles": 12}}))
-        paths.append(str(path))
-    out = tmp_path / "out"
-    proc = fsi(["batch", *paths, "--stages", "aero", "--out", str(out), "--workers", "2"], start_new_session=True)
-    for name in ("t1", "t2"):
-        inside_stage(proc, out / name / "aero", 0.0)
-    time.sleep(0.3)
-    proc.send_signal(signal.SIGTERM)
-    status, err = finished(proc, 60)
-    assert status == 143, err
-    assert "fsi: interrupted" in err and "Traceback" not in err, err
-    deadline = time.time() + 10
-    while time.time() < deadline:
-        try:
-            os.killpg(proc.pid, 0)
-        except ProcessLookupError:
-            break
-        time.sleep(0.1)
-    else:
-        raise AssertionError("processes of the command's group are still running")
     all_files_complete(out)
