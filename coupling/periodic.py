@@ -14,10 +14,11 @@ After each cycle from the second on, the cycle is compared with the previous one
   of any sample, max_t |x_k(t) - x_k-1(t)|, divided by the group's amplitude, so a
   lingering free vibration that leaves the means alone is caught too.
 
-Where a group's largest cycle mean exceeds its amplitude (a steady or nearly steady run: a wing
-that does not flap) that mean is the scale instead (:meth:`PeriodicityTest.scales`): a swing that
+Where a group's amplitude is below STEADY_SHARE of its largest cycle mean (a wing that does not
+flap) that share of the mean is the scale instead (:meth:`PeriodicityTest.scales`): a swing that
 vanishes is no measure, and a steady wing was never called periodic (cycle change 3.2 after 3
-cycles of a prescribed wake that had settled to 0.2 % of its lift; a user's trial, 2026-12-24).
+cycles of a prescribed wake that had settled to 0.2 % of its lift; a user's trial, 2026-12-24). A
+flapping wing's swing is several times its mean, and its measure is the swing's as before.
 
 The run is periodic when the change is below the tolerance. A one-cycle change measures
 what the last cycle moved, not what is left: a transient that decays by a factor q per
@@ -43,6 +44,10 @@ import numpy as np
 from scipy import stats
 
 from .interfaces import CouplingError
+
+STEADY_SHARE = 0.1
+"""The share of a group's largest cycle mean below which its swing is not the periodicity test's scale (module
+docstring)."""
 
 LOAD_GROUPS = ((0, 1), (2,))
 """Signal groups of the body loads (X, Z, M): forces, moment."""
@@ -82,9 +87,9 @@ class PeriodicityTest:
 
     def scales(self, cycles: np.ndarray) -> np.ndarray:
         """Each signal's scale (signals,) over ``cycles`` (cycles, steps, signals): its group's amplitude, the largest
-        half peak-to-peak range of the group's signals over a cycle, or where it is larger (a steady or nearly steady
-        run, whose swing would make any change large) the largest magnitude of a group signal's cycle mean; not below
-        the group's floor."""
+        half peak-to-peak range of the group's signals over a cycle, but not below STEADY_SHARE of the largest
+        magnitude of a group signal's cycle mean (a wing that does not flap: module docstring) nor the group's
+        floor."""
         groups = self.groups or tuple((j,) for j in range(cycles.shape[2]))
         half_range = 0.5 * (cycles.max(axis=1) - cycles.min(axis=1)).max(axis=0)
         mean = np.abs(cycles.mean(axis=1)).max(axis=0)
@@ -92,7 +97,7 @@ class PeriodicityTest:
         for g, members in enumerate(groups):
             members = list(members)
             floor = self.floor[min(g, len(self.floor) - 1)]
-            scales[members] = max(float(half_range[members].max()), float(mean[members].max()), floor)
+            scales[members] = max(float(half_range[members].max()), STEADY_SHARE * float(mean[members].max()), floor)
         return scales
 
     def periodic(self, change: float) -> bool:

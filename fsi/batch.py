@@ -22,7 +22,6 @@ the cases name).
 from __future__ import annotations
 
 import csv
-import errno
 import io
 import tomllib
 from concurrent.futures import ThreadPoolExecutor, as_completed
@@ -32,7 +31,7 @@ from typing import Callable, Optional
 from .batch_progress import BatchProgress, CaseRuns
 from .errors import CaseError, StageError, UserError
 from .executor import single_blas_thread
-from .store import FolderLocked, folder_lock, read_json, text_or_none, write_text
+from .store import FolderLocked, cannot_write, folder_lock, read_json, text_or_none, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
            "Mw", "eigenvalues_1_s", "stable", "critical_cg", "state")
@@ -133,30 +132,38 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
         if not _ours(path, line):
             raise UserError(f"{path} exists and was not written by fsi batch: it is not overwritten; move it away "
                             "or give another --out")
-    # One batch at a time on a folder: two would share out its cases and fail the others as "in use", and the last
-    # to end would write a table of the two (a user's trial). The lock (.lock, flock) dies with its process.
-    lock = folder_lock(table_dir, wait=False)
+    return _run_batch(cases, first, table_dir, out, stages, force, workers, scheduler, quiet, cluster_prologue,
+                      worker_timeout, interrupted)
+
+
+BATCH_LOCK = ".batch-lock"
+"""The lock file of fsi batch in its tables' folder (fsi.store.folder_lock): not a case folder's `.lock`, which a
+run of that case takes."""
+
+
+def _batch_lock(table_dir: Path):
+    """The tables' folder locked for this batch (entered), or None where it cannot be written (an up-to-date batch
+    then only reads; its tables are rewritten only if they change). One batch at a time on a folder: two would share
+    out its cases and fail the others as "in use", and the last to end would write a table of the two (a user's
+    trial). The lock dies with its process."""
+    lock = folder_lock(table_dir, wait=False, name=BATCH_LOCK)
     try:
         lock.__enter__()
     except FolderLocked:
         raise UserError(f"{table_dir} is in use by another fsi batch (its tables batch.csv and batch.md would be "
                         "written by both): wait for it, or give another --out") from None
-    except OSError as error:  # a folder that cannot be written: the stages may all be up to date; the tables say
-        if error.errno not in (errno.EACCES, errno.EPERM, errno.EROFS):
+    except OSError as error:
+        if not cannot_write(error):
             raise
-        lock = None
-    try:
-        return _run_batch(cases, first, table_dir, out, stages, force, workers, scheduler, quiet, cluster_prologue,
-                          worker_timeout, interrupted)
-    finally:
-        if lock is not None:
-            lock.__exit__(None, None, None)
+        return None
+    return lock
 
 
 def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force: bool, workers: Optional[int],
                scheduler: Optional[str], quiet: bool, cluster_prologue: tuple[str, ...], worker_timeout: float,
                interrupted: Callable[[], bool]) -> int:
-    """:func:`run_batch` with its folder locked."""
+    """The cases' runs and the tables (:func:`run_batch`), the tables' folder locked once the workers are reached
+    (a scheduler not reached leaves nothing behind)."""
     from .case import parse_case
     from .executor import make_executor
     from .report import load_results
@@ -172,6 +179,11 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
     states: list = [None] * len(parsed)
     workers = first.run.workers if workers is None else workers
     executor = make_executor(workers, scheduler, first.run.cluster, cluster_prologue, worker_timeout)  # the first case's cluster
+    try:
+        lock = _batch_lock(table_dir)
+    except BaseException:
+        executor.close()
+        raise
     executor.shared = True
     blas = single_blas_thread()  # here once, before the case threads (their pipelines' own limits then keep it)
     try:
@@ -187,18 +199,20 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
                 progress.case_done(names[k], states[k])
         else:
             _run_threads(run_case, len(parsed), states, progress, executor, names)
+        rows = []
+        for name, case, state in zip(names, parsed, states):
+            found = load_results(case, out or case.run.output_directory)
+            rows.append(table_row(name, found.folder, state, found.fresh))
+            print(f"{name}: {state}")
+        table_dir.mkdir(parents=True, exist_ok=True)
+        for path, text in ((csv_path, _csv(rows)), (md_path, _markdown(rows))):
+            if text_or_none(path) != text:  # an up-to-date batch writes nothing: it also reads a read-only folder
+                write_text(path, text)
     finally:
         executor.close()
         blas.restore_original_limits()
-    rows = []
-    for name, case, state in zip(names, parsed, states):
-        found = load_results(case, out or case.run.output_directory)
-        rows.append(table_row(name, found.folder, state, found.fresh))
-        print(f"{name}: {state}")
-    table_dir.mkdir(parents=True, exist_ok=True)
-    for path, text in ((csv_path, _csv(rows)), (md_path, _markdown(rows))):
-        if text_or_none(path) != text:  # an up-to-date batch writes nothing: it also reads a read-only folder
-            write_text(path, text)
+        if lock is not None:  # the tables written
+            lock.__exit__(None, None, None)
     if not quiet:
         print(f"table: {csv_path} and {md_path}")
     return 1 if any(state != "done" for state in states) else 0

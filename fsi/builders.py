@@ -149,9 +149,10 @@ def case_skeleton(case, lattice: np.ndarray) -> dict:
 
 
 PLANFORM_MARGIN = 0.05
-"""How far a rod point may lie beyond the lattice's leading or trailing edge at its spanwise station, in local chords
-(plus 1e-3 of the semi-span, for the tip): the lattice's straight edges between its stations cut inside a curved
-planform's, and a spar on the leading edge must pass."""
+"""How far a rod point may lie beyond the lattice's leading or trailing edge at its spanwise station, in local chords,
+besides the edge's change in x over the lattice intervals beside the point (the most by which a curved planform's
+edge can pass outside the lattice's straight one there: a review found 4 uniform panels of the bird wing refusing its
+tip batten) and 1e-3 of the semi-span (the tip): a spar on the leading edge must pass."""
 
 
 def rods_off_the_planform(case, lattice: np.ndarray) -> list[str]:
@@ -162,12 +163,17 @@ def rods_off_the_planform(case, lattice: np.ndarray) -> list[str]:
     y_le, x_le = lattice[0, :, 1], lattice[0, :, 0]
     y_te, x_te = lattice[-1, :, 1], lattice[-1, :, 0]
     slack = 1e-3 * case.wing.semi_span
+
+    def sag(y, ys, xs):  # the edge's change in x over the intervals beside y
+        i = int(np.clip(np.searchsorted(ys, y), 1, ys.size - 1))
+        return float(np.abs(np.diff(xs[max(i - 2, 0):i + 2])).max())
+
     problems = []
     for k, rod in enumerate(case.structure.rods):
         for j, (x, y, _) in enumerate(np.asarray(rod.points, dtype=float)):
             le, te = np.interp(y, y_le, x_le), np.interp(y, y_te, x_te)
             margin = PLANFORM_MARGIN * abs(le - te) + slack
-            if x > le + margin or x < te - margin:
+            if x > le + margin + sag(y, y_le, x_le) or x < te - margin - sag(y, y_te, x_te):
                 edge, at = ("ahead of the leading edge", le) if x > le else ("behind the trailing edge", te)
                 problems.append(f"structure.rods[{k}].points[{j}]: x = {x:g} m lies {edge} (x = {at:.4g} m at y = "
                                 f"{y:g} m): rods lie within the wing's planform (wing frame, x forward from the root "

@@ -9,7 +9,6 @@ next run recomputes; every other stage keeps its complete result.
 
 from __future__ import annotations
 
-import errno
 import hashlib
 import sys
 import time
@@ -27,10 +26,9 @@ from .plausibility import case_notes
 from .resources import WARN_SECONDS, memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
 from .stages.derivatives import hover_reference_error
-from .store import (RESULTS_MARKER, FolderLocked, claim_results_folder, discard_stage_folders, folder_lock,
-                    file_digest, fresh_stage_folder, install_stage_folder, recover_stage_folder, result_digests,
-                    result_files, staging_folder,
-                    text_or_none, write_json, write_text)
+from .store import (RESULTS_MARKER, FolderLocked, cannot_write, claim_results_folder, discard_stage_folders,
+                    file_digest, folder_lock, fresh_stage_folder, install_stage_folder, recover_stage_folder,
+                    result_digests, result_files, staging_folder, text_or_none, write_json, write_text)
 
 
 @dataclass
@@ -271,7 +269,7 @@ def run_pipeline(
         except FolderLocked:
             raise UserError(f"results folder {folder} is in use by another run") from None
         except OSError as error:
-            if error.errno not in (errno.EACCES, errno.EPERM, errno.EROFS):
+            if not cannot_write(error):
                 raise UserError(f"cannot lock the results folder {folder}: {error.strerror or error}") from None
             lock, read_only = None, error.strerror or str(error)  # read-only: an up-to-date run only reads it
         try:

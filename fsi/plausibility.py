@@ -20,8 +20,9 @@ CORE_CHORDS = 0.5
 """A wake vortex core larger than this share of the root chord is noted (the cases use a few mm on chords of about
 0.1 m: a core of chords smears the wake's vorticity over the wing; a user's trial gave 0.2 m on a 0.08 m chord and
 saw the thrust move by 15 % without a word)."""
-SMALL_FLAP_DEG = 1.5
-"""A flap amplitude between 0 and this [deg] is noted: a value in radians typed into a key in degrees."""
+SMALL_FLAP_DEG = 1.0
+"""A flap amplitude between 0 and this [deg] is noted: a value in radians typed into a key in degrees (any amplitude
+under 57 degrees given in radians is below it)."""
 FEW_STEPS = 20
 """Fewer steps per cycle than this are noted: on the bird wing 20 steps moved the lift by 36 % from 40 (and the
 run was not periodic in 10 cycles; a user's trial), 40 to 80 by 0.4 %."""
@@ -35,7 +36,16 @@ def case_notes(case) -> list[str]:
 
 
 def _aero_notes(case) -> list[str]:
+    """[aero] and [kinematics] of a case whose stages fly the UVLM (not one with given derivatives alone, or the
+    multibody case's quasi-steady loads)."""
+    from .pipeline import default_stages, resolve_order  # (the pipeline imports this module)
+
     notes = []
+    stages = resolve_order(default_stages(case))
+    flies = ("aero" in stages or "fsi" in stages or ("trim" in stages and not case.trim.given)
+             or ("derivatives" in stages and not case.derivatives.all_given()))
+    if not flies:
+        return notes
     aero, kinematics, chord = case.aero, case.kinematics, case.wing.root_chord
     if aero.vortex_core_radius > CORE_CHORDS * chord:
         notes.append(f"aero.vortex_core_radius = {aero.vortex_core_radius:g} m is more than {CORE_CHORDS:g} of the "

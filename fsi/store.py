@@ -7,6 +7,7 @@ leaves either the old file or the new one, never a torn file.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
 import io
@@ -263,6 +264,11 @@ STAGE_MARKER = ".fsi-stage"
 """The file that marks a stage's folder as made by fsi (the only folders it deletes)."""
 
 
+def cannot_write(error: OSError) -> bool:
+    """Whether an OSError says the folder cannot be written (permissions, a read-only file system)."""
+    return error.errno in (errno.EACCES, errno.EPERM, errno.EROFS)
+
+
 def text_or_none(path: Path) -> str | None:
     """A text file's content, or None when it cannot be read as text (absent, a folder, not UTF-8)."""
     try:
@@ -281,10 +287,11 @@ def result_files(folder: str | Path) -> dict[str, int]:
 
 
 def result_digests(folder: str | Path, names) -> dict[str, str]:
-    """SHA-256 of the bytes of each file ``names`` in ``folder``: the summary keeps them beside the sizes
-    (:func:`result_files`), so that a file changed in place at its size is found too (a user's trial: one byte flipped
-    in aero/history.h5 left the stage up to date and its data unreadable)."""
-    return {name: file_digest(Path(folder) / name) for name in names}
+    """SHA-256 of the bytes of each file ``names`` in ``folder`` but the ParaView series under vtk/ (which no stage
+    reads, and which can be large: every command inspects every stage's files): the summary keeps them beside the
+    sizes (:func:`result_files`), so that a file changed in place at its size is found too (a user's trial: one byte
+    flipped in aero/history.h5 left the stage up to date and its data unreadable)."""
+    return {name: file_digest(Path(folder) / name) for name in names if not name.startswith("vtk/")}
 
 
 def file_digest(path: Path) -> str:
@@ -419,8 +426,9 @@ def recover_stage_folder(folder: str | Path) -> None:
 
 
 @contextmanager
-def folder_lock(folder: str | Path, wait: bool = True) -> Iterator[None]:
-    """Exclusive lock on a case's results folder (an flock on `.lock` inside it).
+def folder_lock(folder: str | Path, wait: bool = True, name: str = ".lock") -> Iterator[None]:
+    """Exclusive lock on a case's results folder (an flock on `.lock` inside it; ``name``: another lock file there,
+    fsi batch's on its tables' folder).
 
     A second run on the same folder waits (wait=True) or raises FolderLocked.
     The lock dies with its process, so a killed run never leaves it stale.
@@ -428,9 +436,9 @@ def folder_lock(folder: str | Path, wait: bool = True) -> Iterator[None]:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     try:  # not through a link (it would create or lock the file it points to)
-        handle = open(folder / ".lock", "a+", opener=lambda path, flags: os.open(path, flags | os.O_NOFOLLOW, 0o666))
+        handle = open(folder / name, "a+", opener=lambda path, flags: os.open(path, flags | os.O_NOFOLLOW, 0o666))
     except OSError:
-        refuse_link(folder / ".lock")
+        refuse_link(folder / name)
         raise
     with handle:
         try:

@@ -34,8 +34,8 @@ class Aero(Section):
         1e-3, gt=0.0, lt=1.0, description=(
             "periodicity: change of the cycle means of X, Z, M between two cycles, each divided by its group's "
             "amplitude (half the peak-to-peak swing over the cycle; X and Z one group, so a thrust change counts "
-            "against the force swing, M the other; where a group's cycle mean exceeds its swing, as on a wing that "
-            "does not flap, that mean; coupling/periodic.py); the summaries' cycle_change is this measure"
+            "against the force swing, M the other; where a group's swing is below a tenth of its cycle mean, as on "
+            "a wing that does not flap, that tenth; coupling/periodic.py); the summaries' cycle_change is this measure"
         ),
     )
     wake: Literal["free", "prescribed"] = Field("free", description="wake model: free (convected with the local velocity) or prescribed (with the freestream)")

@@ -105,10 +105,11 @@ def test_periodic_and_short_runs_have_no_scatter():
 
 
 def test_a_steady_run_is_measured_against_its_mean():
-    """A run that does not flap has no swing to measure a change by: its cycle means' change is measured against
-    the largest cycle mean of the group (PeriodicityTest.scales), so a steady load settling by 1e-5 of itself is
-    periodic at 1e-3; a flapping run, whose swing exceeds its mean, is measured against its swing as before."""
+    """A run that does not flap has no swing to measure a change by: its cycle means' change is measured against a
+    tenth of the largest cycle mean of the group (PeriodicityTest.scales, STEADY_SHARE), so a steady load settling
+    by 1e-5 of itself changes by 1e-4; a flapping run, whose swing exceeds a tenth of its mean, is measured against
+    its swing as before."""
     steady = [np.full((STEPS, 1), 0.27 * (1.0 + 1e-5 * k)) for k in range(2)]
-    assert TEST.change(steady[0], steady[1]) == pytest.approx(1e-5, rel=1e-3)
+    assert TEST.change(steady[0], steady[1]) == pytest.approx(1e-4, rel=1e-3)
     flapping = [(0.2 + _wave(np.arange(STEPS)) + 1e-4 * k)[:, None] for k in range(2)]
     assert TEST.change(flapping[0], flapping[1]) == pytest.approx(1e-4, rel=1e-6)  # the wave's half range is 1

@@ -230,10 +230,11 @@ def test_a_second_batch_on_a_folder_in_use_is_refused(tmp_path, capsys):
     """Two batches on one --out shared out its cases, failed each other's as "in use" and left a table of both (a
     user's trial): while one batch holds the folder (its lock), another is refused at once, naming it, and runs
     nothing."""
+    from fsi.batch import BATCH_LOCK
     from fsi.store import folder_lock
 
     out = tmp_path / "out"
-    with folder_lock(out, wait=False):  # the first batch, still running
+    with folder_lock(out, wait=False, name=BATCH_LOCK):  # the first batch, still running
         assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out)]) == 2
         assert f"{out} is in use by another fsi batch" in capsys.readouterr().err
         assert not (out / "one").exists() and not (out / "batch.csv").exists()

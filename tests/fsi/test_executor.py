@@ -91,7 +91,9 @@ def test_a_caller_waiting_on_runs_that_stop_ends_is_told_so(tmp_path):
     waiting on the runs those workers had must end too, with the StageError of a stop (not of a lost worker), and
     not wait for them forever: a user's trial found fsi batch --workers 2 hung after SIGINT in 5 of 6 tries, its case
     threads in as_completed on futures the abandoned pool never completed (LocalExecutor._completed; after it 0 of
-    5 hung). Here the pool mostly notices its workers' end first, and the stop's error must be said then too."""
+    5 hung, measured with the trial's script). That race is not reproduced here: the pool notices its workers' end
+    first (a review: 3 of 3 ended with the old wait too), so this checks that the caller ends and that the stop's
+    error is the one it is told (the old code told it a worker had died)."""
     import threading
     import time
 
