@@ -279,21 +279,19 @@ class PeriodicOutcome(NamedTuple):
 def structure_periodic_response(structure, loads: np.ndarray, test: PeriodicityTest, max_cycles: int):
     """Integrate ``structure`` (coupling.interfaces.Structure) cycle after cycle under the periodic interface
     loads ``loads`` (N, m, 3) — load k acts at the end of the step that reaches phase k — until the interface
-    displacement's waveform is periodic by ``test``; returns (x (N, m, 3), x' (N, m, 3), cycles), the last
-    cycle ordered by phase (x[k] at phase k)."""
+    displacement's waveform is periodic by ``test``; returns (x (N, m, 3), cycles), the last cycle ordered by
+    phase (x[k] at phase k; the interface velocity the fluid flies is x's derivative, :func:`periodic_derivative`)."""
     n = loads.shape[0]
     previous, change = None, float("inf")
     for cycle in range(1, max_cycles + 1):
-        xs, vs = [None] * n, [None] * n
+        xs = [None] * n
         for j in range(1, n + 1):
-            k = j % n
-            structure.advance(loads[k])
-            xs[k], vs[k] = structure.interface()
-        x, v = np.array(xs), np.array(vs)
+            xs[j % n] = structure.advance(loads[j % n])  # the step's interface displacement
+        x = np.array(xs)
         if previous is not None:
             change = test.change(previous, x.reshape(n, -1))
             if test.periodic(change):
-                return x, v, cycle
+                return x, cycle
         previous = x.reshape(n, -1)
     raise CouplingError(f"the structure did not reach a periodic response in {max_cycles} cycles under the "
                         f"cycle's loads (change {change:.3g}); give "
@@ -369,8 +367,8 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
         if previous_signals is not None:
             change = load_test.change(previous_signals, signals)
         previous_signals = signals
-        D_tilde, _, structure_cycles_run = structure_periodic_response(structure, loads, structure_test,
-                                                                       structure_cycles)
+        D_tilde, structure_cycles_run = structure_periodic_response(structure, loads, structure_test,
+                                                                    structure_cycles)
         r = float(np.linalg.norm(D_tilde - D))
         scale = float(np.linalg.norm(D_tilde))
         deformation = r / scale if scale > 0.0 else (0.0 if r == 0.0 else np.inf)  # as the strong scheme's
