@@ -7,6 +7,13 @@ eigenvalues nearest sigma (Lehoucq, Sorensen & Yang, ARPACK Users' Guide,
 1998).  Participation factors Gamma_i = phi_i^T M R for rigid-body
 influence vectors R and effective masses Gamma_i^2 (Chopra, Dynamics of
 Structures, 4th ed.).
+
+A repeated frequency (two identical battens vibrating alone, or the two bending planes of a round
+rod) has any basis of its eigenspace as modes: the solver's split of a participation between them is
+arbitrary, their sum is not (:func:`degenerate_groups`). Modes of two models of one structure (at rest
+and spinning) are paired by their mass-weighted modal assurance criterion, MAC_ij = (phi_i^T M psi_j)^2
+for mass-normalised shapes (Allemang & Brown 1982), the pairs chosen to maximise its sum
+(:func:`paired_modes`; the assignment problem, scipy.optimize.linear_sum_assignment).
 """
 
 from __future__ import annotations
@@ -17,9 +24,15 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.optimize import linear_sum_assignment
 
 DENSE_LIMIT = 1500
 """Largest DOF count solved densely by default."""
+
+DEGENERATE_RTOL = 1e-6
+"""Relative difference of two circular frequencies below which they are one repeated frequency (:func:`degenerate_groups`):
+well above the solver's round-off (two identical battens' frequencies measured 3e-11 apart) and far below any
+physical split."""
 
 
 @dataclass(frozen=True)
@@ -118,3 +131,30 @@ def participation(M, shapes: np.ndarray, influence: np.ndarray) -> tuple[np.ndar
     """
     gamma = shapes.T @ (M @ influence)
     return gamma, gamma**2
+
+
+def degenerate_groups(omega: np.ndarray, rtol: float = DEGENERATE_RTOL) -> list[list[int]]:
+    """The runs (0-based indices, two or more each) of ascending frequencies ``omega`` in which each agrees with the
+    next within ``rtol`` of the larger: the repeated frequencies, whose modes are one eigenspace (module docstring)."""
+    omega = np.asarray(omega, dtype=float)
+    groups, run = [], [0] if omega.size else []
+    for i in range(1, omega.size):
+        if abs(omega[i] - omega[i - 1]) <= rtol * max(abs(omega[i]), abs(omega[i - 1])):
+            run.append(i)
+        else:
+            if len(run) > 1:
+                groups.append(run)
+            run = [i]
+    if len(run) > 1:
+        groups.append(run)
+    return groups
+
+
+def paired_modes(reference: np.ndarray, other: np.ndarray, M) -> np.ndarray:
+    """For each mass-normalised reference shape (columns of ``reference`` (n, k)), the index of its partner among the
+    mass-normalised columns of ``other`` (n, k): the pairing that maximises the summed MAC (module docstring)."""
+    mac = (np.asarray(reference).T @ (M @ np.asarray(other))) ** 2
+    rows, cols = linear_sum_assignment(-mac)
+    partner = np.empty(mac.shape[0], dtype=int)
+    partner[rows] = cols
+    return partner

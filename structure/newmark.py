@@ -12,7 +12,14 @@ generalized-alpha method", J. Appl. Mech. 60 (1993) 371-375):
 with a_m = (2 rho - 1) / (rho + 1), a_f = rho / (rho + 1),
 gamma = 1/2 - a_m + a_f, beta = (1 - a_m + a_f)^2 / 4 (their parameter choice),
 which is second-order accurate, unconditionally stable, and has the spectral
-radius rho = rho_infinity as omega dt -> infinity.  rho_inf=None selects
+radius rho = rho_infinity as omega dt -> infinity; like the other dissipative
+members of its family it overshoots in the first steps of a mode it does not
+resolve: one degree of freedom started from a displacement gains energy by a factor
+proportional to (omega dt)^2 before it is damped (0.0039 (omega dt)^2 at the first
+step with rho_inf = 0.5, 0.0625 (omega dt)^2 with 0, measured at omega dt = 1000; a
+review measured a cantilever's energy from random initial displacements rising 206
+times with rho_inf = 0.9); the coupled runs use average acceleration, which has none.
+rho_inf=None selects
 Newmark's average-acceleration rule (a_m = a_f = 0, beta = 1/4, gamma = 1/2;
 N. M. Newmark, J. Eng. Mech. Div. ASCE 85 (1959) 67-94): no numerical
 damping, energy conserved for linear free vibration, period elongation

@@ -6,10 +6,13 @@ root nodes (the hinge, driven by the prescribed flapping) and solves
 K phi = omega^2 M phi (structure.modal).
 
 Writes
-- summary.json: frequencies_hz (ascending), the same with the centrifugal
+- summary.json: frequencies_hz (ascending), each mode's frequency with the centrifugal
   stiffening/softening of a steady rotation about the hinge axis at the RMS
-  flapping rate (frequencies_flapping_hz: a quasi-steady indicator, Coriolis
-  left out; signed, negative = softened to static instability), mass (one wing: rods + skin + lumped, kg),
+  flapping rate (frequencies_flapping_hz, in the modes' order: the spinning mode paired with each by the
+  mass-weighted MAC, structure.modal.paired_modes, so not always ascending; a quasi-steady indicator, Coriolis
+  left out; signed, negative = softened to static instability), degenerate_modes (the groups of mode numbers,
+  1-based, that share one repeated frequency: their split of the effective masses and their shapes are any basis of
+  one eigenspace, the groups' sums are not), mass (one wing: rods + skin + lumped, kg),
   skin_mass (kg) and lumped_mass (on the nodes: [structure] lumped_masses, and the skin with "nodes"), dof
   (free DOFs), effective-mass fractions of the flapping (z) direction, and the
   Rayleigh coefficients of the damping ratio on the first two modes;
@@ -28,7 +31,7 @@ import math
 import numpy as np
 
 from structure.frame import FrameState, frame_operators
-from structure.modal import participation, solve_modes
+from structure.modal import degenerate_groups, paired_modes, participation, solve_modes
 from structure.model import BeamModel, rayleigh_coefficients, rayleigh_ratios
 
 from ..builders import build_beam_model, load_skeleton, wing_kinematics
@@ -62,7 +65,8 @@ def run(ctx: StageContext) -> dict:
     spinning = FrameState(np.array([rate, 0.0, 0.0]), np.zeros(3), np.zeros(3))
     flapping = solve_modes(model.K_free + ops.stiffness(spinning), model.M_free, count)
     # signed: a negative value is a mode the centrifugal softening has made statically unstable
-    flapping_hz = np.sign(flapping.eigenvalues) * flapping.frequencies_hz
+    flapping_hz = (np.sign(flapping.eigenvalues) * flapping.frequencies_hz)[
+        paired_modes(modes.shapes, flapping.shapes, model.M_free)]
     if np.any(flapping.eigenvalues < 0):
         ctx.warn("a mode loses its stiffness to the centrifugal softening at the RMS flapping rate (negative frequency in frequencies_flapping_hz)")
 
@@ -117,6 +121,7 @@ def run(ctx: StageContext) -> dict:
         "elements": int(len(model.elements)),
         "clamped_nodes": int(model.clamped.size),
         "effective_mass_fraction_z": [float(e) for e in effective[:, 2] / total_z],
+        "degenerate_modes": [[i + 1 for i in group] for group in degenerate_groups(omega)],
         "damping_ratio": damping,
         "rayleigh_alpha": a,
         "rayleigh_beta": b,
@@ -207,12 +212,12 @@ STAGE = Stage(
     reads=("structure", "coupling.mapping", "coupling.rbf_kernel", "coupling.rbf_radius", "coupling.links",
            "kinematics", "wing.root_position", "wing.semi_span"),
     needs=("geometry",),
-    version="5",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
+    version="6",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
     # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
     # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz); 4: participation over every DOF
     # (base excitation through the root), effective_mass_fraction_z of the whole mass; the skin's mapped masses
     # through the RBF measured in the skeleton's span (coupling.rbf); 5: damping_ratios, the Rayleigh damping's ratio
-    # at every mode
+    # at every mode; 6: frequencies_flapping_hz paired with the modes by MAC (not sorted apart), degenerate_modes
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

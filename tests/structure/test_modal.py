@@ -190,3 +190,20 @@ def test_cantilever_effective_mass_of_first_mode():
     ratio = quad(Y, 0, 1)[0] ** 2 / quad(lambda x: Y(x) ** 2, 0, 1)[0]
     assert ratio == pytest.approx(0.6131, abs=1e-4)
     assert first / total == pytest.approx(ratio, rel=1e-3)
+
+
+def test_modes_are_paired_by_shape_not_by_order():
+    """Three uncoupled oscillators (M = I, K = diag(1, 1.02, 4)) and the same with the first stiffened to 1.05: the
+    first two modes swap order, and paired_modes pairs each with the mode of its own shape (MAC 1), which sorting
+    the frequencies would not. Repeated frequencies are grouped within DEGENERATE_RTOL and no further."""
+    from structure.modal import DEGENERATE_RTOL, degenerate_groups, paired_modes
+
+    M = np.eye(3)
+    rest = solve_modes(np.diag([1.0, 1.02, 4.0]), M, 3)
+    spun = solve_modes(np.diag([1.05, 1.02, 4.0]), M, 3)
+    partner = paired_modes(rest.shapes, spun.shapes, M)
+    assert list(partner) == [1, 0, 2]
+    assert spun.eigenvalues[partner] == pytest.approx([1.05, 1.02, 4.0], rel=1e-12)
+    omega = np.array([1.0, 1.0 + 0.5 * DEGENERATE_RTOL, 2.0, 3.0, 3.0 * (1 + 2 * DEGENERATE_RTOL), 5.0, 5.0, 5.0])
+    assert degenerate_groups(omega) == [[0, 1], [5, 6, 7]]
+    assert degenerate_groups(np.array([1.0])) == [] and degenerate_groups(np.array([])) == []

@@ -2,6 +2,7 @@
 
 import copy
 import math
+import tomllib
 
 import h5py
 import numpy as np
@@ -154,3 +155,30 @@ def test_a_wing_pair_heavier_than_the_vehicle_is_warned_of(tmp_path):
     warned = warnings(parse_case(data))
     assert len(warned) == 1 and "exceeds the vehicle's, vehicle.mass" in warned[0] and "rods" in warned[0]
     assert warnings(_spar_case()) == []
+
+
+def test_repeated_frequencies_and_the_spinning_modes_pairing(tmp_path):
+    """A repeated frequency's modes are any basis of one eigenspace, so the stage names them (degenerate_modes): on
+    the bundled flexible wing with its skin on the nodes two battens' local modes share 34.911077 Hz (3e-11 apart);
+    a structural dynamicist's trial found their effective masses split 0.00912 / 0.10555 against an independent
+    0.11467 / 0, the sum agreeing (asserted here to 1e-9 against the rotated basis), and a single round spar's two
+    bending planes are such a pair. Each frequency with the flapping's stiffening is that of the spinning mode most
+    like it (mass-weighted MAC): the round spar's pair splits into the bending along the hinge axis (Southwell's
+    1.193) and in the plane of rotation (0.193), one each."""
+    data = tomllib.loads((CASES / "flexible-wing-modes.toml").read_text())
+    data["structure"]["skin_mass"] = "nodes"
+    outcomes = run_pipeline(parse_case(data, CASES / "flexible-wing-modes.toml"), tmp_path, stages=["modes"],
+                            quiet=True)
+    summary = {o.name: o.result.summary for o in outcomes}["modes"]
+    f = np.array(summary["frequencies_hz"])
+    assert summary["degenerate_modes"] == [[3, 4]]
+    assert abs(f[3] - f[2]) <= 1e-6 * f[3] and abs(f[2] - 34.911077) < 1e-5
+    share = np.array(summary["effective_mass_fraction_z"])
+    assert abs(share[2] + share[3] - 0.11467) < 5e-5  # the independent value's digits
+    single = run_pipeline(_spar_case(), tmp_path / "single", stages=["modes"], quiet=True)
+    one = {o.name: o.result.summary for o in single}["modes"]
+    assert one["degenerate_modes"][0] == [1, 2]
+    spin2 = (one["flapping_rms_rate"] / (2 * math.pi)) ** 2
+    f0 = one["frequencies_hz"][0]
+    southwell = (np.asarray(one["frequencies_flapping_hz"][:2]) ** 2 - f0**2) / spin2
+    assert sorted(southwell) == pytest.approx([0.193, 1.193], abs=5e-3)
