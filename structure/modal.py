@@ -30,8 +30,8 @@ DENSE_LIMIT = 1500
 """Largest DOF count solved densely by default."""
 
 DEGENERATE_RTOL = 1e-6
-"""Relative difference of two circular frequencies below which they are one repeated frequency (:func:`degenerate_groups`):
-well above the solver's round-off (two identical battens' frequencies measured 3e-11 apart) and far below any
+"""Relative difference of two circular frequencies below which they are one repeated frequency
+(:func:`degenerate_groups`): well above the solver's round-off (two identical battens' frequencies measured 3e-11 apart) and far below any
 physical split."""
 
 
