@@ -24,6 +24,8 @@ Planforms (semi-span s, root chord c, eta = y / s):
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .vectors import cross
@@ -160,17 +162,60 @@ def build_tail_lattice(semi_span: float, root_chord: float, tip_chord: float, sw
     return vertices
 
 
+SURFACE_FORMATS = ("stl", "obj", "ply")
+"""The surface files read (:func:`read_surface`), by their suffix."""
+
+SURFACE_MAX_BYTES = 256 * 2**20
+"""The largest surface file read [bytes]: a binary STL of 5 million triangles."""
+
+SURFACE_MAX_COORDINATE = 1e3
+"""The largest vertex coordinate of a surface [m]: a wing's is below a metre or so."""
+
+
+def read_surface(path):
+    """The triangulated surface in an STL, OBJ or PLY file (trimesh), read from its bytes alone: trimesh also reads
+    archives and formats that name other files (zip, glTF buffers, an OBJ's materials), which a wing's surface does
+    not need and which would make a shared case read what it does not show. ValueError naming what is wrong with a
+    file of another suffix, larger than SURFACE_MAX_BYTES, without faces of positive area, or with a vertex that is
+    not finite or beyond SURFACE_MAX_COORDINATE."""
+    import io
+    import warnings
+
+    import trimesh
+
+    path = Path(path)
+    kind = path.suffix.lower().lstrip(".")
+    if kind not in SURFACE_FORMATS:
+        raise ValueError(f"a surface file is STL, OBJ or PLY (its suffix .stl, .obj or .ply), not "
+                         f"{path.suffix or path.name!r}")
+    size = path.stat().st_size
+    if size > SURFACE_MAX_BYTES:
+        raise ValueError(f"{size / 2**20:.0f} MiB is larger than the {SURFACE_MAX_BYTES / 2**20:.0f} MiB read")
+    with warnings.catch_warnings(), np.errstate(all="ignore"):  # overflows of absurd vertices: refused below
+        warnings.simplefilter("ignore", RuntimeWarning)
+        mesh = trimesh.load(io.BytesIO(path.read_bytes()), file_type=kind, force="mesh")
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    if len(mesh.faces) == 0 or not np.all(np.isfinite(vertices)):
+        raise ValueError("no surface (no faces, or vertices that are not finite)")
+    if np.abs(vertices).max() > SURFACE_MAX_COORDINATE:
+        raise ValueError(f"a vertex lies {np.abs(vertices).max():.3g} m from the origin, beyond the "
+                         f"{SURFACE_MAX_COORDINATE:g} m of a wing (metres, wing frame)")
+    if not float(mesh.area) > 0.0:
+        raise ValueError("no surface (no faces of positive area)")
+    return mesh
+
+
 def project_onto_mesh(vertices: np.ndarray, mesh_path: str) -> np.ndarray:
     """Project lattice vertices along the z axis onto a triangulated surface.
 
-    The surface (any format trimesh reads: STL, OBJ, PLY) is given in the wing
+    The surface (:func:`read_surface`: STL, OBJ or PLY) is given in the wing
     frame in metres. Each vertex keeps its (x, y) and takes the z of the surface
     point straight above or below it; a vertex whose vertical line misses the
     surface (outside its outline) takes the z of the closest surface point.
     """
     import trimesh  # local import: only the mesh planform needs it
 
-    mesh = trimesh.load(mesh_path, force="mesh")
+    mesh = read_surface(mesh_path)
     points = vertices.reshape(-1, 3).copy()
     z_span = float(np.ptp(mesh.vertices[:, 2])) + float(np.ptp(points[:, :2])) + 1.0
     origins = points.copy()

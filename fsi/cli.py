@@ -93,9 +93,13 @@ def _prologue(args) -> tuple[str, ...]:
 
 
 def _stages_arg(value: Optional[str]) -> Optional[list[str]]:
-    if not value:
+    if value is None:
         return None
-    return [s.strip() for s in value.split(",") if s.strip()]
+    stages = [s.strip() for s in value.split(",") if s.strip()]
+    if not stages:  # `--stages ,,,` ran nothing and said nothing (a hostile-file trial)
+        raise UserError(f"--stages {value!r} names no stage: give stage names separated by commas, e.g. "
+                        "--stages geometry,aero")
+    return stages
 
 
 def _out(args, case) -> Path:

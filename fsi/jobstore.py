@@ -29,7 +29,7 @@ from typing import Any, Callable, Optional, Sequence
 
 from . import __version__
 from .errors import StageError
-from .store import refuse_link, write_text
+from .store import SELF_DIGEST, record_digest, refuse_link, self_digest_holds, write_text
 
 JOBS_FOLDER = "jobs"
 """The job store's folder inside a case's results folder."""
@@ -99,6 +99,8 @@ class JobStore:
         """The stored result of ``key``, or None (absent, or a file that does not read back)."""
         try:
             data = json.loads(self.path(key).read_text())
+            if not self_digest_holds(data):  # edited or damaged since it was written (or an earlier version's)
+                return None
             return tuple(data["result"])
         except (OSError, ValueError, KeyError, TypeError):
             return None
@@ -106,6 +108,7 @@ class JobStore:
     def save(self, key: str, func: Callable, job: Any, result: Sequence) -> None:
         label = _label(job)
         record = {"result": list(result), "function": f"{func.__module__}.{func.__qualname__}", "job": label}
+        record[SELF_DIGEST] = record_digest(record)
         refuse_link(self.folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         write_text(self.path(key), json.dumps(record) + "\n")  # NaN kept as NaN (a scatter after one cycle)

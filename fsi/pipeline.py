@@ -23,12 +23,13 @@ from .case import Case, case_to_toml, sections_hash
 from .errors import CaseError, StageError, UserError
 from .executor import WORKER_TIMEOUT_S, Executor, make_executor, single_blas_thread
 from .plausibility import case_notes
-from .resources import WARN_SECONDS, memory_problem, stage_seconds
+from .resources import WARN_SECONDS, memory_problem, modes_memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
 from .stages.derivatives import hover_reference_error
-from .store import (RESULTS_MARKER, FolderLocked, cannot_write, claim_results_folder, discard_stage_folders,
-                    file_digest, folder_lock, fresh_stage_folder, install_stage_folder, recover_stage_folder,
-                    result_digests, result_files, staging_folder, text_or_none, write_json, write_text)
+from .store import (RESULTS_MARKER, SELF_DIGEST, FolderLocked, cannot_write, claim_results_folder, record_digest,
+                    discard_stage_folders, file_digest, folder_lock, fresh_stage_folder, install_stage_folder,
+                    recover_stage_folder, result_digests, result_files, staging_folder, text_or_none, write_json,
+                    write_text)
 
 
 @dataclass
@@ -110,6 +111,9 @@ def plan_stages(case: Case, requested: list[str]) -> list[str]:
         problem = memory_problem(case)
         if problem:
             raise UserError(f"{case.source or 'case'}: {problem}")
+    problem = modes_memory_problem(case) if "modes" in order else None
+    if problem:
+        raise UserError(f"{case.source or 'case'}: {problem}")
     _preflight(case, order)
     for name in order:
         stage = REGISTRY[name]
@@ -374,6 +378,7 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
     summary["result_files"] = result_files(work)
     summary["result_digests"] = result_digests(work, summary["result_files"])
     try:
+        summary[SELF_DIGEST] = record_digest(summary)
         write_json(work / "summary.json", summary)
     except ValueError as error:  # a NaN/inf in the figures: never written as a result, nor its files
         discard_stage_folders(work, stage_dir)

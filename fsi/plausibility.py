@@ -1,7 +1,9 @@
 """Notes on case values that are valid but implausible, each naming its key: the slips of units a case file's ranges
 cannot refuse (a modulus in GPa, a density in g/cm^3, a CG metres from a wing of centimetres, an amplitude in radians,
 a vortex core of chords, a coarse time step) and inputs that the
-case's other keys make the stages ignore. ``fsi check`` prints them, ``fsi run`` warns of them before its stages; none
+case's other keys make the stages ignore, and a results folder that the case file places outside the working folder
+(an absolute path, ``~`` or ``..``: a shared case file choosing where fsi writes). ``fsi check`` prints them,
+``fsi run`` warns of them before its stages; none
 stops a run (found in users' trials: E = 120 for 120 GPa gave a first mode of 0.0009 Hz and a coupling that
 "diverged", and a CG 5 m behind a 0.12 m chord passed silently)."""
 
@@ -31,8 +33,21 @@ run was not periodic in 10 cycles; a user's trial), 40 to 80 by 0.4 %."""
 def case_notes(case) -> list[str]:
     """The notes on ``case`` (module docstring), in the order of the case's sections; [] when nothing is odd."""
     where = case.source or "case"
-    notes = _aero_notes(case) + _rod_notes(case) + _vehicle_notes(case) + _ignored(case)
+    notes = _aero_notes(case) + _rod_notes(case) + _vehicle_notes(case) + _ignored(case) + _output_notes(case)
     return [f"{where}: {note}" for note in notes]
+
+
+def _output_notes(case) -> list[str]:
+    """[run] output_directory outside the working folder (module docstring; a hostile-file trial wrote results to
+    an absolute path, through '../..' and into the home folder without a word)."""
+    from pathlib import PurePath
+
+    text = case.run.output_directory
+    path = PurePath(text)
+    if not (path.is_absolute() or text.startswith("~") or ".." in path.parts):
+        return []
+    return [f"run.output_directory = {text!r} lies outside the working folder: this case file chooses where its "
+            "results are written (unless --out is given)"]
 
 
 def _aero_notes(case) -> list[str]:

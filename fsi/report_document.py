@@ -90,26 +90,37 @@ def to_html(doc: Document) -> str:
     return "\n".join(out) + "\n"
 
 
+MD_ACTIVE = "\\`<>[]"
+"""The characters escaped in the report's Markdown texts: a backslash, code spans, HTML (a case's description, which
+a viewer would render, <script> or <img> included) and links (an image link would load its address when viewed)."""
+
+
+def _md_text(text: str) -> str:
+    """``text`` with the MD_ACTIVE characters backslash-escaped (CommonMark): shown as written, never as markup."""
+    return "".join("\\" + c if c in MD_ACTIVE else c for c in text)
+
+
 def _md_cell(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
+    return _md_text(text).replace("|", "\\|").replace("\n", " ")
 
 
 def to_markdown(doc: Document, where: Path) -> str:
     """The document as Markdown for a file in the folder ``where``: figures linked relative to it."""
-    out = [f"# {doc.title}", ""]
+    out = [f"# {_md_text(doc.title)}", ""]
     for block in doc.blocks:
         if isinstance(block, Heading):
-            out += ["#" * block.level + " " + block.text, ""]
+            out += ["#" * block.level + " " + _md_text(block.text), ""]
         elif isinstance(block, Paragraph):
-            out += [block.text, ""]
+            out += [_md_text(block.text), ""]
         elif isinstance(block, Table):
             if block.caption:
-                out += [f"*{block.caption}*", ""]
+                out += [f"*{_md_text(block.caption)}*", ""]
             out.append("| " + " | ".join(_md_cell(c) for c in block.columns) + " |")
             out.append("|" + "|".join("---" for _ in block.columns) + "|")
             out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in block.rows]
             out.append("")
         elif isinstance(block, Figure):
             link = Path(os.path.relpath(Path(block.path).resolve(), Path(where).resolve())).as_posix()
-            out += [f"![{block.caption}]({link})", "", f"*{block.caption}*", ""]
+            caption = _md_text(block.caption)
+            out += [f"![{caption}]({link})", "", f"*{caption}*", ""]
     return "\n".join(out)

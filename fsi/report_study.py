@@ -8,6 +8,7 @@ that is stale (its case keys changed since it ran) or not computed is said so wh
 
 from __future__ import annotations
 
+import hashlib
 import math
 from pathlib import Path
 
@@ -428,11 +429,20 @@ REPORT_VERSION = "1"
 """Bumped when the report's content changes: a report written by another version is written again."""
 
 
+REPORT_NAME_MAX = 128
+"""The longest folder name of a comparison report; a longer one takes the first names cut short and a digest of all."""
+
+
 def report_folder(found: list[CaseResults], out: Path) -> Path:
     """Where the report goes: ``<out>/<case>/report`` for one case, ``<out>/report--<a>--<b>...`` for several."""
     if len(found) == 1:
         return found[0].folder / "report"
-    return Path(out).expanduser() / "--".join(["report", *_names(found)])
+    names = _names(found)
+    name = "--".join(["report", *names])
+    if len(name) > REPORT_NAME_MAX:  # three names of 100 characters exceeded a file name (a hostile-file trial)
+        digest = hashlib.sha256("\n".join(names).encode()).hexdigest()[:12]
+        name = "--".join(["report", *(n[:24] for n in names[:3]), f"{len(names)}-cases-{digest}"])
+    return Path(out).expanduser() / name
 
 
 def report_key(found: list[CaseResults]) -> str:

@@ -123,6 +123,32 @@ def memory_problem(case, available: float | None = None) -> str | None:
             f"most of it ({worst[1] / GIB:.3g} GiB) is {worst[0]}, set by {worst[2]}")
 
 
+MODES_DENSE_MATRICES = 4
+"""Dense (free DOF)^2 matrices the modes stage holds at once when the skin's mass moves with the lattice (the full
+and the free mass matrix, the spinning one's stiffness and the eigen-solver's copy)."""
+
+
+def modes_memory_problem(case, available: float | None = None) -> str | None:
+    """Why the modes stage of ``case`` cannot run in this machine's memory, or None: with the skin's mass moved with
+    the lattice its mass matrix is dense (a rod of 10000 elements asked for 27 GiB in one allocation, an internal
+    error, where `fsi check` had refused the coupled run; a hostile-file trial)."""
+    available = machine_memory() if available is None else available
+    st = case.structure
+    if available is None or st.model != "beam" or not st.rods:
+        return None
+    if not (st.skin_mass == "interpolated" and st.skin_areal_density > 0.0):
+        return None
+    from structure.skeleton import station_count
+
+    dof = 6.0 * station_count([rod.points for rod in st.rods], [rod.elements for rod in st.rods])
+    need = MODES_DENSE_MATRICES * 8.0 * dof**2
+    if need <= 0.8 * available:
+        return None
+    return (f"the modes stage would need about {need / GIB:.3g} GiB of memory for the skeleton's dense mass matrices "
+            f"(the skin's mass moves with the lattice: structure.skin_mass = \"interpolated\"), this machine has "
+            f"{available / GIB:.3g} GiB; fewer structure.rods[].elements, or skin_mass = \"nodes\" (sparse)")
+
+
 TYPICAL_CYCLES = 4
 """Cycles a run to a periodic state takes on the bundled cases (3 rigid, 4 flexible): the estimate's count when
 [aero] cycles is not fixed."""

@@ -294,6 +294,40 @@ def result_digests(folder: str | Path, names) -> dict[str, str]:
     return {name: file_digest(Path(folder) / name) for name in names if not name.startswith("vtk/")}
 
 
+SELF_DIGEST = "record_digest"
+"""The key under which a summary or a job record keeps the digest of the rest of itself (:func:`record_digest`)."""
+
+
+def record_digest(record: dict) -> str:
+    """SHA-256 (hex) of a JSON record but its own SELF_DIGEST (sorted keys, compact): a summary.json or a job record
+    that keeps it and was edited since it was written no longer matches and is computed again (a user's trial set a
+    summary's lift to 999 and a job's X one newton up: both were taken as results, Xu turning from -0.008 to
+    +0.989). It guards against edits and damage, not against one who recomputes it."""
+    body = {key: value for key, value in record.items() if key != SELF_DIGEST}
+    return hashlib.sha256(json.dumps(to_jsonable_nan(body), sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def to_jsonable_nan(value: Any) -> Any:
+    """:func:`to_jsonable` that keeps non-finite floats (a job's record may hold NaN)."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable_nan(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable_nan(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    return to_jsonable(value)
+
+
+def self_digest_holds(record: Any) -> bool:
+    """Whether a record read back keeps a SELF_DIGEST that matches it (False without one, or for no object)."""
+    if not isinstance(record, dict) or not isinstance(record.get(SELF_DIGEST), str):
+        return False
+    try:
+        return record_digest(record) == record[SELF_DIGEST]
+    except (TypeError, ValueError):
+        return False
+
+
 def file_digest(path: Path) -> str:
     """SHA-256 of a file's bytes (hex)."""
     digest = hashlib.sha256()
@@ -308,8 +342,10 @@ def claim_results_folder(folder: str | Path) -> bool:
     the lock of a run starting beside this one) gets the marker;
     an existing folder without it holds someone else's files and is refused (UserError naming it), so that no
     case file (its [run] output_directory and [case] name) can make fsi overwrite or delete them. Returns whether
-    this call made the folder a results folder (wrote its marker)."""
+    this call made the folder a results folder (wrote its marker). A case's folder that is a symbolic link is refused
+    (a hostile-file trial placed one pointing at an empty folder elsewhere, and fsi wrote there)."""
     folder = Path(folder)
+    refuse_link(folder)
     try:
         if (folder / RESULTS_MARKER).is_file():
             return False

@@ -14,7 +14,6 @@ import tomllib
 from pathlib import Path
 from typing import Any, Optional, get_args
 
-import numpy as np
 import tomli_w
 from pydantic import Field, PrivateAttr, ValidationError, model_validator
 
@@ -201,22 +200,32 @@ def _content_problems(case: Case, key: str, path: Path) -> list[str]:
         except UserError as error:
             return [str(error)]
         return []
-    try:  # wing.mesh_file: a triangulated surface with finite vertices
-        import trimesh
+    from cfd.geometry import read_surface
 
-        mesh = trimesh.load(str(path), force="mesh")
-        if len(mesh.faces) == 0 or not np.all(np.isfinite(mesh.vertices)) or float(mesh.area) <= 0.0:
-            return [f"{key}: {path} holds no surface (no faces of positive area)"]
+    try:  # wing.mesh_file: a triangulated surface with finite vertices
+        read_surface(path)
+    except ValueError as error:
+        return [f"{key}: {path}: {error}"]
     except Exception as error:  # trimesh raises many kinds on files that are no meshes
         return [f"{key}: cannot read a triangulated surface (STL, OBJ, PLY) from {path} ({type(error).__name__})"]
     return []
+
+
+CASE_MAX_BYTES = 16 * 2**20
+"""The largest case file read [bytes] (the bundled ones take a few kB)."""
 
 
 def load_case(path: str | Path) -> Case:
     """Read and validate a case file; CaseError on any problem."""
     path = Path(path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        # a device or a pipe is no case file (`fsi check /dev/zero` read until memory ran out, a FIFO blocked)
+        if path.exists() and not path.is_file():
+            raise CaseError(path, ["not a regular file"])
+        if path.exists() and path.stat().st_size > CASE_MAX_BYTES:
+            raise CaseError(path, [f"{path.stat().st_size / 2**20:.0f} MiB is no case file (at most "
+                                   f"{CASE_MAX_BYTES // 2**20} MiB)"])
+        text = path.read_bytes().decode("utf-8-sig")  # a byte-order mark as a text editor writes it
     except FileNotFoundError:
         raise CaseError(path, ["file not found"]) from None
     except (OSError, UnicodeDecodeError) as error:
@@ -243,6 +252,12 @@ def case_to_toml(case: Case) -> str:
     return tomli_w.dumps(case_dict(case))
 
 
+PATH_MAX = 4096
+"""The longest path a file system opens (Linux's PATH_MAX): a case text longer than this names no file. (Below 1000
+characters, before 2026-12-25: a mesh named by a path of 1010 characters was left out of the hash, and an edited mesh
+taken as up to date; a hostile-file trial.)"""
+
+
 def _file_digests(value: Any, case: Case, out: dict) -> None:
     # Data files named by a section enter its hash by content, not by name only.
     if isinstance(value, dict):
@@ -251,7 +266,7 @@ def _file_digests(value: Any, case: Case, out: dict) -> None:
     elif isinstance(value, list):
         for v in value:
             _file_digests(v, case, out)
-    elif isinstance(value, str) and value and len(value) < 1000:
+    elif isinstance(value, str) and value and len(value) <= PATH_MAX:  # a longer text names no file: not looked up
         try:
             path = case.resolve_path(value)
             if path.is_file():

@@ -72,7 +72,8 @@ class Dynamics(Section):
     sweep_deg: float = Field(0.0, ge=-60.0, le=60.0, description="fixed sweep of each wing in its stroke plane, tip aft positive [deg]")
     hinge: Position3 = Field([0.0, 0.0, 0.0], description="right-wing hinge (root leading edge) in body axes from the body CG [m]")
 
-    altitude: float = Field(0.0, description="initial altitude, -z of the body CG in the inertial frame [m]")
+    altitude: float = Field(0.0, ge=-1e4, le=1e5,
+                            description="initial altitude, -z of the body CG in the inertial frame [m]")
     pitch_deg: float = Field(0.0, ge=-90.0, le=90.0, description="initial pitch angle theta [deg]")
     roll_deg: float = Field(0.0, ge=-180.0, le=180.0, description="initial roll angle phi [deg]")
     yaw_deg: float = Field(0.0, ge=-180.0, le=180.0, description="initial yaw angle psi [deg]")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from .base import PathText, Section, Position3
 
@@ -16,21 +16,39 @@ class CaseInfo(Section):
         ...,
         pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$",
         max_length=100,
-        description="case name; also the name of its results folder (letters, digits, '_', '-', '.')",
+        description="case name; also the name of its results folder (letters, digits, '_', '-', '.'; not beginning "
+                    "'report--', the comparison reports' folders)",
     )
-    description: str = Field("", description="free text")
+
+    @field_validator("name")
+    @classmethod
+    def _not_a_report(cls, name: str) -> str:
+        # a case named report--a--b shared its folder with the comparison report of cases a and b (a hostile-file trial)
+        if name.startswith("report--"):
+            raise ValueError("a name beginning 'report--' is the folder of a comparison report (fsi report)")
+        return name
+    description: str = Field("", max_length=4000, description="free text (shown in the report)")
 
 
 class Flight(Section):
     """[flight]: the flight condition and the air."""
 
-    velocity: float = Field(..., ge=0.0, le=100.0, description="flight speed U [m/s]")
+    velocity: float = Field(..., ge=0.0, le=100.0, description="flight speed U [m/s] (0: hover; else at least 1 mm/s)")
     angle_of_attack_deg: float = Field(
         0.0, ge=-90.0, le=90.0, description="body angle of attack: pitch of the body x axis above the flight path [deg]"
     )
     air_density: float = Field(1.225, gt=0.0, le=10.0, description="air density rho [kg/m^3]")
     gravity: float = Field(9.81, ge=0.0, le=100.0, description="gravitational acceleration g [m/s^2]")
-    kinematic_viscosity: float = Field(1.5e-5, gt=0.0, description="air kinematic viscosity nu [m^2/s] (skin friction)")
+    kinematic_viscosity: float = Field(1.5e-5, ge=1e-7, le=1e-2,
+                                       description="air kinematic viscosity nu [m^2/s] (skin friction)")
+
+    @field_validator("velocity")
+    @classmethod
+    def _hover_or_moving(cls, velocity: float) -> float:
+        # a speed of 1e-300 m/s divided the non-dimensional forms by zero (a hostile-file trial)
+        if 0.0 < velocity < 1e-3:
+            raise ValueError(f"{velocity:g} m/s: give 0 for hover, or at least 1 mm/s")
+        return velocity
 
 
 class Vehicle(Section):

@@ -104,9 +104,12 @@ class Derivatives(Section):
     mass_nondim: Optional[float] = Field(None, gt=0.0, description="m+ = m/(rho S c/2) [-]; replaces the trim mass (non-dimensional studies)")
     pitch_inertia_nondim: Optional[float] = Field(None, gt=0.0, description="Iy+ = Iy/(rho S c^3/2) [-]; replaces [vehicle] pitch_inertia")
     gravity_nondim: Optional[float] = Field(None, gt=0.0, description="g+ = g c/U^2 [-]; replaces [flight] gravity")
-    reference_speed: Optional[float] = Field(None, gt=0.0, description="reference speed U of the non-dimensional forms [m/s] (default: trim speed; mean wing speed in hover)")
-    reference_chord: Optional[float] = Field(None, gt=0.0, description="reference length c [m] (default: mean aerodynamic chord from geometry)")
-    reference_area: Optional[float] = Field(None, gt=0.0, description="reference area S, both wings [m^2] (default: wing area from geometry)")
+    reference_speed: Optional[float] = Field(None, ge=1e-3, le=1e3, description=(
+        "reference speed U of the non-dimensional forms [m/s] (default: trim speed; mean wing speed in hover)"))
+    reference_chord: Optional[float] = Field(None, ge=1e-4, le=1e3, description=(
+        "reference length c [m] (default: mean aerodynamic chord from geometry)"))
+    reference_area: Optional[float] = Field(None, ge=1e-8, le=1e6, description=(
+        "reference area S, both wings [m^2] (default: wing area from geometry)"))
 
     def given_values(self) -> dict[str, float]:
         return {k: getattr(self, k) for k in DERIVATIVE_NAMES + PITCH_RATE_NAMES if getattr(self, k) is not None}
@@ -119,6 +122,8 @@ class Derivatives(Section):
         if not self.all_given():
             if any(s == 0.0 for s in self.velocity_steps) or any(s == 0.0 for s in self.alpha_steps_deg):
                 raise ValueError("velocity_steps / alpha_steps_deg: a zero step is the trim point itself; give non-zero steps")
+            if any(s == 0.0 for s in self.pitch_rate_steps):
+                raise ValueError("pitch_rate_steps: a zero step is the trim point itself; give non-zero steps")
             if any(abs(s) >= 45.0 for s in self.alpha_steps_deg):
                 raise ValueError("alpha_steps_deg: steps must be small perturbations (|step| < 45 deg)")
         if self.given_form == "dimensional" and any(
@@ -132,8 +137,8 @@ class Derivatives(Section):
 class CGSweep(Section):
     """A sweep of the CG position (stability/sweep.py)."""
 
-    start: float = Field(..., description="first CG position [m] (see measure)")
-    stop: float = Field(..., description="last CG position [m]")
+    start: float = Field(..., ge=-1e3, le=1e3, description="first CG position [m] (see measure)")
+    stop: float = Field(..., ge=-1e3, le=1e3, description="last CG position [m]")
     count: int = Field(1000, ge=2, le=1_000_000, description="number of positions")
     axis: Literal["x", "z"] = Field("x", description="body axis along which the CG moves")
     measure: Literal["coordinate", "distance-behind-leading-edge", "chord-fraction-behind-leading-edge"] = Field(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Optional
 
+import numpy as np
 from pydantic import Field, model_validator
 
 from .base import POSITION_LIMIT, Direction3, Position3, Section
@@ -111,6 +112,26 @@ class Rod(Section):
             if sum((p - q) ** 2 for p, q in zip(a, b)) == 0.0:
                 raise ValueError(f"points {k} and {k + 1} coincide")
         return self
+
+    @model_validator(mode="after")
+    def _orientation_across_the_rod(self):
+        """The orientation fixes the section's axes, so it must point across every segment (the element frames would
+        otherwise take global X instead, silently: a rectangle strip's modes moved from 20.20 to 18.72 Hz, a
+        hostile-file trial)."""
+        v = np.asarray(self.orientation, dtype=float)
+        if not np.linalg.norm(v) > 0.0:
+            raise ValueError("orientation = [0, 0, 0] points nowhere: give a vector across the rod (its local x'-z' "
+                             "plane)")
+        for k, (a, b) in enumerate(zip(self.points[:-1], self.points[1:])):
+            d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+            if np.linalg.norm(np.cross(v, d)) < ORIENTATION_MIN_SINE * np.linalg.norm(v) * np.linalg.norm(d):
+                raise ValueError(f"orientation {list(self.orientation)} runs along the rod's segment from point {k} "
+                                 f"to {k + 1}: give a vector across the rod (its local x'-z' plane)")
+        return self
+
+
+ORIENTATION_MIN_SINE = 1e-3
+"""The smallest sine of the angle between a rod's orientation and its segments (Rod): 0.06 degrees."""
 
 
 class LumpedMass(Section):

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional
 
-from ..store import file_digest, read_json
+from ..store import SELF_DIGEST, file_digest, read_json, self_digest_holds
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..case import Case
@@ -80,7 +80,8 @@ class StageResult:
     def inspect(cls, name: str, folder: Path) -> tuple[Optional["StageResult"], Optional[str]]:
         """(the stored result in ``folder`` or None, and when a summary is there but the result is not taken, the file
         to blame): no summary, or one that does not read back (None, None); one that reads back but is no JSON object
-        (None, "summary.json"); a file the stage wrote that is gone or changed size since (None, its name,
+        (None, "summary.json"), as is one changed since it was written (its content digest, fsi.store.record_digest);
+        a file the stage wrote that is gone or changed size since (None, its name,
         :meth:`damaged`). Such a stage is not up to date."""
         summary_path = folder / "summary.json"
         if not summary_path.is_file():
@@ -90,6 +91,8 @@ class StageResult:
         except (OSError, ValueError):
             return None, None
         if not isinstance(summary, dict):
+            return None, "summary.json"
+        if SELF_DIGEST in summary and not self_digest_holds(summary):  # edited since it was written
             return None, "summary.json"
         damaged = cls.damaged(folder, summary)
         if damaged is not None:

@@ -181,6 +181,11 @@ def run(ctx: StageContext) -> dict:
             raise UserError(f"{case.source or 'case'}: derivatives: perturbed runs need a computed trim "
                             "([trim] given = false) or all six derivatives given")
         q_steps = [float(s) for s in dcfg.pitch_rate_steps]
+        speed = float(cond["velocity"])
+        too_large = [s for s in dcfg.velocity_steps if speed > 0.0 and abs(s) >= speed]
+        if too_large:  # a step to standstill or backwards is no perturbation of forward flight (hover's are)
+            raise UserError(f"{case.source or 'case'}: derivatives.velocity_steps {too_large}: a perturbation of the "
+                            f"trimmed {speed:.4g} m/s must be smaller than it (|step| < {speed:.4g} m/s)")
         plan = perturbation_plan(cond["velocity"], alpha0, dcfg.velocity_steps,
                                  [math.radians(a) for a in dcfg.alpha_steps_deg], q_steps, include_trim=False)
         if not t.get("forces"):

@@ -185,6 +185,28 @@ def test_named_files_are_checked_by_content_before_any_run(tmp_path, minimal_cas
     minimal_case["wing"].update(mesh_file="/dev/null")
     with pytest.raises(CaseError, match=r"wing.mesh_file: not a regular file"):
         parse_case(minimal_case, tmp_path / "case.toml")
+    # a hostile-file trial: a zip of 1 GiB of zeros (1 MB on disk) took 3.25 GB to check, and a glTF reads the buffer
+    # files it names; only an STL, OBJ or PLY is read, from its own bytes, and its vertices must lie within 1 km
+    import zipfile
+
+    archive = tmp_path / "wing.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("wing.stl", b"\0" * 2**20)
+    for name in ("wing.zip", "wing.gltf", "wing"):
+        (tmp_path / name).write_bytes(archive.read_bytes())
+        minimal_case["wing"].update(mesh_file=str(tmp_path / name))
+        with pytest.raises(CaseError, match=r"wing.mesh_file: .*a surface file is STL, OBJ or PLY"):
+            parse_case(minimal_case, tmp_path / "case.toml")
+    (tmp_path / "zipped.stl").write_bytes(archive.read_bytes())
+    minimal_case["wing"].update(mesh_file=str(tmp_path / "zipped.stl"))
+    with pytest.raises(CaseError, match=r"wing.mesh_file: cannot read a triangulated surface"):
+        parse_case(minimal_case, tmp_path / "case.toml")
+    far = ("solid w\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 1e200\nendloop\n"
+           "endfacet\nendsolid w\n")
+    (tmp_path / "far.stl").write_text(far)
+    minimal_case["wing"].update(mesh_file=str(tmp_path / "far.stl"))
+    with pytest.raises(CaseError, match=r"wing.mesh_file: .*beyond the 1000 m of a wing"):
+        parse_case(minimal_case, tmp_path / "case.toml")
     minimal_case["wing"] = {k: v for k, v in minimal_case["wing"].items() if k != "mesh_file"} | {"planform": "rectangle"}
     table = tmp_path / "loads.csv"
     minimal_case["dynamics"] = {"duration": 0.1, "body_mass": 0.1, "body_inertia": [4e-5, 4e-4, 4.3e-4],
@@ -210,3 +232,58 @@ def test_geometry_that_cannot_work_and_deep_nesting_are_refused(tmp_path, minima
     path = write_case(tmp_path, "a = " + "[" * 5000 + "]" * 5000)
     with pytest.raises(CaseError, match="nested too deeply"):
         load_case(path)
+
+
+def test_a_file_named_by_a_long_path_enters_the_hash_by_content(tmp_path, minimal_case):
+    """A surface named by a path of 1010 characters ("./" 500 times, a valid path) was left out of the wing's hash (a
+    hostile-file trial: the mesh edited, the geometry stage still up to date); every text up to PATH_MAX is looked
+    up."""
+    from fsi.case import sections_hash
+
+    mesh = tmp_path / "plate.stl"
+    triangle = ("solid w\nfacet normal 0 0 1\nouter loop\nvertex 0 0 {z}\nvertex 1 0 0\nvertex 0 1 0\nendloop\n"
+                "endfacet\nendsolid w\n")
+    mesh.write_text(triangle.format(z=0.0))
+    minimal_case["wing"].update(planform="mesh", mesh_file="./" * 500 + "plate.stl")
+    minimal_case["wing"]["mesh_outline"] = "rectangle"
+    case = parse_case(minimal_case, tmp_path / "case.toml")
+    before = sections_hash(case, ["wing"])
+    mesh.write_text(triangle.format(z=0.001))
+    assert sections_hash(case, ["wing"]) != before
+
+
+def test_a_description_is_free_text_of_a_few_pages_at_most(minimal_case):
+    """A 50 MB description went into case.toml, report.html and report.md at 48 MB each (a hostile-file trial): it is
+    refused beyond 4000 characters, naming the key."""
+    minimal_case["case"]["description"] = "x" * 4000
+    parse_case(minimal_case)
+    minimal_case["case"]["description"] = "x" * 4001
+    with pytest.raises(CaseError, match=r"case.description"):
+        parse_case(minimal_case)
+
+
+def test_a_device_a_pipe_or_a_byte_order_mark(tmp_path, minimal_case):
+    """A hostile-file trial: `fsi check /dev/zero` read until memory ran out and a FIFO blocked forever (both are
+    no regular file: refused); a case file saved with a byte-order mark failed at line 1, column 1 (read as text)."""
+    import os
+
+    with pytest.raises(CaseError, match="not a regular file"):
+        load_case("/dev/zero")
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(CaseError, match="not a regular file"):
+        load_case(fifo)
+    marked = tmp_path / "bom.toml"
+    marked.write_bytes(b"\xef\xbb\xbf" + tomli_w.dumps(minimal_case).encode())
+    assert load_case(marked).case.name == minimal_case["case"]["name"]
+
+
+@pytest.mark.parametrize("section, key, value", [("flight", "velocity", 1e-300),
+                                                 ("flight", "kinematic_viscosity", 5e-324),
+                                                 ("derivatives", "reference_chord", 1e-300)])
+def test_values_that_divided_by_zero_are_refused(minimal_case, section, key, value):
+    """In range before, each ended in an internal error (ZeroDivisionError in the non-dimensional forms, overflow
+    warnings in the skin friction; a hostile-file trial): refused with the key."""
+    minimal_case.setdefault(section, {})[key] = value
+    with pytest.raises(CaseError, match=rf"{section}.{key}"):
+        parse_case(minimal_case)

@@ -118,3 +118,11 @@ def test_every_command_takes_the_verbose_flag_its_internal_error_names():
     for command in commands:
         args = parser.parse_args([command, "-v", "case.toml"])
         assert args.verbose, command
+
+
+def test_stages_naming_no_stage_is_refused(tmp_path, capsys):
+    """`--stages ,,,` ran nothing and exited 0 (a hostile-file trial): it names no stage, exit 2."""
+    path = _case_file(tmp_path, "nothing")
+    assert main(["run", str(path), "--stages", ",,,", "--out", str(tmp_path / "out")]) == 2
+    assert "--stages ',,,' names no stage" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -12,6 +12,7 @@
 import os
 import shutil
 import stat
+import json
 import tomllib
 
 import tomli_w
@@ -85,6 +86,16 @@ def test_links_inside_a_results_folder_are_not_followed(tmp_path, capsys):
         assert f"{path} is a symbolic link" in capsys.readouterr().err
         assert sorted(p.name for p in theirs.iterdir()) == before and not (tmp_path / f"victim{name}").exists()
         path.unlink()
+    # the case's folder itself a link (a hostile-file trial: results/<name> pointing at an empty folder elsewhere,
+    # which fsi adopted and wrote into)
+    victim = tmp_path / "victim_empty"
+    victim.mkdir()
+    linked = tmp_path / "out2"
+    linked.mkdir()
+    (linked / "myproject").symlink_to(victim)
+    assert main(["geometry", str(case), "-q", "--out", str(linked)]) == 2
+    assert f"{linked / 'myproject'} is a symbolic link" in capsys.readouterr().err
+    assert list(victim.iterdir()) == []
 
 
 def test_a_result_file_gone_or_changed_makes_its_stage_run_again(tmp_path, capsys):
@@ -114,6 +125,16 @@ def test_a_result_file_gone_or_changed_makes_its_stage_run_again(tmp_path, capsy
     assert main(["aero", str(case)]) == 0
     assert f"{history} is missing or changed since the stage wrote it: computed again" in capsys.readouterr().err
     assert bytes(data) != history.read_bytes()
+    # a summary edited by hand (a user's trial set aero's lift to 999 and its mean Z to NaN: "up to date", the report
+    # showing 999 N) no longer matches the digest it keeps (fsi.store.record_digest): computed again
+    summary_path = tmp_path / "out" / "myproject" / "aero" / "summary.json"
+    summary = json.loads(summary_path.read_text())
+    lift = summary["lift"]
+    summary_path.write_text(summary_path.read_text().replace(f'"lift": {json.dumps(lift)}', '"lift": 999'))
+    assert json.loads(summary_path.read_text())["lift"] == 999
+    assert main(["aero", str(case)]) == 0
+    assert f"{summary_path} is missing or changed since the stage wrote it: computed again" in capsys.readouterr().err
+    assert json.loads(summary_path.read_text())["lift"] == lift
 
 
 def test_paths_no_file_system_takes_are_refused_naming_the_key(tmp_path, capsys):
@@ -248,6 +269,24 @@ def test_a_case_too_large_for_the_machine_is_refused_before_it_runs(tmp_path, ca
     assert memory_problem(parse_case(flexible, CASES / "flexible-bird-wing.toml"), available=8 * GIB) is None
     flexible["structure"]["skin_mass"] = "interpolated"
     assert memory_problem(parse_case(flexible, CASES / "flexible-bird-wing.toml"), available=8 * GIB) is not None
+    # the modes stage alone: its mass matrix is dense with the interpolated skin (a hostile-file trial: a rod of 10000
+    # elements asked for 27 GiB, an internal error, where `fsi check` had refused the coupled run)
+    from fsi.resources import modes_memory_problem
+
+    for rod in flexible["structure"]["rods"]:
+        rod["elements"] = 4000
+    fine = parse_case(flexible, CASES / "flexible-bird-wing.toml")
+    assert 'skin_mass = "nodes"' in modes_memory_problem(fine, available=8 * GIB)
+    flexible["structure"]["skin_mass"] = "nodes"
+    assert modes_memory_problem(parse_case(flexible, CASES / "flexible-bird-wing.toml"), available=8 * GIB) is None
+    for case_path in CASES.glob("*.toml"):
+        assert modes_memory_problem(load_case(case_path), available=8 * GIB) is None, case_path
+    flexible["structure"]["skin_mass"] = "interpolated"
+    fine_path = tmp_path / "fine.toml"
+    fine_path.write_text(tomli_w.dumps(flexible))
+    capsys.readouterr()
+    assert main(["modes", str(fine_path), "--out", str(tmp_path / "out3")]) == 2 and not (tmp_path / "out3").exists()
+    assert "the modes stage would need about" in capsys.readouterr().err
 
 
 def test_a_full_disk_is_a_user_error_and_leaves_no_temporary_file(tmp_path, capsys, monkeypatch):

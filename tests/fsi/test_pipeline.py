@@ -217,3 +217,19 @@ def test_a_stage_folder_is_deleted_summary_first_and_marker_last(tmp_path, monke
     install_stage_folder(fresh_stage_folder(stage), stage)  # the old result deleted after the swap
     assert order[0] == "summary.json" and order[-1] == STAGE_MARKER
     assert sorted(p.name for p in stage.iterdir()) == [STAGE_MARKER]
+
+
+def test_a_velocity_step_beyond_the_trim_speed_is_refused_before_the_runs(tmp_path):
+    """A step of -25 m/s on a trim at 5.3 m/s flew the wing backwards and ended in the UVLM's divergence message (a
+    hostile-file trial): a perturbation of forward flight must be smaller than its speed, refused before any
+    perturbed run, naming the key; a zero pitch-rate step is refused with the case as the other zero steps are."""
+    data = json.loads(json.dumps(GEOMETRY_CASE))
+    data["derivatives"] = {"velocity_steps": [-99.0, 0.5]}
+    data["trim"] = {}  # the speed at which thrust = drag, the mass from the lift
+    data["drag"] = {"body_drag_area": 0.005}
+    with pytest.raises(UserError, match=r"derivatives.velocity_steps \[-99.0\]: a perturbation of the trimmed"):
+        run_pipeline(parse_case(data), tmp_path, stages=["derivatives"], quiet=True)
+    assert not (tmp_path / "cache" / "derivatives").exists()
+    data["derivatives"] = {"pitch_rate_steps": [0.0, 1.0]}
+    with pytest.raises(UserError, match=r"pitch_rate_steps: a zero step is the trim point itself"):
+        parse_case(data)

@@ -88,3 +88,14 @@ def test_check_prints_the_notes_and_passes(tmp_path, capsys):
 def test_implausible_aero_and_kinematics_values_are_noted(edit, expected):
     notes = case_notes(_case("rigid-flapping-wing.toml", edit))
     assert len(notes) == 1 and expected in notes[0]
+
+
+@pytest.mark.parametrize("folder, noted", [("/tmp/elsewhere", True), ("~/results", True), ("../../up", True),
+                                            ("results/a..b", False), ("results", False), ("sub/dir", False)])
+def test_a_results_folder_outside_the_working_folder_is_noted(folder, noted):
+    """A hostile-file trial: a shared case file's [run] output_directory wrote results to an absolute path, through
+    '../..' and into the home folder without a word; `fsi check` and `fsi run` now say so (--out overrides it)."""
+    notes = case_notes(_case("bird-wing.toml", lambda data: data.setdefault("run", {}).update(output_directory=folder)))
+    assert bool(notes) is noted
+    if noted:
+        assert len(notes) == 1 and f"run.output_directory = {folder!r} lies outside the working folder" in notes[0]

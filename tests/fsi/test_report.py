@@ -34,6 +34,15 @@ def test_html_is_self_contained_and_escaped_markdown_links_relative(tmp_path):
     md = to_markdown(doc, where)
     assert "![the plot](../stage/plot.png)" in md
     assert "| a\\|b | c |" in md  # a cell's | escaped
+    # a case's text is shown as written, never as markup (a hostile-file trial: a description's <script>, <img
+    # onerror=...> and ![t](http://127.0.0.1:9/track.png) went verbatim into report.md, the image loaded when viewed)
+    hostile = "<script>x</script> ![t](http://127.0.0.1:9/track.png) `code` \\"
+    doc = Document("t")
+    doc.add(Paragraph(hostile), Table(("a",), ((hostile,),), hostile), Figure(fig, hostile))
+    md = to_markdown(doc, where)
+    assert "<script>" not in md and "![t]" not in md and "`code`" not in md
+    assert "\\<script\\>x\\</script\\> !\\[t\\](http://127.0.0.1:9/track.png) \\`code\\` \\\\" in md
+    assert md.count("](../stage/plot.png)") == 1  # the figure's own link stays a link
 
 
 def test_numbers_never_read_minus_zero_or_nan():
@@ -192,3 +201,25 @@ def test_a_sweep_with_a_critical_cg_is_reported_with_it(tmp_path, capsys):
             assert num(2 * math.pi / im) in md and num(-re / math.hypot(re, im), 3) in md
     assert "Xq, Zq, Mq taken as 0" in md  # include_pitch_rate_derivatives is off in this case
     capsys.readouterr()
+
+
+def test_a_comparison_reports_folder_name_stays_short_and_no_case_takes_it(tmp_path):
+    """Three cases of 100-character names made a folder name the file system refuses ("File name too long", a
+    hostile-file trial): past REPORT_NAME_MAX the name takes the first names cut short and a digest of all, distinct
+    for distinct sets; a case named report--a--b, which received the comparison report of a and b, is refused."""
+    from types import SimpleNamespace
+
+    from fsi.errors import CaseError
+    from fsi.report_study import REPORT_NAME_MAX, report_folder
+
+    def found(*names):
+        return [SimpleNamespace(case=SimpleNamespace(case=SimpleNamespace(name=n))) for n in names]
+
+    assert report_folder(found("a", "b"), tmp_path) == tmp_path / "report--a--b"
+    long_names = ["x" * 99 + c for c in "abc"]
+    one, other = report_folder(found(*long_names), tmp_path), report_folder(found(*long_names[::-1]), tmp_path)
+    assert len(one.name) <= REPORT_NAME_MAX and one != other and one.name.startswith("report--" + "x" * 24 + "--")
+    data = json.loads(json.dumps(MINIMAL_CASE))
+    data["case"]["name"] = "report--a--b"
+    with pytest.raises(CaseError, match="case.name.*comparison report"):
+        parse_case(data)

@@ -182,3 +182,15 @@ def test_repeated_frequencies_and_the_spinning_modes_pairing(tmp_path):
     f0 = one["frequencies_hz"][0]
     southwell = (np.asarray(one["frequencies_flapping_hz"][:2]) ** 2 - f0**2) / spin2
     assert sorted(southwell) == pytest.approx([0.193, 1.193], abs=5e-3)
+
+
+@pytest.mark.parametrize("orientation, message", [([0.0, 0.0, 0.0], "points nowhere"),
+                                                  ([0.0, 2.0, 0.0], "runs along the rod's segment from point 0 to 1")])
+def test_a_rod_orientation_along_the_rod_is_refused(orientation, message):
+    """An orientation of zero or along a segment fixes no section axes: the element frames took global X instead,
+    silently (a hostile-file trial: a rectangle strip's second mode moved from 20.20 to 18.72 Hz); refused with the
+    rod's key."""
+    rod = {"name": "spar", "points": [[0.0, 0.0, 0.0], [0.0, L, 0.0]], "elements": 4, "orientation": orientation,
+           "section": {"shape": "circular", "diameter": D}, "material": {"E": E, "G": G, "density": RHO}}
+    with pytest.raises(UserError, match=rf"structure.rods.0.*{message}"):
+        _spar_case(rods=[rod])
