@@ -208,8 +208,13 @@ def derivative_verdict(summary: dict, name: str, r2_min: float = 0.99) -> str:
     scatter = _get(summary, "scatter_to_response", name)
     words = []
     if r2 is not None and r2 < r2_min:
-        curved = any(w.startswith(f"{name}: ") and "is curved" in w for w in summary.get("warnings", []))
-        words.append("curved, the symmetric steps keep the slope" if curved else "NOT linear: check the runs")
+        mine = [w for w in summary.get("warnings", []) if w.startswith(f"{name}: ")]
+        if any("is curved" in w for w in mine):
+            words.append("curved, the symmetric steps keep the slope")
+        elif any("with three points" in w for w in mine):
+            words.append("not linear: three runs cannot tell a curvature from scatter (give more steps)")
+        else:
+            words.append("NOT linear: check the runs")
     else:
         words.append("linear")
     if scatter is not None and scatter * RESPONSE_TO_SCATTER > 1.0:

@@ -190,7 +190,8 @@ def fit_derivatives(samples: Sequence[Sample], alpha0: float, r2_min: float = 0.
     each fit with R^2 < r2_min. It tells a curved series (a parabola fits it to
     r2_min: with steps symmetric about trim the even term leaves the slope unchanged,
     so the slope is still the derivative at trim) from one that is not smooth (odd
-    terms or scatter bias the slope: smaller steps or tighter periodicity).
+    terms or scatter bias the slope: smaller steps or tighter periodicity), where four
+    or more distinct values allow it (three are fitted by any parabola: the warning says so).
     """
     trim = [s for s in samples if s.run.series == "trim"]
     values: dict[str, float] = {}
@@ -212,7 +213,14 @@ def fit_derivatives(samples: Sequence[Sample], alpha0: float, r2_min: float = 0.
             if fit.r2 < r2_min:
                 r2_quad = quadratic_r2(x, y)
                 symmetric = np.allclose(np.sort(x), np.sort(-x))
-                if r2_quad >= r2_min and symmetric:
+                if np.unique(x).size < 4:  # three points: a parabola fits any of them, curvature or scatter
+                    warnings.append(
+                        f"{name}: the {key}-series is not linear (R^2 = {fit.r2:.4f} for a line); with three points "
+                        f"a parabola fits any series, so a curvature (which symmetric steps leave out of the slope) "
+                        f"cannot be told from runs that are not smooth in {key} (which bias it: a user's tail in the "
+                        f"wing's wake plane gave Mu of either sign with the steps): give four or more steps to tell"
+                    )
+                elif r2_quad >= r2_min and symmetric:
                     warnings.append(
                         f"{name}: the {key}-series is curved (R^2 = {fit.r2:.4f} for a line, {r2_quad:.4f} for a "
                         f"parabola); the steps are symmetric about trim, so the even term leaves the slope unchanged"

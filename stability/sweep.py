@@ -62,6 +62,18 @@ def transfer_derivatives(d: Derivatives, shift_stability: tuple[float, float], p
     )
 
 
+def neutral_point_shift(d: Derivatives, alpha0: float) -> float | None:
+    """The shift dx [m] along the body x axis (forward positive) of the CG at which Mw' = 0 (the stick-fixed neutral
+    point of the cycle-averaged vehicle: Etkin & Reid, Dynamics of Flight, sec. 2.3, with this module's transfer, which
+    is linear in the shift: Mw' = Mw + dx k, k = -sin(alpha0) Xw + cos(alpha0) Zw), or None where k = 0 (Mw does
+    not depend on the CG's x position)."""
+    dx, dz = shift_in_stability_axes((1.0, 0.0), alpha0)
+    k = dx * d.Zw - dz * d.Xw
+    if k == 0.0:
+        return None
+    return float(-d.Mw / k)
+
+
 def shift_in_stability_axes(shift_body: tuple[float, float], alpha0: float) -> tuple[float, float]:
     """Body-axis (dx, dz) -> trim stability axes (the rotation of the forces)."""
     sx, sz = body_to_stability(shift_body[0], shift_body[1], alpha0)

@@ -141,8 +141,9 @@ class _Cached:
     """Caches flight points (U, alpha) — or (U, alpha, i_t) when the tail incidence is an unknown — to their
     (X, Z, M) and enforces the evaluation budget."""
 
-    def __init__(self, fn: ForceFn, batch: BatchFn | None, budget: int):
+    def __init__(self, fn: ForceFn, batch: BatchFn | None, budget: int, weight: float | None = None):
         self.fn, self.batch, self.budget = fn, batch, budget
+        self.weight = weight  # [N] of a given mass (the hint of an exhausted budget), None for "from-lift"
         self.cache: dict[tuple, tuple[float, float, float]] = {}
         self.log: list[dict] = []
 
@@ -166,6 +167,19 @@ class _Cached:
                 f"(raise [trim] max_evaluations or loosen the tolerances)\n" + format_evaluations(self.log),
                 self.log)
 
+    def lift_hint(self) -> str:
+        """With a given mass whose weight no run's lift reached: say so (a user's trial raised the budget in vain,
+        the lift staying at 0.40-0.52 N against a weight of 0.785 N)."""
+        if self.weight is None or not self.log:
+            return ""
+        best = max(self.log, key=lambda e: -e["Z_wind"])
+        lift = -best["Z_wind"]
+        if lift >= self.weight:
+            return ""
+        return (f"; no run's lift reached the weight: at most {lift:.4g} N ({_describe_entry(best)}) against "
+                f"{self.weight:.4g} N, so lift = weight may not exist within the bounds: a smaller [vehicle] mass, "
+                f"wider bounds, or [trim] mass = \"from-lift\" (the weight the wing carries)")
+
     def __call__(self, point):
         k = self.key(point)
         if k not in self.cache:
@@ -181,6 +195,12 @@ class _Cached:
             for k, v in zip(new, vals):
                 self._store(k, v)
         return [self.cache[self.key(p)] for p in points]
+
+
+def _describe_entry(e: dict) -> str:
+    """An evaluation's flight point, in words."""
+    it = f", i_t = {e['tail_incidence_deg']:.3g} deg" if "tail_incidence_deg" in e else ""
+    return f"U = {e['velocity']:.4g} m/s, alpha = {e['angle_of_attack_deg']:.3g} deg{it}"
 
 
 def format_evaluations(log: list[dict]) -> str:
@@ -209,8 +229,21 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
     at once (e.g. in parallel). Raises TrimError when no equilibrium exists within the bounds or the budget runs
     out, ValueError for an inconsistent choice of unknowns.
     """
+    f = _Cached(forces, batch, settings.max_evaluations,
+                None if settings.mass is None else settings.mass * settings.gravity)
+    try:
+        return _trim(f, velocity, angle_of_attack, settings)
+    except TrimError as error:  # a failure with a given mass: how far the runs' lift fell short of its weight
+        hint = f.lift_hint()
+        if not hint:
+            raise
+        head, _, table = str(error).partition("\n")
+        raise TrimError(head + hint + ("\n" + table if table else ""), error.evaluations) from None
+
+
+def _trim(f: "_Cached", velocity: float, angle_of_attack: float, settings: TrimSettings) -> TrimResult:
+    """:func:`trim` on the cached forces ``f``."""
     eqs = settings.equations()
-    f = _Cached(forces, batch, settings.max_evaluations)
     unknowns = tuple(settings.unknowns)
     vb, ab, ib = settings.velocity_bounds, settings.alpha_bounds, settings.tail_incidence_bounds
     if not (vb[0] < vb[1] and ab[0] < ab[1] and ib[0] < ib[1]) or vb[0] <= 0:

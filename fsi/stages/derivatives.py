@@ -202,7 +202,9 @@ def run(ctx: StageContext) -> dict:
             # every run at the trim attitude (gravity on a flexible wing): the w-series changes alpha, not theta
             items = [flight_job(ctx, p.velocity, p.angle_of_attack, p.pitch_rate, tail_incidence_deg=incidence,
                                 periodic_tolerance=tolerance, attitude=alpha0) for p in points]
-            ctx.log(f"{len(items)} perturbed runs on {ctx.workers} worker(s), periodicity tolerance {tolerance:.3g}")
+            again = " and the trim point again" if len(points) > len(plan) else ""  # (its mean enters every fit)
+            ctx.log(f"{len(plan)} perturbed runs{again} on {ctx.workers} worker(s), periodicity tolerance "
+                    f"{tolerance:.3g}")
             with ctx.progress(total=len(items), desc="perturbed runs") as bar:
                 results = ctx.map_jobs(mean_forces_and_scatter, items, progress=bar.update)
             fresh = [Sample(p, *r[:3]) for p, r in zip(points, results)]
@@ -230,7 +232,7 @@ def run(ctx: StageContext) -> dict:
             noisy = ", ".join(f"{v:.2g} of the {k} response" for k, v in scatter_ratio.items()
                               if v * RESPONSE_TO_SCATTER > 1.0)
             ctx.warn(f"the runs' cycle means move by {noisy} at the periodicity tolerance "
-                     f"{tolerance:.3g}: the runs again at {tighter:.3g}")
+                     f"{tolerance:.3g}: flying them again at the periodicity tolerance {tighter:.3g}")
             tolerance = tighter
         fit, samples, record = kept
         if record is not rounds[-1]:
@@ -238,8 +240,8 @@ def run(ctx: StageContext) -> dict:
             # likely to scatter more as less (measured on the flexible dove: the worst ratio 0.076 at 2e-4, then
             # 0.27 at 6.6e-5): the derivatives are the least scattered round's
             ctx.log(f"the runs at the periodicity tolerance {record['periodic_tolerance']:.3g} scattered least "
-                    f"(their worst ratio to a derivative's response {worst_ratio(record['scatter_to_response']):.2g}, "
-                    f"against {worst_ratio(scatter_ratio):.2g} at {tolerance:.3g}): their derivatives are kept")
+                    f"(their worst ratio to a derivative's response {worst_ratio(record['scatter_to_response']):.3g}, "
+                    f"against {worst_ratio(scatter_ratio):.3g} at {tolerance:.3g}): their derivatives are kept")
         tolerance, scatter_ratio = record["periodic_tolerance"], record["scatter_to_response"]
         refinements = [r for r in rounds if r is not record]  # the rounds flown and not kept, in order
         for w in fit.warnings:

@@ -10,9 +10,18 @@ m/s, q in rad/s, theta in rad, per rad of theta; DESIGN.md §3 and §6) and
 a mode without pitch is normalised to its largest nondimensional component instead,
 ``eigenvector_normalised_to``.
 
+Also the stick-fixed neutral point of the cycle-averaged vehicle (``neutral_point_x``, body x of the CG at which
+Mw = 0, the datum of [vehicle] cg; stability.sweep.neutral_point_shift) and the static margin
+(x_cg - x_np) / c (positive: the CG ahead of it, statically stable in pitch), and how fast the fastest mode is against
+the flapping (``averaging``: max |lambda| / (2 pi f)). The derivatives are cycle averages, and the averaged equations
+hold for body motions slow against the wingbeat (Taha, Hajj & Nayfeh, Nonlinear Dyn. 70 (2012) 907, the averaging
+theorem's premise); a mode faster than AVERAGING_RATIO of the flapping's angular frequency is warned of (a threshold of
+judgement: the ratio is reported for the user's own; a user's trial had a flexible wing's short period at 1.28 times
+the flapping, reported stable without a word).
+
 Writes summary.json (eigenvalues, modes, stable, system_matrix, eigenvector_table of the
-nondimensional vectors, eigenvalues_nondim = lambda c/U), eigen.npz (eigenvectors in SI,
-eigenvectors_nondim) and eigenvalues.png.
+nondimensional vectors, eigenvalues_nondim = lambda c/U, neutral_point_x, static_margin, averaging), eigen.npz
+(eigenvectors in SI, eigenvectors_nondim) and eigenvalues.png.
 """
 
 from __future__ import annotations
@@ -20,10 +29,16 @@ from __future__ import annotations
 import numpy as np
 
 from stability.longitudinal import analyse, system_matrix
+from stability.sweep import neutral_point_shift
 
 from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
 from .derivatives import derivatives_of, flight_condition_of
+
+
+AVERAGING_RATIO = 1.0 / 3.0
+"""A mode whose |lambda| exceeds this share of the flapping's angular frequency 2 pi f is warned of (module
+docstring)."""
 
 
 def _include_q(case) -> bool:
@@ -58,6 +73,19 @@ def run(ctx: StageContext) -> dict:
         s["mode"] = i
         s["eigenvalue_nondim"] = [float(m.eigenvalue.real * cond["reference_time"]),
                                   float(m.eigenvalue.imag * cond["reference_time"])]
+    chord = float(cond["reference_chord"])
+    shift = neutral_point_shift(d, np.radians(float(cond["angle_of_attack_deg"])))
+    x_cg = float(cond["cg"][0])
+    neutral = None if shift is None else x_cg + shift
+    margin = None if shift is None else -shift / chord
+    flapping = 2.0 * np.pi * float(ctx.case.kinematics.frequency_hz)
+    ratios = [float(abs(m.eigenvalue)) / flapping for m in res.modes]
+    for i, ratio in enumerate(ratios, 1):
+        if ratio > AVERAGING_RATIO:
+            ctx.warn(f"mode {i} ({res.modes[i - 1].kind}, |lambda| = {ratio * flapping:.3g} 1/s) is {ratio:.2g} times "
+                     f"the flapping's 2 pi f = {flapping:.3g} rad/s: the cycle-averaged equations assume body motions "
+                     "slow against the wingbeat, which this mode is not; a time-resolved flight simulation "
+                     "([dynamics]) would check it")
     verdict = "stable" if res.stable else "unstable"
     ctx.log(f"{verdict}: " + ", ".join(f"{m.kind} {m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))
     write_npz(ctx.dir / "eigen.npz", system_matrix=A, eigenvalues=res.eigenvalues, eigenvectors=res.eigenvectors,
@@ -75,6 +103,11 @@ def run(ctx: StageContext) -> dict:
         "eigenvector_components": ["u [m/s]", "w [m/s]", "q [rad/s]", "theta [rad]"],
         "eigenvector_nondim_components": ["u/U", "w/U", "q c/U", "theta"],
         "eigenvector_table": eigenvector_table(res.modes),
+        "neutral_point_x": neutral,
+        "static_margin": margin,
+        "static_margin_reference_chord": chord,
+        "averaging": {"flapping_rad_s": flapping, "mode_to_flapping": ratios,
+                      "fastest_mode_to_flapping": max(ratios) if ratios else None},
     }
 
 
@@ -99,10 +132,11 @@ def _plot(ctx: StageContext, res) -> None:
 
 STAGE = Stage(
     name="stability",
-    reads=("stability.include_pitch_rate_derivatives",),
+    reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz"),
     needs=("derivatives",),
-    version="5",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
-    # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL)
+    version="6",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
+    # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL);
+    # 6: the neutral point, the static margin, the modes against the flapping (averaging)
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

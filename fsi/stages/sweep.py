@@ -132,7 +132,8 @@ def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray
                        half_width)
     zoom.set_xlim(-half_width, half_width)
     zoom.set_ylim(-height, height)
-    zoom.set_title("near the origin (the two slowest roots at every CG, and those crossing at a critical CG)",
+    # two lines: on one the title ran into the colour bar's label (a user's trial)
+    zoom.set_title("near the origin\n(the two slowest roots at every CG, and those crossing at a critical CG)",
                    fontsize=8)
     fig.colorbar(sc, ax=zoom, label=label)
     crit = ", ".join(f"{c:.5f}" for c in critical) or "none"

@@ -141,7 +141,10 @@ def run(ctx: StageContext) -> dict:
         bar.close()
     if not result.converged:
         ctx.warn(f"trim not converged: residual {result.residual} ({result.message})")
-    if abs(result.residual["M"]) > settings.moment_tolerance and "M" not in result.solved:
+    moment_trimmed = not (abs(result.residual["M"]) > settings.moment_tolerance and "M" not in result.solved)
+    message = result.message
+    if not moment_trimmed:  # "trimmed" read as the whole equilibrium, and the stages after it went on (a user's trial)
+        message += f" in X and Z; the pitching moment is not (M = {result.residual['M']:.3g} N m)"
         ctx.warn(f"mean pitching moment not trimmed: M = {result.residual['M']:.3g} N m ([trim] tail = false"
                  + (", and the tail incidence is not a trim unknown)" if case.tail is not None else ")"))
     if result.tail_incidence is not None:
@@ -163,7 +166,8 @@ def run(ctx: StageContext) -> dict:
         "given": False,
         "unknowns": list(settings.unknowns),
         "solved": result.solved,
-        "message": result.message,
+        "message": message,
+        "moment_trimmed": moment_trimmed,
         "forces": result.forces,
         "lift": lift,
         "evaluations": result.evaluations,

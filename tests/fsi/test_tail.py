@@ -176,6 +176,14 @@ def test_trim_finds_the_tail_incidence_that_cancels_the_moment(tmp_path):
     assert abs(check.mean["M"]) <= 1e-6
     untrimmed = run_aero(case, velocity=t["velocity"], angle_of_attack=math.radians(t["angle_of_attack_deg"]))
     assert abs(untrimmed.mean["M"]) > 1e-4
+    assert t["moment_trimmed"] and t["message"] == "trimmed"
+    # the tail's incidence not a trim unknown: the summary says the moment is not trimmed (its message read "trimmed"
+    # and the stages after it analysed a state out of pitch equilibrium without a word there; a user's trial)
+    data["trim"].update(unknowns=["velocity"])
+    _, speed_only = run_pipeline(parse_case(data), tmp_path, stages=["geometry", "trim"], quiet=True)
+    t = speed_only.result.summary
+    assert not t["moment_trimmed"] and "the pitching moment is not (M = " in t["message"]
+    assert any("mean pitching moment not trimmed" in w for w in t["warnings"])
 
 
 def test_tail_incidence_unknown_needs_a_tail():

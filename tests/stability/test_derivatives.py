@@ -82,6 +82,12 @@ def test_mild_quadratic_model_recovered_and_flagged_only_when_strong():
     # an odd term biases the slope: not linear
     odd = fit_derivatives(run_plan(make_model(cubic=2000.0)), ALPHA0)
     assert odd.warnings and any("not linear" in w for w in odd.warnings)
+    # trim and two steps: a parabola fits any three points, so a curvature cannot be told from runs that are not
+    # smooth; the warning says so instead of calling the series curved with R^2 = 1 for the parabola (a user's trial
+    # read that as reassurance where a tail in the wake made Mu take either sign with the steps)
+    three = fit_derivatives(run_plan(make_model(quad=20.0), du=(0.4,), da_deg=(1.0,)), ALPHA0)
+    assert three.warnings and all("with three points a parabola fits any series" in w for w in three.warnings)
+    assert not any("curved" in w for w in three.warnings)
 
 
 def test_central_differences_converge_with_step_size():

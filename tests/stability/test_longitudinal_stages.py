@@ -93,6 +93,24 @@ def test_given_derivatives_case(tmp_path):
     ref = brentq(max_real, vals[i - 1], vals[i], xtol=1e-12)
     assert abs(w["critical"][0] - ref) <= 1e-6 * (0.30 - 0.05)
 
+    # the stick-fixed neutral point: the CG at which the transferred Mw vanishes, computed here from the derivatives;
+    # the static margin (x_cg - x_np) / c, at zero incidence -Mw / (Zw c) = -Cm_alpha / CL_alpha (Etkin & Reid sec. 2.3)
+    x_np = s["neutral_point_x"]
+    at_np = transfer_derivatives(d0, shift_in_stability_axes((x_np - x0, 0.0), case.flight.angle_of_attack))
+    assert abs(at_np.Mw) < 1e-12 * abs(d0.Mw)
+    assert s["static_margin"] == pytest.approx((x0 - x_np) / s["static_margin_reference_chord"], rel=1e-12)
+    level = transfer_derivatives(d0, shift_in_stability_axes((0.0, 0.0), 0.0))
+    from stability.sweep import neutral_point_shift
+
+    assert neutral_point_shift(level, 0.0) == pytest.approx(-d0.Mw / d0.Zw, rel=1e-12)
+    assert (s["static_margin"] > 0.0) == (d0.Mw < 0.0)  # Zw < 0: a CG ahead of the neutral point has Mw < 0
+    # the modes against the flapping (10 Hz): the averaged equations' premise, reported
+    ratios = s["averaging"]["mode_to_flapping"]
+    assert s["averaging"]["flapping_rad_s"] == pytest.approx(2.0 * np.pi * 10.0)
+    assert ratios == pytest.approx([np.hypot(*m["eigenvalue"]) / (20.0 * np.pi) for m in s["modes"]], rel=1e-12)
+    fast = [r for r in ratios if r > 1.0 / 3.0]
+    assert len([w for w in s.get("warnings", []) if "cycle-averaged equations" in w]) == len(fast)
+
 
 def test_real_chain_trim_derivatives_stability_sweep(tmp_path):
     d = tiny_case_dict()

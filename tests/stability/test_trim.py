@@ -94,6 +94,13 @@ def test_budget_and_bad_unknowns():
         trim(Model(), 4.0, np.radians(4.0), s)
     with pytest.raises(ValueError, match="from-lift"):
         trim(Model(), 4.0, 0.1, TrimSettings(unknowns=("velocity", "angle_of_attack")))
+    # a given mass no run lifts (a user's trial raised the budget in vain): the message says how far the lift fell short
+    heavy = TrimSettings(unknowns=("velocity", "angle_of_attack"), mass=10.0, max_evaluations=12,
+                         velocity_bounds=(1.0, 12.0), alpha_bounds=(0.0, np.radians(20.0)))
+    with pytest.raises(TrimError) as err:
+        trim(Model(), 4.0, np.radians(4.0), heavy)
+    most = max(-e["Z_wind"] for e in err.value.evaluations)
+    assert most < 10.0 * G and f"at most {most:.4g} N" in str(err.value) and "from-lift" in str(err.value)
 
 
 def test_batch_evaluation_used_for_the_scan():
