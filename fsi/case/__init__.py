@@ -130,9 +130,15 @@ def format_validation_error(error: ValidationError) -> list[str]:
             if e["type"] == "extra_forbidden" or not isinstance(given, dict):
                 message += f" (got {given!r})"
         if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
-            near = difflib.get_close_matches(loc[-1], _section_keys(loc), n=1, cutoff=0.6)
+            keys = _section_keys(loc)
+            same = [k for k in keys if k.lower() == loc[-1].lower()]  # XU for Xu: no near match by difflib's ratio
+            near = same or difflib.get_close_matches(loc[-1], keys, n=1, cutoff=0.6)
+            head, dot, tail = loc[-1].partition(".")
             if near:
                 message += f"; did you mean {near[0]!r}?"
+            elif len(loc) == 1 and dot and head in keys:  # a quoted "flight.velocity" = 3 at the top level
+                message += (f"; a quoted key is one name: write {tail} = ... under [{head}], or {head}.{tail} = ... "
+                            "without the quotes")
         problems.append(f"{_key_path(loc)}: {message}")
     return problems
 

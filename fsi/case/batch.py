@@ -98,7 +98,7 @@ def _set(data: dict, path: str, value: Any) -> None:
 
 def _label(path: str, value: Any) -> str:
     text = f"{value:g}" if isinstance(value, float) else str(value).lower() if isinstance(value, bool) else str(value)
-    safe = "".join(c if c.isalnum() or c in "_.-" else "_" for c in text)
+    safe = "".join(c if (c.isascii() and c.isalnum()) or c in "_.-" else "_" for c in text)  # case names are ASCII
     return f"{path.split('.')[-1]}-{safe}"
 
 

@@ -287,3 +287,20 @@ def test_values_that_divided_by_zero_are_refused(minimal_case, section, key, val
     minimal_case.setdefault(section, {})[key] = value
     with pytest.raises(CaseError, match=rf"{section}.{key}"):
         parse_case(minimal_case)
+
+
+def test_messages_for_a_quoted_dotted_key_a_key_in_another_case_and_a_non_ascii_sweep_value(minimal_case):
+    """A hostile-file trial: a top-level "flight.velocity" = 3 read "flight.velocity: unknown key", like a valid key;
+    derivatives.XU got no suggestion of Xu; a sweep's value "plätte.stl" made a case name the name pattern refuses
+    (str.isalnum takes letters beyond ASCII), an error on a key the user never wrote."""
+    from fsi.case.batch import _label
+
+    data = dict(minimal_case)
+    data["flight.velocity"] = 3.0
+    with pytest.raises(CaseError, match=r"a quoted key is one name: write velocity = \.\.\. under \[flight\]"):
+        parse_case(data)
+    data = dict(minimal_case)
+    data["derivatives"] = {"XU": -0.1}
+    with pytest.raises(CaseError, match=r"derivatives.XU: .*did you mean 'Xu'"):
+        parse_case(data)
+    assert _label("wing.mesh_file", "plätte.stl") == "mesh_file-pl_tte.stl"
