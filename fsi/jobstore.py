@@ -29,7 +29,7 @@ from typing import Any, Callable, Optional, Sequence
 
 from . import __version__
 from .errors import StageError
-from .store import SELF_DIGEST, record_digest, refuse_link, self_digest_holds, write_text
+from .store import SELF_DIGEST, record_digest, refuse_link, self_digest_holds, to_jsonable, write_text
 
 JOBS_FOLDER = "jobs"
 """The job store's folder inside a case's results folder."""
@@ -99,7 +99,7 @@ class JobStore:
         """The stored result of ``key``, or None (absent, or a file that does not read back)."""
         try:
             data = json.loads(self.path(key).read_text())
-            if not self_digest_holds(data):  # edited or damaged since it was written (or an earlier version's)
+            if not self_digest_holds(data):  # edited or damaged since it was written
                 return None
             return tuple(data["result"])
         except (OSError, ValueError, KeyError, TypeError):
@@ -111,7 +111,8 @@ class JobStore:
         record[SELF_DIGEST] = record_digest(record)
         refuse_link(self.folder)
         self.folder.mkdir(parents=True, exist_ok=True)
-        write_text(self.path(key), json.dumps(record) + "\n")  # NaN kept as NaN (a scatter after one cycle)
+        # NaN kept as NaN (a scatter after one cycle); the same conversion as the digest's
+        write_text(self.path(key), json.dumps(to_jsonable(record, allow_nonfinite=True)) + "\n")
 
     def map(self, executor, func: Callable, jobs: Sequence, progress: Optional[Callable[[int], None]] = None,
             reuse: bool = True) -> list:

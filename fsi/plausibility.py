@@ -40,11 +40,11 @@ def case_notes(case) -> list[str]:
 def _output_notes(case) -> list[str]:
     """[run] output_directory outside the working folder (module docstring; a hostile-file trial wrote results to
     an absolute path, through '../..' and into the home folder without a word)."""
-    from pathlib import PurePath
+    import os.path
 
     text = case.run.output_directory
-    path = PurePath(text)
-    if not (path.is_absolute() or text.startswith("~") or ".." in path.parts):
+    normal = os.path.normpath(text)  # results/a/../b stays inside
+    if not (os.path.isabs(text) or text.startswith("~") or normal == ".." or normal.startswith(".." + os.sep)):
         return []
     return [f"run.output_directory = {text!r} lies outside the working folder: this case file chooses where its "
             "results are written (unless --out is given)"]

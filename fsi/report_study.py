@@ -430,7 +430,7 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
     return doc
 
 
-REPORT_VERSION = "1"
+REPORT_VERSION = "2"  # 2: report.md escapes a case's markup; the three-run fits' verdict
 """Bumped when the report's content changes: a report written by another version is written again."""
 
 

@@ -99,21 +99,28 @@ def write_text(path: str | Path, text: str) -> None:
     write_bytes(path, text.encode("utf-8"))
 
 
-def to_jsonable(value: Any) -> Any:
-    """numpy scalars/arrays to plain Python; non-finite floats refused (they are a bug, not a result)."""
+def _json_key(key: Any) -> str:
+    """A dict key as JSON writes it (True as 'true', None as 'null'), so that a record's digest (:func:`record_digest`)
+    is that of its text read back, whichever way it was written."""
+    return key if isinstance(key, str) else json.dumps(to_jsonable(key, allow_nonfinite=True))
+
+
+def to_jsonable(value: Any, allow_nonfinite: bool = False) -> Any:
+    """numpy scalars/arrays to plain Python; non-finite floats refused (they are a bug, not a result) unless
+    ``allow_nonfinite`` (a job's record may hold NaN)."""
     if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
+        return {_json_key(k): to_jsonable(v, allow_nonfinite) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
+        return [to_jsonable(v, allow_nonfinite) for v in value]
     if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
+        return to_jsonable(value.tolist(), allow_nonfinite)
     if isinstance(value, (np.bool_,)):
         return bool(value)
     if isinstance(value, np.integer):
         return int(value)
     if isinstance(value, (float, np.floating)):
         v = float(value)
-        if not math.isfinite(v):
+        if not (allow_nonfinite or math.isfinite(v)):
             raise ValueError(f"non-finite number {v} in a result")
         return v
     if isinstance(value, Path):
@@ -304,23 +311,19 @@ def record_digest(record: dict) -> str:
     summary's lift to 999 and a job's X one newton up: both were taken as results, Xu turning from -0.008 to
     +0.989). It guards against edits and damage, not against one who recomputes it."""
     body = {key: value for key, value in record.items() if key != SELF_DIGEST}
-    return hashlib.sha256(json.dumps(to_jsonable_nan(body), sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-
-
-def to_jsonable_nan(value: Any) -> Any:
-    """:func:`to_jsonable` that keeps non-finite floats (a job's record may hold NaN)."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable_nan(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable_nan(v) for v in value]
-    if isinstance(value, (float, np.floating)):
-        return float(value)
-    return to_jsonable(value)
+    text = json.dumps(to_jsonable(body, allow_nonfinite=True), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def self_digest_holds(record: Any) -> bool:
-    """Whether a record read back keeps a SELF_DIGEST that matches it (False without one, or for no object)."""
-    if not isinstance(record, dict) or not isinstance(record.get(SELF_DIGEST), str):
+    """Whether a record read back is as written: its SELF_DIGEST matches it, or it has none (an earlier version's
+    record, taken as it is: an accidental edit leaves the key in place; False for no object or a digest that is no
+    text)."""
+    if not isinstance(record, dict):
+        return False
+    if SELF_DIGEST not in record:
+        return True
+    if not isinstance(record[SELF_DIGEST], str):
         return False
     try:
         return record_digest(record) == record[SELF_DIGEST]

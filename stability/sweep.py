@@ -62,14 +62,21 @@ def transfer_derivatives(d: Derivatives, shift_stability: tuple[float, float], p
     )
 
 
+def neutral_point_slope(d: Derivatives, alpha0: float) -> float:
+    """k = dMw'/dx [N s/m] for a CG moved dx [m] along the body x axis (forward positive): this module's transfer is
+    linear in the shift, Mw' = Mw + dx k, with the body x axis (cos alpha0, -sin alpha0) in the trim stability axes,
+    k = cos(alpha0) Zw + sin(alpha0) Xw. Usually negative (lift grows with w: a CG moved forward lowers Mw)."""
+    dx, dz = shift_in_stability_axes((1.0, 0.0), alpha0)
+    return float(dx * d.Zw - dz * d.Xw)
+
+
 def neutral_point_shift(d: Derivatives, alpha0: float) -> float | None:
     """The shift dx [m] along the body x axis (forward positive) of the CG at which Mw' = 0 (the stick-fixed neutral
-    point of the cycle-averaged vehicle: Etkin & Reid, Dynamics of Flight, sec. 2.3, with this module's transfer, which
-    is linear in the shift: Mw' = Mw + dx k, k = -sin(alpha0) Xw + cos(alpha0) Zw), or None where k = 0 (Mw does
-    not depend on the CG's x position)."""
-    dx, dz = shift_in_stability_axes((1.0, 0.0), alpha0)
-    k = dx * d.Zw - dz * d.Xw
-    if k == 0.0:
+    point of the cycle-averaged vehicle: Etkin & Reid, Dynamics of Flight, sec. 2.3): -Mw / k
+    (:func:`neutral_point_slope`), or None where k vanishes against Zw and Xw (to 1e-9: Mw does not depend on the CG's
+    x position)."""
+    k = neutral_point_slope(d, alpha0)
+    if abs(k) <= 1e-9 * (abs(d.Zw) + abs(d.Xw)):
         return None
     return float(-d.Mw / k)
 

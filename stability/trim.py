@@ -176,7 +176,9 @@ class _Cached:
         lift = -best["Z_wind"]
         if lift >= self.weight:
             return ""
-        return (f"; no run's lift reached the weight: at most {lift:.4g} N ({_describe_entry(best)}) against "
+        point = tuple(np.radians(best[k]) if k.endswith("_deg") else best[k]
+                      for k in ("velocity", "angle_of_attack_deg", "tail_incidence_deg") if k in best)
+        return (f"; no run's lift reached the weight: at most {lift:.4g} N ({_describe(point)}) against "
                 f"{self.weight:.4g} N, so lift = weight may not exist within the bounds: a smaller [vehicle] mass, "
                 f"wider bounds, or [trim] mass = \"from-lift\" (the weight the wing carries)")
 
@@ -195,12 +197,6 @@ class _Cached:
             for k, v in zip(new, vals):
                 self._store(k, v)
         return [self.cache[self.key(p)] for p in points]
-
-
-def _describe_entry(e: dict) -> str:
-    """An evaluation's flight point, in words."""
-    it = f", i_t = {e['tail_incidence_deg']:.3g} deg" if "tail_incidence_deg" in e else ""
-    return f"U = {e['velocity']:.4g} m/s, alpha = {e['angle_of_attack_deg']:.3g} deg{it}"
 
 
 def format_evaluations(log: list[dict]) -> str:
@@ -234,7 +230,7 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
     try:
         return _trim(f, velocity, angle_of_attack, settings)
     except TrimError as error:  # a failure with a given mass: how far the runs' lift fell short of its weight
-        hint = f.lift_hint()
+        hint = f.lift_hint() if "Z" in settings.equations() else ""
         if not hint:
             raise
         head, _, table = str(error).partition("\n")

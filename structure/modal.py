@@ -31,8 +31,8 @@ DENSE_LIMIT = 1500
 
 DEGENERATE_RTOL = 1e-6
 """Relative difference of two circular frequencies below which they are one repeated frequency
-(:func:`degenerate_groups`): well above the solver's round-off (two identical battens' frequencies measured 3e-11 apart) and far below any
-physical split."""
+(:func:`degenerate_groups`): well above the solver's round-off (two identical battens' frequencies measured 3e-11
+apart) and far below any physical split."""
 
 
 @dataclass(frozen=True)
@@ -148,6 +148,19 @@ def degenerate_groups(omega: np.ndarray, rtol: float = DEGENERATE_RTOL) -> list[
     if len(run) > 1:
         groups.append(run)
     return groups
+
+
+def split_degenerate(shapes: np.ndarray, groups: list[list[int]], perturbation) -> np.ndarray:
+    """``shapes`` (n, k) with each degenerate group's columns rotated to the basis that diagonalises the perturbation
+    ``perturbation`` (n, n) within the group, ascending (degenerate perturbation theory: the basis in which a small
+    change of the structure, e.g. the stiffness of a spin, splits the repeated frequency; any basis of the group is an
+    eigenbasis, and this one is the modes the perturbed structure continues). Mass-normalised columns stay so."""
+    out = np.array(shapes, dtype=float, copy=True)
+    for group in groups:
+        phi = out[:, group]
+        _, rotation = la.eigh(phi.T @ (perturbation @ phi))
+        out[:, group] = phi @ rotation
+    return out
 
 
 def paired_modes(reference: np.ndarray, other: np.ndarray, M) -> np.ndarray:

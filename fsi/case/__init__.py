@@ -118,6 +118,19 @@ def _section_model(annotation) -> type | None:
     return None
 
 
+SHOWN_CHARACTERS = 120
+"""The most characters of a refused value a message repeats."""
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``, cut to SHOWN_CHARACTERS with the length named (a refused 10-million-character description was
+    repeated whole on the terminal; a review)."""
+    text = repr(value)
+    if len(text) <= SHOWN_CHARACTERS:
+        return text
+    return f"{text[:SHOWN_CHARACTERS]}... ({len(text)} characters)"
+
+
 def format_validation_error(error: ValidationError) -> list[str]:
     """One line per problem: key path, what is wrong and what is expected; an unknown key with the section's
     nearest key as a suggestion."""
@@ -128,7 +141,7 @@ def format_validation_error(error: ValidationError) -> list[str]:
         if e["type"] not in ("missing",):
             given = e.get("input")
             if e["type"] == "extra_forbidden" or not isinstance(given, dict):
-                message += f" (got {given!r})"
+                message += f" (got {_shown(given)})"
         if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
             keys = _section_keys(loc)
             same = [k for k in keys if k.lower() == loc[-1].lower()]  # XU for Xu: no near match by difflib's ratio

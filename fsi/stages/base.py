@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional
 
-from ..store import SELF_DIGEST, file_digest, read_json, self_digest_holds
+from ..store import file_digest, read_json, self_digest_holds
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..case import Case
@@ -92,7 +92,7 @@ class StageResult:
             return None, None
         if not isinstance(summary, dict):
             return None, "summary.json"
-        if SELF_DIGEST in summary and not self_digest_holds(summary):  # edited since it was written
+        if not self_digest_holds(summary):  # edited since it was written
             return None, "summary.json"
         damaged = cls.damaged(folder, summary)
         if damaged is not None:

@@ -10,9 +10,11 @@ Writes
   stiffening/softening of a steady rotation about the hinge axis at the RMS
   flapping rate (frequencies_flapping_hz, in the modes' order: the spinning mode paired with each by the
   mass-weighted MAC, structure.modal.paired_modes, so not always ascending; a quasi-steady indicator, Coriolis
-  left out; signed, negative = softened to static instability), degenerate_modes (the groups of mode numbers,
-  1-based, that share one repeated frequency: their split of the effective masses and their shapes are any basis of
-  one eigenspace, the groups' sums are not), mass (one wing: rods + skin + lumped, kg),
+  left out; signed, negative = softened to static instability; flapping_pair_mac each pair's MAC, warned of below
+  PAIR_MAC_MIN), degenerate_modes (the groups of mode numbers, 1-based, that share one repeated frequency: any basis
+  of one eigenspace is theirs, and they are given in the one the spin splits, structure.modal.split_degenerate, so
+  their shapes and effective masses follow the flapping structure; the groups' sums do not depend on it), mass
+  (one wing: rods + skin + lumped, kg),
   skin_mass (kg) and lumped_mass (on the nodes: [structure] lumped_masses, and the skin with "nodes"), dof
   (free DOFs), effective-mass fractions of the flapping (z) direction, and the
   Rayleigh coefficients of the damping ratio on the first two modes;
@@ -31,13 +33,16 @@ import math
 import numpy as np
 
 from structure.frame import FrameState, frame_operators
-from structure.modal import degenerate_groups, paired_modes, participation, solve_modes
+from structure.modal import Modes, degenerate_groups, paired_modes, participation, solve_modes, split_degenerate
 from structure.model import BeamModel, rayleigh_coefficients, rayleigh_ratios
 
 from ..builders import build_beam_model, load_skeleton, wing_kinematics
 from ..errors import StageError
 from ..store import pyplot, save_figure, write_h5, write_pvd, write_vtu
 from .base import Stage, StageContext
+
+PAIR_MAC_MIN = 0.8
+"""A mode whose spinning partner's MAC is below this is warned of (frequencies_flapping_hz)."""
 
 VTK_MODES = 6
 """Mode shapes written as ParaView files and drawn in modes.png."""
@@ -57,16 +62,27 @@ def run(ctx: StageContext) -> dict:
     if np.any(modes.eigenvalues <= 0):
         raise StageError("modes: a zero-frequency mode: part of the skeleton is not connected to the clamped root")
     omega = modes.omega
-    shapes_full = np.moveaxis(model.expand(modes.shapes), -1, 0)  # (k, n, 6)
 
     # frequencies with the centrifugal stiffening/softening of the flapping (rotation about the hinge axis x)
     rate = wing_kinematics(case).flap.rms_rate()
     ops = frame_operators(model)
     spinning = FrameState(np.array([rate, 0.0, 0.0]), np.zeros(3), np.zeros(3))
-    flapping = solve_modes(model.K_free + ops.stiffness(spinning), model.M_free, count)
+    spin_stiffness = ops.stiffness(spinning)
+    flapping = solve_modes(model.K_free + spin_stiffness, model.M_free, count)
+    # a repeated frequency's modes in the basis the spin splits (structure.modal.split_degenerate): the shapes, the
+    # effective masses and the pairing are then those of one basis, not the solver's choice
+    degenerate = degenerate_groups(omega)
+    modes = Modes(modes.eigenvalues, split_degenerate(modes.shapes, degenerate, spin_stiffness))
+    shapes_full = np.moveaxis(model.expand(modes.shapes), -1, 0)  # (k, n, 6)
+    partner = paired_modes(modes.shapes, flapping.shapes, model.M_free)
+    pair_mac = np.einsum("ik,ik->k", modes.shapes, model.M_free @ flapping.shapes[:, partner]) ** 2
     # signed: a negative value is a mode the centrifugal softening has made statically unstable
-    flapping_hz = (np.sign(flapping.eigenvalues) * flapping.frequencies_hz)[
-        paired_modes(modes.shapes, flapping.shapes, model.M_free)]
+    flapping_hz = (np.sign(flapping.eigenvalues) * flapping.frequencies_hz)[partner]
+    unlike = [i + 1 for i, mac in enumerate(pair_mac) if mac < PAIR_MAC_MIN]
+    if unlike:
+        ctx.warn(f"mode(s) {unlike}: no spinning mode resembles them (MAC below {PAIR_MAC_MIN:g}): their "
+                 "frequencies_flapping_hz pair unlike shapes (the rotation mixes the modes, or the partner lies beyond "
+                 "the modes computed: raise structure.modes)")
     if np.any(flapping.eigenvalues < 0):
         ctx.warn("a mode loses its stiffness to the centrifugal softening at the RMS flapping rate (negative frequency in frequencies_flapping_hz)")
 
@@ -121,7 +137,8 @@ def run(ctx: StageContext) -> dict:
         "elements": int(len(model.elements)),
         "clamped_nodes": int(model.clamped.size),
         "effective_mass_fraction_z": [float(e) for e in effective[:, 2] / total_z],
-        "degenerate_modes": [[i + 1 for i in group] for group in degenerate_groups(omega)],
+        "degenerate_modes": [[i + 1 for i in group] for group in degenerate],
+        "flapping_pair_mac": [float(m) for m in pair_mac],
         "damping_ratio": damping,
         "rayleigh_alpha": a,
         "rayleigh_beta": b,
@@ -217,7 +234,8 @@ STAGE = Stage(
     # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz); 4: participation over every DOF
     # (base excitation through the root), effective_mass_fraction_z of the whole mass; the skin's mapped masses
     # through the RBF measured in the skeleton's span (coupling.rbf); 5: damping_ratios, the Rayleigh damping's ratio
-    # at every mode; 6: frequencies_flapping_hz paired with the modes by MAC (not sorted apart), degenerate_modes
+    # at every mode; 6: frequencies_flapping_hz paired with the modes by MAC (not sorted apart, flapping_pair_mac),
+    # degenerate_modes given in the basis the spin splits
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

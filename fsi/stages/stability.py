@@ -11,8 +11,9 @@ a mode without pitch is normalised to its largest nondimensional component inste
 ``eigenvector_normalised_to``.
 
 Also the stick-fixed neutral point of the cycle-averaged vehicle (``neutral_point_x``, body x of the CG at which
-Mw = 0, the datum of [vehicle] cg; stability.sweep.neutral_point_shift) and the static margin
-(x_cg - x_np) / c (positive: the CG ahead of it, statically stable in pitch), and how fast the fastest mode is against
+Mw = 0, the datum of [vehicle] cg; stability.sweep.neutral_point_shift) and the static margin -Mw / (|k| c), k =
+dMw/dx_cg: (x_cg - x_np) / c where Mw falls as the CG moves forward (k < 0, the usual case), its negative where it
+rises (warned of); positive is statically stable in pitch (Mw < 0) either way. And how fast the fastest mode is against
 the flapping (``averaging``: max |lambda| / (2 pi f)). The derivatives are cycle averages, and the averaged equations
 hold for body motions slow against the wingbeat (Taha, Hajj & Nayfeh, Nonlinear Dyn. 70 (2012) 907, the averaging
 theorem's premise); a mode faster than AVERAGING_RATIO of the flapping's angular frequency is warned of (a threshold of
@@ -29,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from stability.longitudinal import analyse, system_matrix
-from stability.sweep import neutral_point_shift
+from stability.sweep import neutral_point_shift, neutral_point_slope
 
 from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
@@ -74,10 +75,16 @@ def run(ctx: StageContext) -> dict:
         s["eigenvalue_nondim"] = [float(m.eigenvalue.real * cond["reference_time"]),
                                   float(m.eigenvalue.imag * cond["reference_time"])]
     chord = float(cond["reference_chord"])
-    shift = neutral_point_shift(d, np.radians(float(cond["angle_of_attack_deg"])))
+    alpha0 = np.radians(float(cond["angle_of_attack_deg"]))
+    shift = neutral_point_shift(d, alpha0)
     x_cg = float(cond["cg"][0])
     neutral = None if shift is None else x_cg + shift
-    margin = None if shift is None else -shift / chord
+    # -Mw / (|k| c): positive where Mw < 0 whichever way Mw moves with the CG (module docstring)
+    slope = neutral_point_slope(d, alpha0)
+    margin = None if shift is None else float(-d.Mw / (abs(slope) * chord))
+    if shift is not None and slope > 0.0:
+        ctx.warn(f"Mw grows as the CG moves forward here (dMw/dx = {slope:.3g} N s/m: Xw sin(alpha) outweighs Zw): "
+                 "statically stable CGs lie behind the neutral point, and the static margin is (x_np - x_cg) / c")
     flapping = 2.0 * np.pi * float(ctx.case.kinematics.frequency_hz)
     ratios = [float(abs(m.eigenvalue)) / flapping for m in res.modes]
     for i, ratio in enumerate(ratios, 1):

@@ -9,7 +9,8 @@ stage's summary does: the file the stage's hash covers). With ``[trim] given = t
 angle of attack and the [vehicle] mass are taken as the trim state, no runs.
 
 Writes summary.json (DESIGN.md §6 keys velocity, angle_of_attack_deg, mass,
-tail_moment, residual {X, Z, M}; plus evaluations, converged, forces, reference, the
+tail_moment, residual {X, Z, M}; plus evaluations, converged, moment_trimmed (false where the pitching moment is
+left untrimmed: no tail moment and no tail incidence among the unknowns; the message says so), forces, reference, the
 pitch inertia and its origin, and tail_incidence_deg: the [tail]'s, or the trimmed one
 when it is an unknown; the derivatives' runs fly at it)
 and scan.png (thrust - drag and lift against the unknown, as in the study's
@@ -220,7 +221,8 @@ STAGE = Stage(
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 8: as aero 5
-    version="12",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13
+    version="13",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
+    # moment_trimmed
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

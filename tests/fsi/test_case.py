@@ -257,9 +257,10 @@ def test_a_description_is_free_text_of_a_few_pages_at_most(minimal_case):
     refused beyond 4000 characters, naming the key."""
     minimal_case["case"]["description"] = "x" * 4000
     parse_case(minimal_case)
-    minimal_case["case"]["description"] = "x" * 4001
-    with pytest.raises(CaseError, match=r"case.description"):
+    minimal_case["case"]["description"] = "x" * 100_000
+    with pytest.raises(CaseError, match=r"case.description") as error:
         parse_case(minimal_case)
+    assert len(str(error.value)) < 500 and "(100002 characters)" in str(error.value)  # not repeated whole
 
 
 def test_a_device_a_pipe_or_a_byte_order_mark(tmp_path, minimal_case):

@@ -51,21 +51,25 @@ def test_a_result_file_that_does_not_read_back_is_computed_again(tmp_path):
 
 def test_a_result_edited_since_it_was_written_is_computed_again(tmp_path):
     """A record changed by hand (a user's trial added 1 N to a derivatives run's X: Xu turned from -0.008 to +0.989,
-    taken without a word) no longer matches the digest it keeps (fsi.store.record_digest) and is computed again; so
-    is one without the digest (an earlier version's), and one holding a string where a number was."""
+    taken without a word) no longer matches the digest it keeps (fsi.store.record_digest) and is computed again, as is
+    one holding a string where a number was; one without the digest (an earlier version's) is taken as it is, as a
+    summary without one is (hours of runs are not flown again for the change of format)."""
     store = JobStore(tmp_path / "jobs")
     jobs = _jobs(tmp_path, (2.0,))
     store.map(make_executor(1), square, jobs)
     path = store.path(job_key(square, jobs[0]))
-    for edit in (lambda r: r["result"].__setitem__(0, 5.0), lambda r: r.pop("record_digest"),
-                 lambda r: r["result"].__setitem__(1, "lots")):
+    for edit in (lambda r: r["result"].__setitem__(0, 5.0), lambda r: r["result"].__setitem__(1, "lots")):
         record = json.loads(path.read_text())
         edit(record)
         path.write_text(json.dumps(record))
         assert store.map(make_executor(1), square, jobs) == [(4.0, -2.0)]
-    assert executions(tmp_path / "log") == [2.0] * 4
+    assert executions(tmp_path / "log") == [2.0] * 3
     assert (store.computed, store.reused) == (1, 0)
+    record = json.loads(path.read_text())
+    record.pop("record_digest")
+    path.write_text(json.dumps(record))
     assert store.map(make_executor(1), square, jobs) == [(4.0, -2.0)] and store.reused == 1
+    assert executions(tmp_path / "log") == [2.0] * 3
 
 def test_a_failed_job_is_named_the_others_kept_and_a_rerun_computes_only_it(tmp_path):
     block = tmp_path / "block"

@@ -91,7 +91,8 @@ def test_implausible_aero_and_kinematics_values_are_noted(edit, expected):
 
 
 @pytest.mark.parametrize("folder, noted", [("/tmp/elsewhere", True), ("~/results", True), ("../../up", True),
-                                            ("results/a..b", False), ("results", False), ("sub/dir", False)])
+                                            ("results/a..b", False), ("results", False), ("sub/dir", False),
+                                            ("results/a/../b", False), ("a/../../b", True)])
 def test_a_results_folder_outside_the_working_folder_is_noted(folder, noted):
     """A hostile-file trial: a shared case file's [run] output_directory wrote results to an absolute path, through
     '../..' and into the home folder without a word; `fsi check` and `fsi run` now say so (--out overrides it)."""

@@ -103,6 +103,10 @@ def test_given_derivatives_case(tmp_path):
     from stability.sweep import neutral_point_shift
 
     assert neutral_point_shift(level, 0.0) == pytest.approx(-d0.Mw / d0.Zw, rel=1e-12)
+    # at an incidence: the body x axis is (cos a, -sin a) in the stability axes
+    from stability.sweep import neutral_point_slope
+
+    assert neutral_point_slope(d0, 0.3) == pytest.approx(np.cos(0.3) * d0.Zw + np.sin(0.3) * d0.Xw, rel=1e-12)
     assert (s["static_margin"] > 0.0) == (d0.Mw < 0.0)  # Zw < 0: a CG ahead of the neutral point has Mw < 0
     # the modes against the flapping (10 Hz): the averaged equations' premise, reported
     ratios = s["averaging"]["mode_to_flapping"]

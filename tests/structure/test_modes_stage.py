@@ -158,13 +158,14 @@ def test_a_wing_pair_heavier_than_the_vehicle_is_warned_of(tmp_path):
 
 
 def test_repeated_frequencies_and_the_spinning_modes_pairing(tmp_path):
-    """A repeated frequency's modes are any basis of one eigenspace, so the stage names them (degenerate_modes): on
-    the bundled flexible wing with its skin on the nodes two battens' local modes share 34.911077 Hz (3e-11 apart);
-    a structural dynamicist's trial found their effective masses split 0.00912 / 0.10555 against an independent
-    0.11467 / 0, the sum agreeing (asserted here to 1e-9 against the rotated basis), and a single round spar's two
-    bending planes are such a pair. Each frequency with the flapping's stiffening is that of the spinning mode most
-    like it (mass-weighted MAC): the round spar's pair splits into the bending along the hinge axis (Southwell's
-    1.193) and in the plane of rotation (0.193), one each."""
+    """A repeated frequency's modes are any basis of one eigenspace, so the stage names them (degenerate_modes) and
+    gives them in the basis the flapping's spin splits (structure.modal.split_degenerate): on the bundled flexible
+    wing with its skin on the nodes two battens' local modes share 34.911077 Hz (3e-11 apart), and a structural
+    dynamicist's trial found the solver's basis splitting their effective masses 0.00912 / 0.10555 against an
+    independent 0.11467 / 0; in the spin's basis they are 0.11467 and 0 (to 1e-6), the sum as before. Each
+    frequency with the flapping's stiffening is that of the spinning mode most like it (mass-weighted MAC, every
+    pair's above 0.99 here): the round spar's pair splits into the bending in the plane of rotation (Southwell's
+    1.193 - 1) and along the hinge axis (1.193), in that order."""
     data = tomllib.loads((CASES / "flexible-wing-modes.toml").read_text())
     data["structure"]["skin_mass"] = "nodes"
     outcomes = run_pipeline(parse_case(data, CASES / "flexible-wing-modes.toml"), tmp_path, stages=["modes"],
@@ -174,15 +175,15 @@ def test_repeated_frequencies_and_the_spinning_modes_pairing(tmp_path):
     assert summary["degenerate_modes"] == [[3, 4]]
     assert abs(f[3] - f[2]) <= 1e-6 * f[3] and abs(f[2] - 34.911077) < 1e-5
     share = np.array(summary["effective_mass_fraction_z"])
-    assert abs(share[2] + share[3] - 0.11467) < 5e-5  # the independent value's digits
+    assert abs(share[2] - 0.11467) < 5e-5 and share[3] < 1e-6  # the independent value's digits
+    assert min(summary["flapping_pair_mac"]) > 0.99
     single = run_pipeline(_spar_case(), tmp_path / "single", stages=["modes"], quiet=True)
     one = {o.name: o.result.summary for o in single}["modes"]
-    assert one["degenerate_modes"][0] == [1, 2]
+    assert one["degenerate_modes"][0] == [1, 2] and min(one["flapping_pair_mac"][:2]) > 0.99
     spin2 = (one["flapping_rms_rate"] / (2 * math.pi)) ** 2
     f0 = one["frequencies_hz"][0]
     southwell = (np.asarray(one["frequencies_flapping_hz"][:2]) ** 2 - f0**2) / spin2
-    assert sorted(southwell) == pytest.approx([0.193, 1.193], abs=5e-3)
-
+    assert list(southwell) == pytest.approx([0.193, 1.193], abs=5e-3)
 
 @pytest.mark.parametrize("orientation, message", [([0.0, 0.0, 0.0], "points nowhere"),
                                                   ([0.0, 2.0, 0.0], "runs along the rod's segment from point 0 to 1")])
