@@ -158,6 +158,13 @@ def _preflight(case: Case, order: list[str]) -> None:
             raise UserError(f"{where}: {error}") from None
 
 
+def _kept(stage_dir: Path, kept: list[str]) -> None:
+    """Say where the files a user had put in a stage folder went when it was computed again (fsi.store)."""
+    if kept:
+        print(f"fsi: note: {stage_dir} was computed again; the files fsi did not write there are kept in it: "
+              f"{', '.join(kept)}", file=sys.stderr, flush=True)
+
+
 def content_digest(path: Path) -> str:
     """SHA-256 of a result file's content (for .npz the arrays, not the zip's timestamps)."""
     if path.suffix != ".npz":
@@ -367,7 +374,7 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
         raise
     except StageError:
         if not interrupted():
-            install_stage_folder(work, stage_dir)
+            _kept(stage_dir, install_stage_folder(work, stage_dir))
         raise
     summary = dict(summary)
     if ctx.notes:
@@ -383,7 +390,7 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
     except ValueError as error:  # a NaN/inf in the figures: never written as a result, nor its files
         discard_stage_folders(work, stage_dir)
         raise StageError(f"stage {stage.name!r} produced a non-finite result ({error}); nothing was written") from None
-    install_stage_folder(work, stage_dir)
+    _kept(stage_dir, install_stage_folder(work, stage_dir))
     if not quiet:
         print(f"[{stage.name}] done in {summary['wall_time_s']:.2f} s", flush=True)
     return StageResult(stage.name, stage_dir, summary)

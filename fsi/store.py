@@ -426,25 +426,65 @@ def fresh_stage_folder(folder: str | Path) -> Path:
     return staging
 
 
-def install_stage_folder(staging: str | Path, folder: str | Path) -> None:
+def foreign_files(folder: str | Path) -> list[str]:
+    """The files in a stage's ``folder`` that its summary does not list as the stage's (paths relative to it): a
+    user's notes put there. [] where the summary is missing or lists nothing (a staging folder, an earlier version's
+    result: everything in it is the stage's)."""
+    folder = Path(folder)
+    summary = text_or_none(folder / "summary.json")
+    try:
+        listed = json.loads(summary).get("result_files") if summary else None
+    except (ValueError, AttributeError):
+        listed = None
+    if not isinstance(listed, dict):
+        return []
+    known = set(listed) | {STAGE_MARKER, "summary.json"}
+    return [p.relative_to(folder).as_posix() for p in sorted(folder.rglob("*"))
+            if p.is_file() and not p.is_symlink() and p.relative_to(folder).as_posix() not in known]
+
+
+def _carry(names: list[str], old: Path, new: Path) -> list[str]:
+    """Move the files ``names`` of ``old`` into ``new`` (a name the new result uses gets '.kept' and a count);
+    returns where they went (relative paths)."""
+    moved = []
+    for name in names:
+        target = new / name
+        count = 0
+        while target.exists():
+            count += 1
+            target = new / f"{name}.kept{'' if count == 1 else count}"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        (old / name).rename(target)
+        moved.append(target.relative_to(new).as_posix())
+    return moved
+
+
+def install_stage_folder(staging: str | Path, folder: str | Path) -> list[str]:
     """Put a stage's computed folder ``staging`` (:func:`fresh_stage_folder`) in place of ``folder``: the old result
     is renamed aside, the new one renamed in, the old one deleted. Each rename is atomic; a run killed between the
-    two leaves both, and :func:`recover_stage_folder` puts one back."""
+    two leaves both, and :func:`recover_stage_folder` puts one back. Files in the old result that it did not write
+    (:func:`foreign_files`: a user's notes) are moved into the new one first, never deleted (a trial found them
+    deleted without a word); returns where they went."""
     staging, folder = Path(staging), Path(folder)
     retired = _retired_folder(folder)
     _remove_stage_folder(retired)
+    kept = []
     if folder.exists():
         _refuse_foreign(folder, "replaced")
+        kept = _carry(foreign_files(folder), folder, staging)
         folder.rename(retired)
     staging.rename(folder)
     _remove_stage_folder(retired)
+    return kept
 
 
 def discard_stage_folders(staging: str | Path, folder: str | Path) -> None:
     """Delete a stage's staging folder and its old result (a stage that failed on a problem of the case leaves
-    nothing)."""
+    nothing), but an old result holding files it did not write (:func:`foreign_files`) is left as it is: it is not
+    up to date with the case, and the user's files stay."""
     _remove_stage_folder(Path(staging))
-    _remove_stage_folder(Path(folder))
+    if not foreign_files(folder):
+        _remove_stage_folder(Path(folder))
 
 
 def recover_stage_folder(folder: str | Path) -> None:

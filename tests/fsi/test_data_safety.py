@@ -500,3 +500,34 @@ def test_the_stage_estimates_divide_only_the_parallel_runs_over_the_workers():
     runs = len(case.derivatives.velocity_steps) + len(case.derivatives.alpha_steps_deg)
     assert work["derivatives"] == pytest.approx(one * runs)
     assert wall["derivatives"] == pytest.approx(one * math.ceil(runs / 2))
+
+
+def test_a_users_file_in_a_stage_folder_survives_its_recompute(tmp_path, capsys):
+    """A hostile-file trial put aero/my_notes.txt in a stage folder, and a recompute deleted it without a word: the
+    files a stage's summary does not list as its own are moved into the new result (a note says so), under a name
+    the new result uses kept as .kept, and a stage that fails on the case keeps an old folder holding them."""
+    case = _case(tmp_path, output_directory=str(tmp_path / "out"))
+    assert main(["aero", str(case), "-q"]) == 0
+    aero = tmp_path / "out" / "myproject" / "aero"
+    (aero / "my_notes.txt").write_text("mine")
+    (aero / "sub").mkdir()
+    (aero / "sub" / "more.txt").write_text("also mine")
+    capsys.readouterr()
+    assert main(["aero", str(case), "-q", "--force"]) == 0
+    err = capsys.readouterr().err
+    assert "the files fsi did not write there are kept in it: my_notes.txt, sub/more.txt" in err
+    assert (aero / "my_notes.txt").read_text() == "mine" and (aero / "sub" / "more.txt").read_text() == "also mine"
+    assert main(["aero", str(case), "-v"]) == 0 and "[aero] up to date" in capsys.readouterr().out  # not a result file
+    # a user's file under a name the new result writes (the old result did not list it): kept beside, as .kept
+    from fsi.store import install_stage_folder
+
+    new = tmp_path / "out" / "myproject" / ".aero.new"
+    shutil.copytree(aero, new)
+    (new / "my_notes.txt").write_text("the new result's own file of that name")
+    assert install_stage_folder(new, aero) == ["my_notes.txt.kept", "sub/more.txt.kept"]
+    assert (aero / "my_notes.txt.kept").read_text() == "mine"
+    # a stage that fails on a problem of the case discards its old result, but not one holding a user's files
+    from fsi.store import discard_stage_folders
+
+    discard_stage_folders(tmp_path / "out" / "myproject" / ".aero.new", aero)
+    assert (aero / "my_notes.txt.kept").read_text() == "mine"
