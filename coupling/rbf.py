@@ -59,6 +59,11 @@ from scipy.spatial import cKDTree
 
 KERNELS = ("wendland-c2", "thin-plate", "gaussian")
 
+RADIUS_MAX_EXTENTS = 1e3
+"""The largest RBF radius (or shape length) in extents of the structure points: beyond it every kernel is flat over
+them (Wendland's and the Gaussian's near 1, the thin-plate spline's -r^2 log R of rank 5) and the interpolation
+singular; a radius of 1e300 was reported as coincident points (a hostile-file trial)."""
+
 
 def wendland_c2(r: np.ndarray, radius: float) -> np.ndarray:
     """phi(r) = (1 - r/R)^4 (4 r/R + 1) for r < R, 0 beyond (Wendland 1995) [-]."""
@@ -120,8 +125,12 @@ class RBFMap:
         if not (np.all(np.isfinite(source)) and np.all(np.isfinite(target))):
             raise ValueError("RBF points must be finite")
         size = float(np.ptp(source, axis=0).max()) if source.shape[0] > 1 else radius
+        if source.shape[0] > 1 and radius > RADIUS_MAX_EXTENTS * size:
+            raise ValueError(f"the RBF radius {radius:g} m is more than {RADIUS_MAX_EXTENTS:g} times the structure "
+                             f"points' extent ({size:g} m): the kernel is flat over them and their interpolation "
+                             "singular; give a radius of the order of the points' spacing")
         tree = cKDTree(source)
-        pairs = tree.query_pairs(1e-9 * max(size, radius))
+        pairs = tree.query_pairs(1e-9 * size if source.shape[0] > 1 and size > 0.0 else 1e-9 * radius)
         if pairs:
             i, j = sorted(pairs)[0]
             raise ValueError(f"RBF interpolation is impossible: structure points {i} and {j} coincide at {source[i]}")

@@ -328,8 +328,10 @@ def _transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndarray,
                         "station), or add rods across the chord")
     try:
         transfer = Transfer(nodes, points, cfg.rbf_kernel, cfg.rbf_radius, fixed=fixed, links=cfg.links)
-    except ValueError as error:  # an impossible interpolation (too few or coincident skeleton nodes)
-        raise UserError(f"coupling.rbf_kernel = {cfg.rbf_kernel!r}: {error}") from None
+    except ValueError as error:  # an impossible interpolation (too few or coincident skeleton nodes, a flat kernel)
+        key = (f"coupling.rbf_radius = {cfg.rbf_radius:g} m" if "RBF radius" in str(error)
+               else f"coupling.rbf_kernel = {cfg.rbf_kernel!r}")
+        raise UserError(f"{key}: {error}") from None
     if cfg.rbf_kernel == "wendland-c2" and transfer.uncovered:
         raise UserError(f"coupling.rbf_radius = {cfg.rbf_radius:g} m: {transfer.uncovered} of {len(points)} {what} "
                         f"lie farther than that from every skeleton node {consequence} (measured within the "

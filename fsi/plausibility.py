@@ -94,6 +94,15 @@ def _rod_notes(case) -> list[str]:
             notes.append(f"structure.rods[{k}].material.density = {material.density:g} kg/m^3 is outside the densities "
                          f"of rod materials ({DENSITY_RANGE[0]:g} to {DENSITY_RANGE[1]:g}; carbon fibre about 1600): "
                          "given in g/cm^3? (SI units: kg/m^3)")
+    points = [point for rod in case.structure.rods for point in rod.points]
+    for k, lumped in enumerate(case.structure.lumped_masses):
+        if not points:
+            break
+        distance = min(math.dist(lumped.position, point) for point in points)
+        if distance > case.wing.semi_span:  # a trial's 100 kg 1.7 km away failed the eigen-solution, "connected?"
+            notes.append(f"structure.lumped_masses[{k}].position lies {distance:.3g} m from the nearest rod point, "
+                         f"beyond the wing's semi-span ({case.wing.semi_span:g} m): mounted rigidly on the nearest "
+                         "node, it gives it the inertia of a mass that far away (wing frame, metres)")
     return notes
 
 

@@ -58,7 +58,8 @@ def run(ctx: StageContext) -> dict:
     try:
         modes = solve_modes(model.K_free, model.M_free, count)
     except Exception as error:  # a singular pencil: e.g. a rod not connected to the root
-        raise StageError(f"modes: the eigen-solution failed ({error}); is every rod connected to the root?") from error
+        raise StageError(f"modes: the eigen-solution failed ({error}); is every rod connected to the root, and every "
+                         "lumped mass near the rods?") from error
     if np.any(modes.eigenvalues <= 0):
         raise StageError("modes: a zero-frequency mode: part of the skeleton is not connected to the clamped root")
     omega = modes.omega

@@ -90,6 +90,11 @@ def test_impossible_interpolation_is_refused():
         RBFMap(CLOUD, TARGETS, "multiquadric", 0.1)
     with pytest.raises(ValueError, match="radius"):
         RBFMap(CLOUD, TARGETS, "gaussian", 0.0)
+    # a radius far beyond the points' extent makes every kernel flat over them (a hostile-file trial's 1e300 was
+    # reported as coincident points); the points' own spacing decides what coincides
+    for kernel in ("wendland-c2", "thin-plate", "gaussian"):
+        with pytest.raises(ValueError, match="the kernel is flat over them"):
+            RBFMap(CLOUD, TARGETS, kernel, 1e300)
     # one point: the constant alone, every target gets its value
     one = RBFMap(np.zeros((1, 3)), TARGETS, "wendland-c2", 0.1)
     np.testing.assert_allclose(one(np.array([2.5])), 2.5)

@@ -100,3 +100,14 @@ def test_a_results_folder_outside_the_working_folder_is_noted(folder, noted):
     assert bool(notes) is noted
     if noted:
         assert len(notes) == 1 and f"run.output_directory = {folder!r} lies outside the working folder" in notes[0]
+
+
+def test_a_lumped_mass_far_from_the_rods_is_noted():
+    """A hostile-file trial's 100 kg at [1000, 1000, 1000] failed the modes' eigen-solution with "is every rod
+    connected to the root?"; a lumped mass beyond a semi-span from every rod point is now noted, naming it."""
+    def far(data):
+        data["structure"]["lumped_masses"] = [{"mass": 0.001, "position": [0.0, 0.1, 0.0]},
+                                              {"mass": 100.0, "position": [1000.0, 1000.0, 1000.0]}]
+
+    notes = case_notes(_case("flexible-wing-modes.toml", far))
+    assert len(notes) == 1 and "structure.lumped_masses[1].position lies 1.73e+03 m from the nearest rod" in notes[0]
