@@ -22,7 +22,9 @@ the cases name).
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
 import tomllib
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
@@ -31,7 +33,7 @@ from typing import Callable, Optional
 from .batch_progress import BatchProgress, CaseRuns
 from .errors import CaseError, StageError, UserError
 from .executor import single_blas_thread
-from .store import FolderLocked, cannot_write, folder_lock, read_json, text_or_none, write_text
+from .store import FolderLocked, cannot_write, file_digest, folder_lock, read_json, text_or_none, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
            "Mw", "eigenvalues_1_s", "stable", "critical_cg", "state")
@@ -106,13 +108,30 @@ def _run_threads(run_case: Callable[[int], str], count: int, states: list, progr
             raise
 
 
+TABLE_DIGESTS = ".batch-tables.json"
+"""Beside the tables: the SHA-256 of each table as fsi batch last wrote it, so that a table edited since is not
+overwritten (a hostile-file trial's notes added to batch.md were lost: the first line alone was judged)."""
+
+
+def _written_digests(table_dir: Path) -> dict:
+    try:
+        found = json.loads((table_dir / TABLE_DIGESTS).read_text())
+    except (OSError, ValueError):
+        return {}
+    return found if isinstance(found, dict) else {}
+
+
 def _ours(path: Path, first_line: str) -> bool:
-    """Whether ``path`` is absent or a table fsi wrote (its first line)."""
+    """Whether ``path`` is absent or a table fsi wrote (its first line) and, where its digest was kept
+    (TABLE_DIGESTS), not changed since."""
     if not path.exists():
         return True
     try:
         with open(path) as handle:
-            return handle.readline().rstrip("\n") == first_line
+            if handle.readline().rstrip("\n") != first_line:
+                return False
+        kept = _written_digests(path.parent).get(path.name)
+        return kept is None or kept == file_digest(path)
     except (OSError, UnicodeDecodeError):
         return False
 
@@ -130,8 +149,8 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
     csv_path, md_path = table_dir / "batch.csv", table_dir / "batch.md"
     for path, line in ((csv_path, ",".join(COLUMNS)), (md_path, MD_TITLE)):
         if not _ours(path, line):
-            raise UserError(f"{path} exists and was not written by fsi batch: it is not overwritten; move it away "
-                            "or give another --out")
+            raise UserError(f"{path} exists and was not written by fsi batch, or was changed since: it is not "
+                            "overwritten; move it away or give another --out")
     return _run_batch(cases, first, table_dir, out, stages, force, workers, scheduler, quiet, cluster_prologue,
                       worker_timeout, interrupted)
 
@@ -205,9 +224,13 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
             rows.append(table_row(name, found.folder, state, found.fresh))
             print(f"{name}: {state}")
         table_dir.mkdir(parents=True, exist_ok=True)
+        digests = {}
         for path, text in ((csv_path, _csv(rows)), (md_path, _markdown(rows))):
             if text_or_none(path) != text:  # an up-to-date batch writes nothing: it also reads a read-only folder
                 write_text(path, text)
+            digests[path.name] = hashlib.sha256(text.encode()).hexdigest()
+        if _written_digests(table_dir) != digests:
+            write_text(table_dir / TABLE_DIGESTS, json.dumps(digests) + "\n")
     finally:
         executor.close()
         blas.restore_original_limits()

@@ -71,6 +71,17 @@ def test_fsi_run_refuses_a_sweep_and_a_foreign_table_is_not_overwritten(tmp_path
     assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out)]) == 2
     assert "was not written by fsi batch" in capsys.readouterr().err
     assert (out / "batch.csv").read_text() == "my,own,data\n" and not (out / "one").exists()
+    # a table fsi batch wrote and the user edited since (notes added under its title): not overwritten either (its
+    # first line alone had been judged, and the notes were lost); the unedited tables are rewritten as before
+    (out / "batch.csv").unlink()
+    assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out), "-q"]) == 0
+    assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out), "-q"]) == 0
+    with open(out / "batch.md", "a") as handle:
+        handle.write("\nmy notes on the batch\n")
+    capsys.readouterr()
+    assert main(["batch", str(_write(tmp_path, "one")), "--stages", "geometry", "--out", str(out)]) == 2
+    assert "was not written by fsi batch, or was changed since" in capsys.readouterr().err
+    assert (out / "batch.md").read_text().endswith("my notes on the batch\n")
 
 
 def test_the_table_row_reads_every_stage_summary(tmp_path):
