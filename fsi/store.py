@@ -426,26 +426,36 @@ def fresh_stage_folder(folder: str | Path) -> Path:
     return staging
 
 
+KEPT_LIST = ".fsi-kept"
+"""In a stage folder: the files moved into it that fsi did not write (:func:`install_stage_folder`), so that they are
+known as the user's even where the folder has no summary (a failed stage's partial result)."""
+
+
 def foreign_files(folder: str | Path) -> list[str]:
-    """The files in a stage's ``folder`` that its summary does not list as the stage's (paths relative to it): a
-    user's notes put there. [] where the summary is missing or lists nothing (a staging folder, an earlier version's
-    result: everything in it is the stage's)."""
+    """The files in a stage's ``folder`` that fsi did not write (paths relative to it): those its summary does not list
+    as the stage's, or without a summary (a failed stage's partial result) those its KEPT_LIST names; [] for a folder
+    without either (a staging folder, an earlier version's result: everything in it is the stage's)."""
     folder = Path(folder)
     summary = text_or_none(folder / "summary.json")
     try:
         listed = json.loads(summary).get("result_files") if summary else None
     except (ValueError, AttributeError):
         listed = None
-    if not isinstance(listed, dict):
-        return []
-    known = set(listed) | {STAGE_MARKER, "summary.json"}
-    return [p.relative_to(folder).as_posix() for p in sorted(folder.rglob("*"))
-            if p.is_file() and not p.is_symlink() and p.relative_to(folder).as_posix() not in known]
+    if isinstance(listed, dict):
+        known = set(listed) | {STAGE_MARKER, "summary.json", KEPT_LIST}
+        return [p.relative_to(folder).as_posix() for p in sorted(folder.rglob("*"))
+                if p.is_file() and not p.is_symlink() and p.relative_to(folder).as_posix() not in known]
+    try:
+        kept = json.loads(text_or_none(folder / KEPT_LIST) or "[]")
+    except ValueError:
+        kept = []
+    return [name for name in kept if isinstance(name, str) and (folder / name).is_file()
+            and not (folder / name).is_symlink()] if isinstance(kept, list) else []
 
 
 def _carry(names: list[str], old: Path, new: Path) -> list[str]:
-    """Move the files ``names`` of ``old`` into ``new`` (a name the new result uses gets '.kept' and a count);
-    returns where they went (relative paths)."""
+    """Move the files ``names`` of ``old`` into ``new`` (a name the new result uses gets '.kept' and a count) and
+    list them in its KEPT_LIST; returns where they went (relative paths)."""
     moved = []
     for name in names:
         target = new / name
@@ -456,6 +466,8 @@ def _carry(names: list[str], old: Path, new: Path) -> list[str]:
         target.parent.mkdir(parents=True, exist_ok=True)
         (old / name).rename(target)
         moved.append(target.relative_to(new).as_posix())
+    if moved:
+        write_text(new / KEPT_LIST, json.dumps(moved) + "\n")
     return moved
 
 

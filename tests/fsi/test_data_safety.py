@@ -526,6 +526,17 @@ def test_a_users_file_in_a_stage_folder_survives_its_recompute(tmp_path, capsys)
     (new / "my_notes.txt").write_text("the new result's own file of that name")
     assert install_stage_folder(new, aero) == ["my_notes.txt.kept", "sub/more.txt.kept"]
     assert (aero / "my_notes.txt.kept").read_text() == "mine"
+    # a failed stage's partial result (no summary) took them: they are still known as the user's when it is replaced
+    partial = tmp_path / "out" / "myproject" / ".aero.partial"
+    partial.mkdir()
+    (partial / ".fsi-stage").write_text("")
+    assert install_stage_folder(partial, aero) == ["my_notes.txt", "my_notes.txt.kept", "sub/more.txt",
+                                                   "sub/more.txt.kept"]
+    again = tmp_path / "out" / "myproject" / ".aero.again"
+    again.mkdir()
+    (again / ".fsi-stage").write_text("")
+    assert install_stage_folder(again, aero) == ["my_notes.txt", "my_notes.txt.kept", "sub/more.txt",
+                                                 "sub/more.txt.kept"]
     # a stage that fails on a problem of the case discards its old result, but not one holding a user's files
     from fsi.store import discard_stage_folders
 
