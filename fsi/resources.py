@@ -73,6 +73,18 @@ def memory_estimate(case) -> Estimate:
                     histories=8.0 * bound * steps, structure=_structure_bytes(case))
 
 
+def _skin_moves(structure) -> bool:
+    """Whether the skin's mass moves with the lattice (through the dense transfer weights)."""
+    return structure.skin_mass == "interpolated" and structure.skin_areal_density > 0.0
+
+
+def _skeleton_dof(structure) -> float:
+    """6 DOF per node of the skeleton, counted rod by rod (structure.skeleton.station_count)."""
+    from structure.skeleton import station_count
+
+    return 6.0 * station_count([rod.points for rod in structure.rods], [rod.elements for rod in structure.rods])
+
+
 def _structure_bytes(case) -> float:
     """A flexible wing whose skin moves with the lattice ([structure] skin_mass = "interpolated") or whose strong
     coupling takes the air's apparent mass into the structure's steps ([coupling] added_mass = "apparent"): either
@@ -81,15 +93,11 @@ def _structure_bytes(case) -> float:
     frame's step matrix of every phase of the cycle is kept as a dense LU; the skin also puts the frame's 39 operator
     rows and M, K, C on the dense pattern, the air its apparent mass over the lattice's vertices."""
     st = case.structure
-    skin = st.skin_mass == "interpolated" and st.skin_areal_density > 0.0
+    skin = _skin_moves(st)
     air = case.coupling.scheme == "strong" and case.coupling.added_mass == "apparent"
-    if st.model != "beam" or not (skin or air):
+    if st.model != "beam" or not (skin or air) or not st.rods:
         return 0.0
-    from structure.skeleton import station_count
-
-    if not st.rods:
-        return 0.0
-    dof = 6.0 * station_count([rod.points for rod in st.rods], [rod.elements for rod in st.rods])
+    dof = _skeleton_dof(st)
     # the apparent mass itself: (3 p)^2 for the p lattice vertices of a wing
     apparent = 8.0 * (3.0 * (case.wing.chordwise_panels + 1) * (case.wing.spanwise_panels + 1)) ** 2 if air else 0.0
     return 8.0 * dof**2 * (case.aero.steps_per_cycle + (39 + 3 if skin else 1)) + apparent
@@ -134,13 +142,9 @@ def modes_memory_problem(case, available: float | None = None) -> str | None:
     error, where `fsi check` had refused the coupled run; a hostile-file trial)."""
     available = machine_memory() if available is None else available
     st = case.structure
-    if available is None or st.model != "beam" or not st.rods:
+    if available is None or st.model != "beam" or not st.rods or not _skin_moves(st):
         return None
-    if not (st.skin_mass == "interpolated" and st.skin_areal_density > 0.0):
-        return None
-    from structure.skeleton import station_count
-
-    dof = 6.0 * station_count([rod.points for rod in st.rods], [rod.elements for rod in st.rods])
+    dof = _skeleton_dof(st)
     need = MODES_DENSE_MATRICES * 8.0 * dof**2
     if need <= 0.8 * available:
         return None
