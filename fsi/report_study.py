@@ -274,23 +274,37 @@ def _pitch_rate_use(summary: dict) -> str:
     return "with Xq, Zq, Mq" if summary.get("include_pitch_rate_derivatives") else "Xq, Zq, Mq taken as 0"
 
 
+def _mode_kind(mode: dict) -> str:
+    """A mode's kind with its classic name where the eigen-analysis gives one (stability.longitudinal.mode_names)."""
+    kind = mode.get("kind", DASH)
+    return f"{kind} ({mode['name']})" if mode.get("name") else kind
+
+
+def _static_margin(summary: dict) -> str:
+    """'; neutral point x = ..., static margin ...' of a stability summary that has them, else ''."""
+    if summary.get("neutral_point_x") is None or summary.get("static_margin") is None:
+        return ""
+    return (f"; neutral point x = {num(summary['neutral_point_x'])} m, static margin {num(summary['static_margin'], 3)}"
+            f" of the {num(summary.get('static_margin_reference_chord'))} m chord")
+
+
 def eigen_tables(f: CaseResults) -> list:
     s = f.results["stability"].summary
     modes = s.get("modes", [])
     name = f.case.case.name
     values = Table(("mode", "kind", "Re lambda [1/s]", "Im lambda [1/s]", "time to half / double [s]", "period [s]",
                     "damping ratio", "natural frequency [rad/s]"),
-                   tuple((str(m.get("mode", i + 1)), m.get("kind", DASH), num(_get(m, "eigenvalue", 0)),
+                   tuple((str(m.get("mode", i + 1)), _mode_kind(m), num(_get(m, "eigenvalue", 0)),
                           num(_get(m, "eigenvalue", 1)), _mode_time(m), num(m.get("period_s")),
                           num(m.get("damping_ratio"), 3), num(m.get("natural_frequency_rad_s")))
                          for i, m in enumerate(modes)),
                    f"{name}: eigenvalues of the longitudinal equations at trim "
                    f"({'stable' if s.get('stable') else 'UNSTABLE'}; "
-                   f"{_pitch_rate_use(s)})")
+                   f"{_pitch_rate_use(s)}{_static_margin(s)})")
     parts = ("u", "w", "q", "theta")
     vectors = Table(("mode", "kind", "|u/U|", "u phase [deg]", "|w/U|", "w phase [deg]", "|q c/U|", "q phase [deg]",
                      "|theta|", "theta phase [deg]"),
-                    tuple((str(m.get("mode", i + 1)), m.get("kind", DASH),
+                    tuple((str(m.get("mode", i + 1)), _mode_kind(m),
                            *(x for p in parts for x in (num(_get(m, "eigenvector_nondim", p, 0)),
                                                         _phase(_get(m, "eigenvector_nondim", p, 1)))))
                           for i, m in enumerate(modes)),

@@ -19,6 +19,11 @@ Theta0 = 0 and U0 is the flight speed.
 Eigenvalues lambda [1/s]: a real lambda < 0 is a subsidence (time to half
 ln2/|lambda|), > 0 a divergence (time to double ln2/lambda); a complex pair is an
 oscillatory mode with period 2 pi/|Im|, damping ratio -Re/|lambda|.
+
+The classic modes are named where the roots show them (:func:`mode_names`): the phugoid, an exchange of
+speed and pitch attitude at nearly constant incidence (|u| >> |w|), and the short period, a change of
+incidence and pitch at nearly constant speed (|w| >> |u|), two time scales apart (Etkin & Reid, §6.2's
+approximations; either may split into two real roots).
 """
 
 from __future__ import annotations
@@ -120,10 +125,12 @@ class Mode:
     normalised_to: str = "theta"
     eigenvector_nondim: np.ndarray | None = None  # the same vector in (u/U, w/U, q c/U, theta)
     neutral: bool = False  # |Re| within round-off of 0 (NEUTRAL_TOL): no time to half or double
+    name: str | None = None  # "phugoid", "short period" (with " (aperiodic)" for a real root) or None: mode_names
 
     def summary(self) -> dict:
         """JSON-ready dict in the DESIGN.md §6 layout."""
-        out: dict = {"kind": self.kind, "eigenvalue": [float(self.eigenvalue.real), float(self.eigenvalue.imag)]}
+        out: dict = {"kind": self.kind, "name": self.name,
+                     "eigenvalue": [float(self.eigenvalue.real), float(self.eigenvalue.imag)]}
         for key in ("time_to_half_s", "time_to_double_s", "period_s", "damping_ratio", "natural_frequency_rad_s"):
             val = getattr(self, key)
             if val is not None:
@@ -186,6 +193,47 @@ def _classify(lam: complex, rel_imag_tol: float, scale: float) -> str:
     return "divergence" if lam.real > 0.0 else "subsidence"
 
 
+MODE_SEPARATION = 3.0
+"""The phugoid's and the short period's roots are told apart only when the slower pair's largest |lambda| is below
+this share of the faster pair's smallest (:func:`mode_names`); the classic airplane's are 10 to 100 apart, the
+bundled cases' 16 to 70."""
+
+
+def mode_names(modes: list[Mode]) -> list[str | None]:
+    """The classic names of the four roots' modes, or None for each where the roots do not show them.
+
+    The four roots (an oscillatory mode is two) are split by |lambda| into the slower two and the faster two. They are
+    the phugoid and the short period when (a) the split keeps every complex pair whole, (b) the slower two's largest
+    |lambda| is below 1/MODE_SEPARATION of the faster two's smallest, and (c) in the nondimensional eigenvectors
+    (u/U, w/U, ...) the slower modes move mainly in speed, |u| > |w|, and the faster ones mainly in incidence,
+    |w| > |u|: the phugoid's exchange of speed and height at nearly constant incidence and the short period's
+    incidence change at nearly constant speed (Etkin & Reid, Dynamics of Flight, 1996, §6.2, the approximations
+    that drop w and u). A group of two real roots is named "phugoid (aperiodic)" or "short period (aperiodic)".
+    Otherwise (a hovering insect's fast subsidence, slow subsidence and oscillatory mode, or modes that mix speed
+    and incidence) no name is given: a wrong name would be read as a classic mode's approximations holding.
+    """
+    roots = [(abs(m.eigenvalue), i) for i, m in enumerate(modes) for _ in range(2 if m.kind == "oscillatory" else 1)]
+    if len(roots) != 4 or any(m.eigenvector_nondim is None for m in modes):
+        return [None] * len(modes)
+    roots.sort()
+    slow = {i for _, i in roots[:2]}
+    fast = {i for _, i in roots[2:]}
+    if slow & fast or roots[1][0] * MODE_SEPARATION > roots[2][0]:
+        return [None] * len(modes)
+
+    def speed_over_incidence(i):
+        v = modes[i].eigenvector_nondim
+        return abs(v[0]) - abs(v[1])
+
+    if not (all(speed_over_incidence(i) > 0.0 for i in slow) and all(speed_over_incidence(i) < 0.0 for i in fast)):
+        return [None] * len(modes)
+    names = []
+    for i, m in enumerate(modes):
+        name = "phugoid" if i in slow else "short period"
+        names.append(name if m.kind == "oscillatory" else f"{name} (aperiodic)")
+    return names
+
+
 def analyse(
     A: np.ndarray,
     reference_speed: float,
@@ -243,6 +291,8 @@ def analyse(
             mode.natural_frequency_rad_s = abs(l)
             mode.damping_ratio = -l.real / abs(l)
         modes.append(mode)
+    for mode, name in zip(modes, mode_names(modes)):
+        mode.name = name
     return EigenAnalysis(matrix=A, eigenvalues=lam, eigenvectors=normed / scale[:, None], modes=modes,
                          stable=stable_beyond_round_off(lam), eigenvectors_nondim=normed)
 

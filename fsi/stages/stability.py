@@ -3,7 +3,8 @@
 System matrix of DESIGN.md §7 from the `derivatives` stage's derivatives and
 flight condition (pitch-rate derivatives only with [stability]
 include_pitch_rate_derivatives), eigenvalues, modes (oscillatory / subsidence
-/ divergence, time to half or double, period, damping ratio) and eigenvectors
+/ divergence, ``name`` "phugoid" / "short period" where the roots show them:
+stability.longitudinal.mode_names; time to half or double, period, damping ratio) and eigenvectors
 normalised to theta: each mode's ``eigenvector`` in SI (magnitude and phase of u and w in
 m/s, q in rad/s, theta in rad, per rad of theta; DESIGN.md §3 and §6) and
 ``eigenvector_nondim`` the same vector in the reference study's u/U, w/U, q c/U, theta;
@@ -94,7 +95,8 @@ def run(ctx: StageContext) -> dict:
                      "slow against the wingbeat, which this mode is not; a time-resolved flight simulation "
                      "([dynamics]) would check it")
     verdict = "stable" if res.stable else "unstable"
-    ctx.log(f"{verdict}: " + ", ".join(f"{m.kind} {m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))
+    ctx.log(f"{verdict}: " + ", ".join(f"{m.kind}{f' ({m.name})' if m.name else ''} "
+                                       f"{m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))
     write_npz(ctx.dir / "eigen.npz", system_matrix=A, eigenvalues=res.eigenvalues, eigenvectors=res.eigenvectors,
               eigenvectors_nondim=res.eigenvectors_nondim)
     _plot(ctx, res)
@@ -126,7 +128,7 @@ def _plot(ctx: StageContext, res) -> None:
     for i, m in enumerate(res.modes, 1):
         pts = [m.eigenvalue] + ([m.eigenvalue.conjugate()] if m.kind == "oscillatory" else [])
         ax.plot([p.real for p in pts], [p.imag for p in pts], markers[m.kind], ms=9, mew=2, color=f"C{i - 1}",
-                mfc="none", label=f"mode {i}: {m.kind}")
+                mfc="none", label=f"mode {i}: {m.kind}" + (f" ({m.name})" if m.name else ""))
         ax.annotate(f"{i}", (m.eigenvalue.real, m.eigenvalue.imag), textcoords="offset points", xytext=(6, 6))
     ax.axvline(0.0, color="0.4", lw=0.8)
     ax.axhline(0.0, color="0.8", lw=0.8)
@@ -141,9 +143,9 @@ STAGE = Stage(
     name="stability",
     reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz"),
     needs=("derivatives",),
-    version="6",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
+    version="7",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
     # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL);
-    # 6: the neutral point, the static margin, the modes against the flapping (averaging)
+    # 6: the neutral point, the static margin, the modes against the flapping (averaging); 7: the modes' classic names
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

@@ -175,6 +175,7 @@ def test_a_conventional_aircrafts_phugoid_is_lanchesters():
     assert abs(u) / (U * abs(theta)) == pytest.approx(1.0 / np.sqrt(2.0), rel=0.01)
     assert abs(abs(np.degrees(np.angle(u / theta))) - 90.0) < 10.0 and abs(w) < 0.05 * abs(u)
     assert res.stable
+    assert slow.name == "phugoid" and [mo.name for mo in res.modes].count("short period") == 1
 
 
 def test_etkin_and_reids_boeing_747_has_its_published_roots():
@@ -200,6 +201,46 @@ def test_etkin_and_reids_boeing_747_has_its_published_roots():
     for mode, published in zip(modes, (complex(-0.003289, 0.06723), complex(-0.3719, 0.8875))):
         lam = complex(mode.eigenvalue.real, abs(mode.eigenvalue.imag))
         assert abs(lam - published) < 2e-3 * abs(published), (lam, published)
+    assert [mo.name for mo in modes] == ["phugoid", "short period"]  # as Etkin & Reid name them
+    assert [mo.summary()["name"] for mo in modes] == ["phugoid", "short period"]
+
+
+def test_a_split_phugoid_is_named_aperiodic_and_mixed_or_close_modes_are_not_named():
+    """stability.longitudinal.mode_names. The Lanchester aircraft above with a tuck (Mu = -1000 N s: the nose drops
+    as the speed grows, Zu - Zw Mu / Mw > 0, no speed stability left) splits its phugoid into a divergence and a
+    subsidence moving mainly in speed, while the short period stays: named "phugoid (aperiodic)" twice and "short
+    period". With Mu = -3000 N s the split roots move more in incidence than in speed (|w| = 1.5 |u|): not the
+    phugoid's character, so no names. A matrix whose slow modes
+    move mainly in incidence and fast ones in speed (the airplane's pattern inverted) and one whose two time scales
+    are not separated (a factor 2 < MODE_SEPARATION) get no names: the classic approximations do not hold there."""
+    m, U, g, ld = 1000.0, 100.0, 9.81, 15.0
+    L = m * g
+    fc = FlightCondition(mass=m, pitch_inertia=1000.0, U0=U, gravity=g)
+
+    def modes(Mu):
+        d = Derivatives(Xu=-2.0 * L / ld / U, Xw=0.0, Zu=-2.0 * L / U, Zw=-2000.0, Mu=Mu, Mw=-2000.0, Mq=-500.0)
+        return analyse(system_matrix(d, fc, include_pitch_rate=True), U, 1.5)
+
+    res = modes(-1000.0)
+    kinds = sorted((mo.kind, mo.name) for mo in res.modes)
+    assert kinds == [("divergence", "phugoid (aperiodic)"), ("oscillatory", "short period"),
+                     ("subsidence", "phugoid (aperiodic)")], kinds
+    for mo in res.modes:  # the named character holds: the phugoid's roots in speed, the short period's in incidence
+        u, w = abs(mo.eigenvector_nondim[0]), abs(mo.eigenvector_nondim[1])
+        assert (u > w) == mo.name.startswith("phugoid")
+    assert [mo.name for mo in modes(-3000.0).modes] == [None] * 3
+    # four real modes of chosen eigenvectors (columns: two mainly in u, two mainly in w; x = (u, w, q, theta))
+    vectors = np.array([[1.0, 0.8, 0.1, 0.05], [0.1, 0.05, 1.0, 0.7], [0.01, 0.02, 0.3, 0.5], [0.5, 0.4, 0.2, 0.3]])
+
+    def names(rates):
+        A = vectors @ np.diag(rates) @ np.linalg.inv(vectors)
+        res = analyse(A, 1.0, 1.0)
+        return {round(mo.eigenvalue.real, 6): mo.name for mo in res.modes}
+
+    assert names([-0.1, -0.2, -5.0, -8.0]) == {-0.1: "phugoid (aperiodic)", -0.2: "phugoid (aperiodic)",
+                                               -5.0: "short period (aperiodic)", -8.0: "short period (aperiodic)"}
+    assert set(names([-5.0, -8.0, -0.1, -0.2]).values()) == {None}  # slow in incidence, fast in speed
+    assert set(names([-0.5, -0.8, -1.2, -2.0]).values()) == {None}  # 1.5 apart, below MODE_SEPARATION
 
 
 def test_a_root_at_zero_within_round_off_is_neutral_and_not_stable():

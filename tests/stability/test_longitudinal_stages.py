@@ -55,6 +55,9 @@ def test_hovering_insect_from_nondimensional_derivatives(tmp_path):
     assert d["condition"]["speed_ratio"] == 0.0 and d["runs"] == 0
     assert d["nondimensional"]["Xu"] == pytest.approx(ND["Xu"], rel=1e-12)
     assert sorted(m["kind"] for m in s["modes"]) == ["oscillatory", "subsidence", "subsidence"]
+    # a hovering insect's modes (Sun & Xiong 2005: fast subsidence, slow subsidence, unstable oscillation) are not
+    # the airplane's phugoid and short period (stability.longitudinal.mode_names): no names
+    assert [m["name"] for m in s["modes"]] == [None] * 3
 
 
 def test_given_derivatives_case(tmp_path):
@@ -64,6 +67,9 @@ def test_given_derivatives_case(tmp_path):
     s = _summary(tmp_path, "given-derivatives", "stability")
     for key in ("eigenvalues", "modes", "stable", "system_matrix", "eigenvector_table"):
         assert key in s
+    # the slow pair moves mainly in speed and the fast one in incidence, 25 times faster: named
+    by_speed = sorted(s["modes"], key=lambda m: np.hypot(*m["eigenvalue"]))
+    assert [m["name"] for m in by_speed] == ["phugoid", "short period"]
     for m in s["modes"]:
         assert m["kind"] in ("oscillatory", "subsidence", "divergence")
         assert ("time_to_half_s" in m) != ("time_to_double_s" in m)
