@@ -266,9 +266,20 @@ def case_dict(case: Case) -> dict:
     return case.model_dump(mode="json", exclude_none=True)
 
 
+FILE_KEYS = (("wing", "mesh_file"), ("dynamics", "load_table"))
+"""The keys that name a data file relative to the case file's folder (Case.resolve_path)."""
+
+
 def case_to_toml(case: Case) -> str:
-    """The resolved case as TOML text (re-reading it gives the same case)."""
-    return tomli_w.dumps(case_dict(case))
+    """The resolved case as TOML text (re-reading it gives the same case, from any folder): the data files it names are
+    given by their absolute paths, so that the copy a results folder keeps (DIR/<case>/case.toml) names the files the
+    run read, not files beside itself (found in a contract audit: `fsi check` of a results folder's case.toml failed
+    on its load table)."""
+    data = case_dict(case)
+    for section, key in FILE_KEYS:
+        if isinstance(data.get(section), dict) and data[section].get(key):
+            data[section][key] = str(case.resolve_path(data[section][key]))
+    return tomli_w.dumps(data)
 
 
 PATH_MAX = 4096

@@ -142,7 +142,8 @@ class Drag(Section):
     """[drag]: the parasite-drag model added to the inviscid UVLM forces."""
 
     enabled: bool = Field(True, description="include parasite drag")
-    body_drag_area: float = Field(0.0, ge=0.0, le=10.0, description="body drag area CdS [m^2]")
+    body_drag_area: float = Field(0.0, ge=0.0, le=10.0,
+                                  description="body drag area CdS [m^2], its drag acting at [vehicle] cg")
     wing_friction: Literal["laminar", "turbulent", "none"] = Field(
         "laminar", description="wing skin friction by local Reynolds number: laminar 1.328/sqrt(Re), turbulent 0.074/Re^0.2, or none"
     )

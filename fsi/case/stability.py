@@ -37,7 +37,8 @@ class Trim(Section):
         "from-lift", description="weight equals the mean lift (the study's tunable weight), or the [vehicle] mass is used")
     given: bool = Field(
         False, description="take [flight] velocity, angle_of_attack_deg and [vehicle] mass as the trim state, "
-                           "without aero runs (tail moment 0; for given derivatives)")
+                           "without aero runs (tail moment 0, the summary's residuals null: none was computed; for "
+                           "given derivatives)")
     tail: bool = Field(True, description="a tunable tail supplies the moment that cancels the mean pitching moment")
     velocity_bounds: list[Speed] = Field([0.5, 30.0], min_length=2, max_length=2, description="search bounds of the velocity [m/s]")
     angle_of_attack_bounds_deg: list[Angle] = Field([-10.0, 30.0], min_length=2, max_length=2, description="search bounds of alpha [deg]")

@@ -230,6 +230,9 @@ STAGE = Stage(
     reads=("structure", "coupling.mapping", "coupling.rbf_kernel", "coupling.rbf_radius", "coupling.links",
            "kinematics", "wing.root_position", "wing.semi_span"),
     needs=("geometry",),
+    # the skeleton alone: a change of the geometry stage's other inputs ([vehicle] mass, the tail) leaves the modes as
+    # they are (a contract audit: a new vehicle mass recomputed them)
+    uses={"geometry": ("skeleton.npz",)},
     version="6",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
     # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
     # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz); 4: participation over every DOF

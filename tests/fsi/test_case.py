@@ -41,6 +41,22 @@ def test_resolved_case_round_trips(minimal_case):
     assert again == case
 
 
+def test_the_resolved_case_names_its_data_files_from_any_folder(tmp_path):
+    """A results folder's case.toml (DIR/<case>/case.toml) is read from another folder than the case file: the data
+    files it names (a load table here) are given by absolute path, so it checks and runs from there (a contract
+    audit: `fsi check results/multibody-forward-flight/case.toml` failed on a load table looked for beside it)."""
+    from casedata import CASES
+
+    case = load_case(CASES / "multibody-forward-flight.toml")
+    original = case.resolve_path(case.dynamics.load_table)
+    assert original.is_file()
+    copy = tmp_path / "elsewhere" / "case.toml"
+    copy.parent.mkdir()
+    copy.write_text(case_to_toml(case))
+    again = load_case(copy)
+    assert again.resolve_path(again.dynamics.load_table) == original
+
+
 @pytest.mark.parametrize(
     "mutate, key_path, expected",
     [

@@ -233,3 +233,19 @@ def test_a_velocity_step_beyond_the_trim_speed_is_refused_before_the_runs(tmp_pa
     data["derivatives"] = {"pitch_rate_steps": [0.0, 1.0]}
     with pytest.raises(UserError, match=r"pitch_rate_steps: a zero step is the trim point itself"):
         parse_case(data)
+
+
+@pytest.mark.parametrize("dotted, value, recomputed", [
+    ("vehicle.mass", 0.06, {"geometry"}),  # the geometry stage's warning reads it; the skeleton is unchanged
+    ("structure.skin_areal_density", 0.05, {"geometry", "modes"}),
+])
+def test_the_modes_follow_the_skeleton_not_the_geometry_stages_other_inputs(tmp_path, dotted, value, recomputed):
+    """The modes stage reads the geometry stage's skeleton.npz alone (its ``uses``): a new vehicle mass recomputed
+    the modes before (a contract audit), a new skin still does."""
+    data = json.loads(json.dumps(GEOMETRY_CASE))
+    data["structure"].update(model="beam", modes=3)
+    first = run_pipeline(parse_case(data), tmp_path, stages=["modes"], quiet=True)
+    assert computed(first) == {"geometry", "modes"}
+    section, key = dotted.split(".")
+    data[section][key] = value
+    assert computed(run_pipeline(parse_case(data), tmp_path, stages=["modes"], quiet=True)) == recomputed
