@@ -193,10 +193,17 @@ def _classify(lam: complex, rel_imag_tol: float, scale: float) -> str:
     return "divergence" if lam.real > 0.0 else "subsidence"
 
 
-MODE_SEPARATION = 3.0
+MODE_SEPARATION = 5.0
 """The phugoid's and the short period's roots are told apart only when the slower pair's largest |lambda| is below
-this share of the faster pair's smallest (:func:`mode_names`); the classic airplane's are 10 to 100 apart, the
-bundled cases' 16 to 70."""
+this share of the faster pair's smallest (:func:`mode_names`); measured: Etkin & Reid's 747 14 apart, the bundled
+dove cases 24 (flexible) and 48 (rigid), the given-derivatives case 25. With 3 (before a review, 2026-12-25) the rigid
+dove's CG moved to 0.47 MAC, near its neutral point, had a root of a pair about to merge called the short period and
+its partner the phugoid (3.05 apart)."""
+
+MODE_DOMINANCE = 2.0
+"""A phugoid root moves at least this many times more in speed than in incidence, |u/U| >= 2 |w/U|, a short-period root
+the other way round (:func:`mode_names`); measured: 8.5 and 12-60 on the bundled cases. With a bare |u| > |w| a root
+of |u/U| = 0.83 |w/U| was named the short period (a review)."""
 
 
 def mode_names(modes: list[Mode]) -> list[str | None]:
@@ -205,10 +212,11 @@ def mode_names(modes: list[Mode]) -> list[str | None]:
     The four roots (an oscillatory mode is two) are split by |lambda| into the slower two and the faster two. They are
     the phugoid and the short period when (a) the split keeps every complex pair whole, (b) the slower two's largest
     |lambda| is below 1/MODE_SEPARATION of the faster two's smallest, and (c) in the nondimensional eigenvectors
-    (u/U, w/U, ...) the slower modes move mainly in speed, |u| > |w|, and the faster ones mainly in incidence,
-    |w| > |u|: the phugoid's exchange of speed and height at nearly constant incidence and the short period's
-    incidence change at nearly constant speed (Etkin & Reid, Dynamics of Flight, 1996, §6.2, the approximations
-    that drop w and u). A group of two real roots is named "phugoid (aperiodic)" or "short period (aperiodic)".
+    (u/U, w/U, ...) the slower modes move mainly in speed, |u| >= MODE_DOMINANCE |w|, and the faster ones mainly in
+    incidence, |w| >= MODE_DOMINANCE |u|: the phugoid's exchange of speed and height at nearly constant incidence and
+    the short period's incidence change at nearly constant speed (Etkin & Reid, Dynamics of Flight, 1996, §6.2, the
+    approximations that drop w and u). A group of two real roots is named "phugoid (aperiodic)" or "short period
+    (aperiodic)".
     Otherwise (a hovering insect's fast subsidence, slow subsidence and oscillatory mode, or modes that mix speed
     and incidence) no name is given: a wrong name would be read as a classic mode's approximations holding.
     """
@@ -221,11 +229,14 @@ def mode_names(modes: list[Mode]) -> list[str | None]:
     if slow & fast or roots[1][0] * MODE_SEPARATION > roots[2][0]:
         return [None] * len(modes)
 
-    def speed_over_incidence(i):
-        v = modes[i].eigenvector_nondim
-        return abs(v[0]) - abs(v[1])
+    def speed(i):
+        return abs(modes[i].eigenvector_nondim[0])
 
-    if not (all(speed_over_incidence(i) > 0.0 for i in slow) and all(speed_over_incidence(i) < 0.0 for i in fast)):
+    def incidence(i):
+        return abs(modes[i].eigenvector_nondim[1])
+
+    if not (all(speed(i) >= MODE_DOMINANCE * incidence(i) for i in slow)
+            and all(incidence(i) >= MODE_DOMINANCE * speed(i) for i in fast)):
         return [None] * len(modes)
     names = []
     for i, m in enumerate(modes):

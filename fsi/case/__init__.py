@@ -271,10 +271,10 @@ FILE_KEYS = (("wing", "mesh_file"), ("dynamics", "load_table"))
 
 
 def case_to_toml(case: Case) -> str:
-    """The resolved case as TOML text (re-reading it gives the same case, from any folder): the data files it names are
-    given by their absolute paths, so that the copy a results folder keeps (DIR/<case>/case.toml) names the files the
-    run read, not files beside itself (found in a contract audit: `fsi check` of a results folder's case.toml failed
-    on its load table)."""
+    """The resolved case as TOML text, read the same from any folder: the data files it names are given by their
+    absolute paths, so that the copy a results folder keeps (DIR/<case>/case.toml) names the files the run read, not
+    files beside itself (found in a contract audit: `fsi check` of a results folder's case.toml failed on its load
+    table). The stages' hashes take a data file by its content (sections_hash), so the copy runs as up to date."""
     data = case_dict(case)
     for section, key in FILE_KEYS:
         if isinstance(data.get(section), dict) and data[section].get(key):
@@ -318,6 +318,17 @@ def sections_hash(case: Case, sections: tuple[str, ...] | list[str], extra: dict
     A name may be a section ("wing") or a key inside one ("structure.rods").
     """
     dump = case.model_dump(mode="json")
+    # a data file by its content alone: the case file's relative name and a results folder's case.toml's absolute one
+    # (case_to_toml) are one input (a review: running the case.toml recomputed the stages that read the file)
+    for section, key in FILE_KEYS:
+        value = dump.get(section, {}).get(key) if isinstance(dump.get(section), dict) else None
+        if isinstance(value, str) and value and len(value) <= PATH_MAX:
+            try:
+                path = case.resolve_path(value)
+                if path.is_file():
+                    dump[section][key] = "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
+            except (OSError, ValueError):
+                pass
     chosen = {name: _lookup(dump, name) for name in sorted(sections)}
     files: dict[str, str] = {}
     _file_digests(chosen, case, files)

@@ -55,6 +55,16 @@ def test_the_resolved_case_names_its_data_files_from_any_folder(tmp_path):
     copy.write_text(case_to_toml(case))
     again = load_case(copy)
     assert again.resolve_path(again.dynamics.load_table) == original
+    # one input either way: the stages that read the table are up to date when the copy is run (a review)
+    from fsi.case import sections_hash
+
+    for sections in (["dynamics"], ["dynamics.load_table"], ["wing", "dynamics"]):
+        assert sections_hash(again, sections) == sections_hash(case, sections)
+    edited = tmp_path / "elsewhere" / "table.csv"
+    edited.write_bytes(original.read_bytes() + b"\n")
+    moved = load_case(copy)
+    moved.dynamics.load_table = str(edited)
+    assert sections_hash(moved, ["dynamics"]) != sections_hash(case, ["dynamics"])  # its content still counts
 
 
 @pytest.mark.parametrize(

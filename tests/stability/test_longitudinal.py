@@ -206,13 +206,12 @@ def test_etkin_and_reids_boeing_747_has_its_published_roots():
 
 
 def test_a_split_phugoid_is_named_aperiodic_and_mixed_or_close_modes_are_not_named():
-    """stability.longitudinal.mode_names. The Lanchester aircraft above with a tuck (Mu = -1000 N s: the nose drops
+    """stability.longitudinal.mode_names. The Lanchester aircraft above with a tuck (Mu = -500 N s: the nose drops
     as the speed grows, Zu - Zw Mu / Mw > 0, no speed stability left) splits its phugoid into a divergence and a
-    subsidence moving mainly in speed, while the short period stays: named "phugoid (aperiodic)" twice and "short
-    period". With Mu = -3000 N s the split roots move more in incidence than in speed (|w| = 1.5 |u|): not the
-    phugoid's character, so no names. A matrix whose slow modes
-    move mainly in incidence and fast ones in speed (the airplane's pattern inverted) and one whose two time scales
-    are not separated (a factor 2 < MODE_SEPARATION) get no names: the classic approximations do not hold there."""
+    subsidence moving mainly in speed (|u/U| = 4 |w/U|), while the short period stays: named "phugoid (aperiodic)"
+    twice and "short period". With Mu = -3000 N s the split roots move more in incidence than in speed (|w| = 1.5 |u|):
+    not the phugoid's character, so no names. Four real modes of chosen eigenvectors are named only in the classic
+    pattern (the slow ones mainly in speed), not inverted, and not when the time scales are 1.5 apart."""
     m, U, g, ld = 1000.0, 100.0, 9.81, 15.0
     L = m * g
     fc = FlightCondition(mass=m, pitch_inertia=1000.0, U0=U, gravity=g)
@@ -221,13 +220,9 @@ def test_a_split_phugoid_is_named_aperiodic_and_mixed_or_close_modes_are_not_nam
         d = Derivatives(Xu=-2.0 * L / ld / U, Xw=0.0, Zu=-2.0 * L / U, Zw=-2000.0, Mu=Mu, Mw=-2000.0, Mq=-500.0)
         return analyse(system_matrix(d, fc, include_pitch_rate=True), U, 1.5)
 
-    res = modes(-1000.0)
-    kinds = sorted((mo.kind, mo.name) for mo in res.modes)
+    kinds = sorted((mo.kind, mo.name) for mo in modes(-500.0).modes)
     assert kinds == [("divergence", "phugoid (aperiodic)"), ("oscillatory", "short period"),
                      ("subsidence", "phugoid (aperiodic)")], kinds
-    for mo in res.modes:  # the named character holds: the phugoid's roots in speed, the short period's in incidence
-        u, w = abs(mo.eigenvector_nondim[0]), abs(mo.eigenvector_nondim[1])
-        assert (u > w) == mo.name.startswith("phugoid")
     assert [mo.name for mo in modes(-3000.0).modes] == [None] * 3
     # four real modes of chosen eigenvectors (columns: two mainly in u, two mainly in w; x = (u, w, q, theta))
     vectors = np.array([[1.0, 0.8, 0.1, 0.05], [0.1, 0.05, 1.0, 0.7], [0.01, 0.02, 0.3, 0.5], [0.5, 0.4, 0.2, 0.3]])
@@ -241,6 +236,26 @@ def test_a_split_phugoid_is_named_aperiodic_and_mixed_or_close_modes_are_not_nam
                                                -5.0: "short period (aperiodic)", -8.0: "short period (aperiodic)"}
     assert set(names([-5.0, -8.0, -0.1, -0.2]).values()) == {None}  # slow in incidence, fast in speed
     assert set(names([-0.5, -0.8, -1.2, -2.0]).values()) == {None}  # 1.5 apart, below MODE_SEPARATION
+
+
+def test_the_rigid_doves_modes_near_its_neutral_point_are_not_named():
+    """A review's case (2026-12-25): the bundled rigid dove's derivatives (cases/dove-rigid.toml's stability stage,
+    trim 9.536 m/s, 113.9 g) with the CG moved through the sweep's own transfer (stability.sweep.CGModel). At its own
+    CG (0.39 MAC) the phugoid is split and the short period an oscillation, both named. At 0.47 MAC, near the neutral
+    point (0.48), a root of |u/U| = 0.83 |w/U| (-3.37 1/s) and one of -1.1 1/s, which merge into one pair by 0.475, had
+    been named the short period and the phugoid, 3.05 apart: now no mode there is named."""
+    from stability.sweep import CGModel
+
+    d = Derivatives(Xu=-0.03822807820629729, Xw=-0.08315297942728704, Zu=-0.19467192211474305,
+                    Zw=-1.7604426008259786, Mu=-0.001837326313935828, Mw=-0.015657711180509005)
+    U, c = 9.536455985773037, 0.10185918696652911
+    fc = FlightCondition(mass=0.11387364130229624, pitch_inertia=0.00040994510868826644, U0=U, gravity=9.81)
+    model = CGModel(derivatives=d, condition=fc, cg_ref=(-0.04, 0.01), alpha0=np.radians(4.0))
+    own = analyse(model.matrix_at("x", -0.04), U, c)
+    assert sorted(mo.name for mo in own.modes) == ["phugoid (aperiodic)", "phugoid (aperiodic)", "short period"]
+    near = analyse(model.matrix_at("x", -0.47 * c), U, c)
+    assert [mo.kind for mo in near.modes].count("oscillatory") == 0
+    assert [mo.name for mo in near.modes] == [None] * 4
 
 
 def test_a_root_at_zero_within_round_off_is_neutral_and_not_stable():
