@@ -1,13 +1,14 @@
 """The apparent (added) mass of a vortex-ring lattice: the loads that an acceleration of its vertices makes
 through the unsteady pressure term alone.
 
-The UVLM's pressure jump has the unsteady term rho dGamma/dt on every panel (Katz & Plotkin, Low-Speed
-Aerodynamics, 2nd ed., eq. 13.148), its force rho (dGamma_i/dt) A_i along the panel's area vector A_i, lumped a
-quarter to each corner (cfd.panel_loads). The ring strengths solve AIC Gamma = rhs with rhs_i = n_i . (V_i - V_inf)
+The UVLM's pressure jump has the unsteady term rho dPhi/dt on every panel (Katz & Plotkin, Low-Speed
+Aerodynamics, 2nd ed., eq. 13.148), its force rho (dPhi_i/dt) A_i along the panel's area vector A_i, lumped a
+quarter to each corner, dPhi_i/dt the rate of the panel's own potential jump, W dGamma/dt of the rings over it
+(cfd.panel_loads.panel_jump_rate). The ring strengths solve AIC Gamma = rhs with rhs_i = n_i . (V_i - V_inf)
 at the collocation points (V_i: the surface's velocity there, the vertices' velocities interpolated as the points
 are, cfd.uvlm.collocation). With the geometry and the wake held, an acceleration a of the vertices therefore makes
 
-    F = rho L AIC^-1 N a = -M_a a,      N_i = n_i^T (collocation weights),  L: A_i / 4 to each corner,
+    F = rho L W AIC^-1 N a = -M_a a,      N_i = n_i^T (collocation weights),  L: A_i / 4 to each corner,
 
 the lattice's apparent mass M_a (3 p x 3 p for the p vertices of one surface) [kg]. The rings are those of every
 surface, without a wake: closed rings, the potential flow of a body accelerated from rest (no circulation shed in
@@ -29,6 +30,7 @@ import scipy.sparse as sp
 
 from .biot_savart import lattice_ring_influence
 from .geometry import panel_area_vectors, panel_centroids
+from .panel_loads import panel_jump_rate
 from .uvlm import collocation, ring_lattice
 
 
@@ -64,6 +66,8 @@ def apparent_mass(vertices: list[np.ndarray], density: float, symmetry: bool, su
     unit = np.zeros((aic.shape[0], own.size))
     unit[own, np.arange(own.size)] = 1.0
     response = la.lu_solve(la.lu_factor(aic), unit)[own]  # (n, n): dGamma/dt per unit normal acceleration
+    # each panel's own potential jump, as the UVLM's loads take it (no sheet: attached flow's jump ahead of row 0)
+    response = panel_jump_rate(response.reshape(nc, ns, -1)).reshape(nc * ns, -1)
     # N (n, 3 p): the normal acceleration at the collocation points per vertex acceleration; L (3 p, n): a panel's
     # force on the vertices, a quarter to each corner as cfd.panel_loads lumps it (the centroid's weights transposed)
     n_own = nrm[own]

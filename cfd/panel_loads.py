@@ -3,7 +3,8 @@
 Katz & Plotkin, Low-Speed Aerodynamics (2nd ed.), sec. 13.12: Kutta-Joukowski on every
 bound segment, F_s = rho Gamma_s (V_s x l_s) with V_s = V_inf + v_induced - V_segment the
 velocity relative to the segment at its midpoint, plus the unsteady term of the pressure
-jump, rho dGamma/dt A n per panel (eq. 13.148). Spanwise segment row r's load goes to panel
+jump, rho dPhi/dt A n per panel (eq. 13.148), dPhi/dt the rate of the panel's own potential jump
+(:func:`panel_jump_rate`). Spanwise segment row r's load goes to panel
 row r (the trailing-edge row's to the last panel row); a chordwise segment's load is split
 equally between the panels on either side (all of it to the one panel at a wing edge).
 Moments about ``ref`` at the segment midpoints and, for the unsteady term, the panel
@@ -53,6 +54,25 @@ import numpy as np
 from numba import njit
 
 
+def panel_jump_rate(ring_rate: np.ndarray, upstream_rate: np.ndarray | None = None) -> np.ndarray:
+    """The rate of each panel's own potential jump [m^2/s^2] (nc, ns), the unsteady term's dPhi/dt on it, from the
+    rings' dGamma/dt (nc, ns) (row 0 at the leading edge).
+
+    Ring i begins at its panel's quarter chord (cfd.uvlm.ring_lattice), so the potential jump on panel i is the jump
+    of ring i - 1 over its first quarter and ring i's over the rest: dPhi_i/dt = (dGamma_i-1/dt + 3 dGamma_i/dt) / 4,
+    by area exactly on a parallelogram. Ahead of the first bound row the jump is ``upstream_rate``'s (ns,), a leading-
+    edge sheet's tied ring (cfd.uvlm), or none: 0 in attached flow. Katz & Plotkin's eq. 13.148 takes dGamma_i/dt over
+    the whole panel, which counts ring i's strip a quarter panel behind the trailing edge and none of the surface's
+    first quarter: an error in the unsteady lift of the order of the chordwise panel, dGamma_TE/dt dc/4 (on a
+    plunging plate of 8 chordwise panels at k = 1, 10.1 % against Theodorsen; 6.5 % with the panel's own jump,
+    docs/verification.md)."""
+    rate = 0.75 * np.asarray(ring_rate, dtype=float)
+    rate[1:] += 0.25 * ring_rate[:-1]
+    if upstream_rate is not None:
+        rate[0] += 0.25 * upstream_rate
+    return rate
+
+
 @njit(cache=True, inline="always")
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
@@ -67,7 +87,7 @@ def panel_loads(rings, ring_vel, area_vectors, centroids, g_span, g_chord, v_spa
     area_vectors, centroids: of the panels (nc, ns, 3) [m^2, m] (cfd.geometry); g_span
     (nc + 1, ns), g_chord (nc, ns + 1): net segment strengths [m^2/s]; v_span (nc + 1, ns, 3),
     v_chord (nc, ns + 1, 3): induced velocity at the segment midpoints [m/s]; vinf (3,) air
-    velocity [m/s]; dgdt (nc, ns) ring dGamma/dt [m^2/s^2]; rho [kg/m^3]; ref (3,) moment
+    velocity [m/s]; dgdt (nc, ns) the panels' dPhi/dt [m^2/s^2] (panel_jump_rate); rho [kg/m^3]; ref (3,) moment
     reference [m]; suction_efficiency eta_s in [0, 1] (module docstring; 1: attached flow); separated (ns,): true on
     the strips that shed from their leading edge (module docstring).
 

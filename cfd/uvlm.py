@@ -17,14 +17,15 @@ Katz & Plotkin, Low-Speed Aerodynamics (2nd ed.), ch. 13 (sections 13.9-13.12):
   trailing edge: K&P (§13.7, §13.12) put the latest shed vortex 0.2-0.3 of a step's
   travel behind the trailing edge; shed_fraction = 0.25 by default. Older rows convect
   on from there. A whole step (the plain convected row) puts the shed vorticity too
-  far downstream: the Wagner lift is then 18 % above Wagner's function at s = 2 (4 x 8
-  panels, one panel of travel per step; 2.8 % with 0.25, tests/cfd/test_unsteady.py);
+  far downstream: the Wagner lift is then 15 % above Wagner's function at s = 2 (4 x 8
+  panels, one panel of travel per step; 1.4 % with 0.25, tests/cfd/test_unsteady.py);
 - wake vertices move with the local velocity V_inf + v_induced (free wake) or with
   V_inf alone (prescribed wake), explicit Euler (eq. 13.121);
 - loads: Kutta-Joukowski on every bound segment, F = rho Gamma_s (V_inf + v - V_s) x l_s,
-  plus the unsteady term rho dGamma_ring/dt A n per panel (the d(phi)/dt term of the
-  unsteady Bernoulli equation, eq. 13.148), with dGamma/dt by second-order backward
-  differences (first order at the second step, zero history before the start);
+  plus the unsteady term rho dPhi/dt A n per panel (the d(phi)/dt term of the
+  unsteady Bernoulli equation, eq. 13.148), dPhi/dt the rate of the panel's own potential
+  jump, its share of the rings over it (cfd.panel_loads.panel_jump_rate), with dGamma/dt by
+  second-order backward differences (first order at the second step, zero history before the start);
   optionally only a share of the leading-edge suction kept (``suction_efficiency``,
   cfd.panel_loads);
 - leading-edge vortex shedding (``lesp_critical``; Ramesh et al., J. Fluid Mech. 751, 2014, the
@@ -76,7 +77,7 @@ from .geometry import panel_area_vectors, panel_centroids
 from .leading_edge import compact_sheet, ring_weights, shed_strengths, strip_geometry, strip_lesp
 from .linalg import solve as dense_solve
 from .linalg import solve_columns as dense_solve_columns
-from .panel_loads import panel_loads
+from .panel_loads import panel_jump_rate, panel_loads
 from .treecode import lattice_tree, regularised_tree_velocity
 from .wake_wing import keep_off_surface
 
@@ -572,16 +573,19 @@ class UVLMSolver:
             shed = sheet.shed if sheet is not None else np.zeros(ns)
             # dGamma/dt by backward differences of the ring strengths (second order from the third step): the
             # potential jump across the surface, its rings being doublet panels of their strengths (a tied leading-
-            # edge ring is a doublet panel off the surface, from its first bound row to the shed row). Without the
-            # sheet's reconnection offset, as the history keeps them (_Sheet.reconnect).
+            # edge ring is a doublet panel from the shed row to the first bound row, over the surface's first quarter
+            # panel). Without the sheet's reconnection offset, as the history keeps them (_Sheet.reconnect). Each
+            # panel takes its own jump's rate (cfd.panel_loads.panel_jump_rate): the tied ring's ahead of the first
+            # bound row, whose natural strength changes by what the strip sheds (this step's shed, the last one's).
             hist = surf.gamma_history
             g_now = g_bound if sheet is None else sheet.stored_wing(g_bound)
             if len(hist) >= 2:
                 dgdt = (3.0 * g_now - 4.0 * hist[-1] + hist[-2]) / (2.0 * dt)
-            elif len(hist) == 1:
-                dgdt = (g_now - hist[-1]) / dt
+                tied_rate = None if sheet is None else (3.0 * sheet.shed - sheet.last_shed) / (2.0 * dt)
             else:
-                dgdt = g_now / dt
+                dgdt = (g_now - hist[-1]) / dt if hist else g_now / dt
+                tied_rate = None if sheet is None else sheet.shed / dt
+            dgdt = panel_jump_rate(dgdt, tied_rate)
             # Net strengths of the bound segments: spanwise rows 0..nc (row nc: tied wake ring minus
             # trailing-edge ring, zero once a wake exists), chordwise rows 0..nc-1.
             g_span = g_s.reshape(-1, lat.n_cols)[:nc + 1, :ns]

@@ -118,6 +118,7 @@ STAGE = Stage(
     # 7: the LESP's quadrature converges (linear between the collocation points), a strip's shedding authority is
     # compared with its surface's median strip's (cfd.leading_edge, cfd.uvlm)
     # 8: a group's cycle mean is the periodicity test's scale where it exceeds the swing (coupling.periodic)
-    version="8",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
+    # 9: each panel's unsteady term takes its own potential jump (cfd.panel_loads.panel_jump_rate)
+    version="9",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
     func=run,
 )

@@ -296,8 +296,8 @@ STAGE = Stage(
     # 10: IQN-ILS keeps the accepted iterate's column (coupling.acceleration); 11: as aero 7
     # 12: the largest nodal rotation in the summary, with its warning (largest_rotation)
     # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic);
-    # energy_per_cycle; as aero 8
-    version="13",
+    # energy_per_cycle; as aero 8; 14: as aero 9 (and the apparent mass of the strong scheme: cfd.apparent_mass)
+    version="14",
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -221,8 +221,8 @@ STAGE = Stage(
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 8: as aero 5
-    version="13",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
-    # moment_trimmed
+    version="14",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
+    # moment_trimmed; 14: as aero 9 and fsi 14
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

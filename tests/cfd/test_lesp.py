@@ -238,10 +238,10 @@ def test_ldvm_case1_onset_lesp_and_forces():
     panels (+0.0007 on 24) and did not converge for other downwash. So shedding starts within two steps (0.08) of the
     LDVM's t* = 2.025 (measured 2.08) and holds the LESP at the critical value; it ends by t* = 5 (the LDVM's at 4.16,
     measured 4.72), and the LESP then follows the LDVM's within 0.02 (measured 0.014). Over the shedding window t*
-    2-4.6 the lift and drag are within 0.30 and 0.15 of the LDVM's (RMS; measured 0.226 and 0.081, the attached flow
-    0.415 and 0.604: this is what tells the model from attached flow, which the CFD's lift bound over t* 0.5-7 does
-    not, 0.26 attached); against the CFD the lift within the LDVM's 0.29 (measured 0.247) and the drag within 0.18
-    (measured 0.130, about twice the LDVM's distance: docs/fidelity.md)."""
+    2-4.6 the lift and drag are within 0.30 and 0.15 of the LDVM's (RMS; measured 0.244 and 0.083, the attached flow
+    0.403 and 0.603: this is what tells the model from attached flow, which the CFD's lift bound over t* 0.5-7 does
+    not, 0.247 attached); against the CFD the lift within the LDVM's 0.29 (measured 0.246) and the drag within 0.18
+    (measured 0.135, about twice the LDVM's distance: docs/fidelity.md)."""
     run = _case1(0.18)
     t = run[:, 0]
     ldvm = _csv("ldvm_case1_ldvm.csv")

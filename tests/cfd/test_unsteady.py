@@ -54,12 +54,14 @@ def _steady_section(wing, alpha):
     return _strip_force(res, wing[0, 1, 1] - wing[0, 0, 1])
 
 
-@pytest.mark.parametrize("nc, panels_per_step", [(4, 1.0), (8, 0.5)])  # measured 2.8 % and 4.5 %
+@pytest.mark.parametrize("nc, panels_per_step", [(4, 1.0), (8, 0.5)])  # measured 1.4 % and 3.5 %
 def test_wagner_impulsive_start(nc, panels_per_step):
     """Jones's approximation of Wagner's function, s in [2, 20] chords of travel, within 5 %. At one panel of travel
     per step the newest shed row lies on the last ring's closing segment (the Kutta-tied ring has no length): the
-    best step for a lattice; halving it on the same 4 panels puts the early lift 6.3 % off (7.5 % at 0.3 panel per
-    step), so a finer step needs finer panels too (a review): half a panel per step on 8 panels is within 4.5 %."""
+    best step for a lattice; halving it on the same 4 panels puts the early lift 4.4 % off (5.8 % at 0.3 panel per
+    step), so a finer step needs finer panels too (a review): half a panel per step on 8 panels is within 3.5 %
+    (measured with each panel's own potential jump in the unsteady term, cfd.panel_loads.panel_jump_rate; with
+    Katz & Plotkin's ring jump 2.8, 6.3, 7.5 and 4.5 %)."""
     ns, aspect_ratio = 8, 100.0
     wing = build_wing_lattice("rectangle", aspect_ratio * CHORD / 2.0, CHORD, nc, ns)
     width = wing[0, 1, 1] - wing[0, 0, 1]

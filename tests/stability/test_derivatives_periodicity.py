@@ -7,7 +7,9 @@ reports it. The tiny prescribed-wake wing of test_trim_real.py with a loose tole
 after two cycles, still in the starting transient) and small steps: the first runs' means move by up to
 39 times the response; the stage tightens by its largest factor (MAX_TIGHTENING) and then meets the 1/20, and
 its derivatives agree with those of runs at a tolerance of 1e-4 within 3 % (what the 1/20 allows for two-sided
-steps, with margin).
+steps, with margin). The alpha steps are 0.25 degrees: with 0.2, since the unsteady term took each panel's own
+potential jump (cfd.panel_loads.panel_jump_rate), Xw's ratio after the tightening was 0.0505, on the 1/20 itself, and
+the stage flew a third round (as it should: the 1/20 is its rule).
 """
 
 import math
@@ -26,7 +28,7 @@ def _case(tolerance: float):
     data = tiny_case_dict()
     data["aero"].pop("cycles")
     data["aero"].update(periodic_tolerance=tolerance, max_cycles=12)
-    data["derivatives"] = {"velocity_steps": [-0.05, 0.05], "alpha_steps_deg": [-0.2, 0.2]}
+    data["derivatives"] = {"velocity_steps": [-0.05, 0.05], "alpha_steps_deg": [-0.25, 0.25]}
     return parse_case(data)
 
 
