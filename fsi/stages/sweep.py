@@ -15,8 +15,9 @@ would be trimmed there is not included.
 wing-root leading edge [m], or that distance in mean aerodynamic chords (the reference study's
 l = 0.05..0.3 read as chord fractions; the chord is the trim stage's reference, the geometry's
 mean aerodynamic chord). Writes summary.json (parameter, unit, reference_chord, values,
-eigenvalues per value, critical, critical_direction), sweep.npz and root_locus.png (coloured by
-CG position).
+eigenvalues per value, critical, critical_direction, neutral_point: the stick-fixed neutral point in the values'
+measure, where Mw vanishes, the static boundary beside the dynamic one; null on a z sweep), sweep.npz and
+root_locus.png (coloured by CG position; the roots at the neutral point marked where it is in the range).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import math
 import numpy as np
 
 from stability.longitudinal import stable_beyond_round_off
-from stability.sweep import CGModel, sweep_cg
+from stability.sweep import CGModel, neutral_point_shift, sweep_cg
 
 from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
@@ -72,7 +73,16 @@ def run(ctx: StageContext) -> dict:
     stable = np.array([stable_beyond_round_off(row) for row in eig], dtype=bool)  # as the stability stage's verdict
     ctx.log(f"{sw.count} CG values, {int(np.sum(stable))} stable; critical {parameter} = {critical}")
     write_npz(ctx.dir / "sweep.npz", values=values, eigenvalues=eig, max_real=max_real)
-    _plot(ctx, parameter, values, eig, critical, unit)
+    # the stick-fixed neutral point in the sweep's measure (the stability stage's neutral_point_x): the static boundary
+    # beside the dynamic one (critical); none on a z sweep, which does not move the CG along x
+    shift = neutral_point_shift(model.derivatives, model.alpha0)
+    neutral = neutral_roots = None
+    if shift is not None and sw.axis == "x":
+        x_np = float(cg[0]) + shift
+        neutral = (x_np if sw.measure == "coordinate" else
+                   -x_np if sw.measure == "distance-behind-leading-edge" else -x_np / chord)
+        neutral_roots = np.linalg.eigvals(model.matrix_at("x", x_np))
+    _plot(ctx, parameter, values, eig, critical, unit, neutral, neutral_roots)
     return {
         "parameter": parameter,
         "unit": unit,
@@ -85,6 +95,7 @@ def run(ctx: StageContext) -> dict:
         "critical": [float(c) for c in critical],
         "critical_direction": direction,
         "critical_tolerance": 1e-6 * (sw.stop - sw.start),  # in the values' unit
+        "neutral_point": neutral,
         "stable_fraction": float(np.mean(stable)),
         "reference_cg": cg,
         "include_pitch_rate_derivatives": include_q,
@@ -99,9 +110,10 @@ PARAMETER_LABELS = {"cg_distance_behind_leading_edge": "CG distance behind the w
 
 
 def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray, critical: list[float],
-          unit: str = "m") -> None:
+          unit: str = "m", neutral: float | None = None, neutral_roots: np.ndarray | None = None) -> None:
     """The root locus over the CG positions (colour), and beside it the region near the imaginary axis where the
-    least stable roots cross, zoomed to their range (on the full plot the fast roots squash it)."""
+    least stable roots cross, zoomed to their range (on the full plot the fast roots squash it); the roots at the
+    neutral point marked where it lies in the range."""
     plt = pyplot()
 
     fig, (ax, zoom) = plt.subplots(1, 2, figsize=(11, 5), gridspec_kw={"width_ratios": [3, 2]})
@@ -120,7 +132,12 @@ def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray
         for a in (ax, zoom):
             a.plot(at.real, at.imag, "x", color="red", ms=8, mew=1.8,
                    label=f"roots at the critical CG {c:.4g} {short_unit}" if k == 0 else None)
-    if critical:
+    in_range = neutral is not None and float(values.min()) <= neutral <= float(values.max())
+    if in_range:
+        for a in (ax, zoom):
+            a.plot(neutral_roots.real, neutral_roots.imag, "+", color="black", ms=9, mew=1.5,
+                   label=f"roots at the neutral point {neutral:.4g} {short_unit}")
+    if critical or in_range:
         ax.legend(fontsize=7, loc="upper left")
     # the two slowest roots (smallest |lambda|) at every CG, where the crossings near the origin happen: the box of
     # 95 % of them, symmetric about the origin, 30 % margin
@@ -137,8 +154,9 @@ def _plot(ctx: StageContext, parameter: str, values: np.ndarray, eig: np.ndarray
                    fontsize=8)
     fig.colorbar(sc, ax=zoom, label=label)
     crit = ", ".join(f"{c:.5f}" for c in critical) or "none"
-    ax.set_title(f"{ctx.case.case.name}: root locus over the CG (critical: {crit} {short_unit})",
-                 fontsize=9)
+    np_text = "" if neutral is None else f"; neutral point {neutral:.5f} {short_unit}"
+    ax.set_title(f"{ctx.case.case.name}: root locus over the CG\n(critical: {crit} {short_unit}{np_text})",
+                 fontsize=9)  # two lines: one ran into the zoom's title
     fig.tight_layout()
     save_figure(fig, ctx.dir / "root_locus.png")
 
@@ -147,9 +165,9 @@ STAGE = Stage(
     name="sweep",
     reads=("stability",),
     needs=("trim", "derivatives"),
-    version="6",  # 2: unit and reference_chord in the summary, chord-fraction measure; 3: critical roots marked;
+    version="7",  # 2: unit and reference_chord in the summary, chord-fraction measure; 3: critical roots marked;
     # 4: a grid point exactly on the boundary is one crossing; 5: include_pitch_rate_derivatives in the summary; 6: a
-    # neutral root is not stable (stable_fraction)
+    # neutral root is not stable (stable_fraction); 7: the neutral point (neutral_point), its roots marked
     func=run,
     applies=lambda case: case.stability is not None and case.stability.cg_sweep is not None
     and case.trim is not None and case.derivatives is not None,

@@ -77,8 +77,9 @@ def test_goland_flutter_in_the_time_domain():
     """The coupled solver finds the Goland wing's flutter at rho = 1.02 from the growth of a small disturbance
     at two speeds that bracket it, interpolated (4 x 16 panels, a wake of 10 chords, 16 elements: the coarse version of
     verification/goland.py): within 5 % of SHARPy's 166 m/s (UVLM + geometrically exact beam, its regression
-    test) with a flutter frequency within 10 % of 70 rad/s. Measured: 171.8 m/s, 68.6 rad/s (171.6 m/s, 69.5 rad/s
-    before the RBF measured its distances along the spar, coupling.rbf); 170.4 m/s with 8
+    test) with a flutter frequency within 10 % of 70 rad/s. Measured: 172.9 m/s, 67.5 rad/s (171.8 m/s, 68.6 rad/s
+    before each panel's unsteady term took its own potential jump, cfd.panel_loads.panel_jump_rate; 171.6 m/s,
+    69.5 rad/s before the RBF measured its distances along the spar, coupling.rbf); 170.4 m/s with 8
     chordwise panels (verification/goland.py). It lies above strip theory's 147 m/s: the finite wing's tip relief lowers the lift and
     its slope near the tip, where the torsion mode twists most."""
     wing = goland_wing()

@@ -85,6 +85,9 @@ def test_given_derivatives_case(tmp_path):
     assert w["parameter"] == "cg_distance_behind_leading_edge" and len(w["values"]) == 1000
     assert len(w["eigenvalues"]) == 1000 and len(w["eigenvalues"][0]) == 4
     assert len(w["critical"]) == 1
+    # the neutral point in the sweep's measure (l behind the leading edge, x = -l): the stability stage's; the transferred
+    # Mw vanishes there (checked below from the derivatives)
+    assert w["neutral_point"] == pytest.approx(-s["neutral_point_x"], rel=1e-12)
 
     dcfg, fc = case.derivatives, FlightCondition(case.vehicle.mass, case.vehicle.pitch_inertia, case.flight.velocity)
     d0 = Derivatives(dcfg.Xu, dcfg.Xw, dcfg.Zu, dcfg.Zw, dcfg.Mu, dcfg.Mw)
@@ -167,3 +170,4 @@ def test_a_sweep_in_chord_fractions_is_the_sweep_in_metres_scaled_by_the_mean_ae
     np.testing.assert_allclose(fractions["eigenvalues"], metres["eigenvalues"], rtol=1e-9, atol=1e-12)
     assert len(metres["critical"]) >= 1
     np.testing.assert_allclose(np.array(fractions["critical"]) * chord, metres["critical"], rtol=1e-6)
+    assert fractions["neutral_point"] * chord == pytest.approx(metres["neutral_point"], rel=1e-12)
