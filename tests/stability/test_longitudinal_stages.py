@@ -85,8 +85,8 @@ def test_given_derivatives_case(tmp_path):
     assert w["parameter"] == "cg_distance_behind_leading_edge" and len(w["values"]) == 1000
     assert len(w["eigenvalues"]) == 1000 and len(w["eigenvalues"][0]) == 4
     assert len(w["critical"]) == 1
-    # the neutral point in the sweep's measure (l behind the leading edge, x = -l): the stability stage's; the transferred
-    # Mw vanishes there (checked below from the derivatives)
+    # the neutral point in the sweep's measure (l behind the leading edge, x = -l): the stability stage's; the
+    # transferred Mw vanishes there (checked below from the derivatives)
     assert w["neutral_point"] == pytest.approx(-s["neutral_point_x"], rel=1e-12)
 
     dcfg, fc = case.derivatives, FlightCondition(case.vehicle.mass, case.vehicle.pitch_inertia, case.flight.velocity)
