@@ -79,7 +79,7 @@ def test_goland_flutter_in_the_time_domain():
     verification/goland.py): within 5 % of SHARPy's 166 m/s (UVLM + geometrically exact beam, its regression
     test) with a flutter frequency within 10 % of 70 rad/s. Measured: 172.9 m/s, 67.5 rad/s (171.8 m/s, 68.6 rad/s
     before each panel's unsteady term took its own potential jump, cfd.panel_loads.panel_jump_rate; 171.6 m/s,
-    69.5 rad/s before the RBF measured its distances along the spar, coupling.rbf); 170.4 m/s with 8
+    69.5 rad/s before the RBF measured its distances along the spar, coupling.rbf); 170.6 m/s with 8
     chordwise panels (verification/goland.py). It lies above strip theory's 147 m/s: the finite wing's tip relief lowers the lift and
     its slope near the tip, where the torsion mode twists most."""
     wing = goland_wing()
