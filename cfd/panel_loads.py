@@ -60,12 +60,12 @@ def panel_jump_rate(ring_rate: np.ndarray, upstream_rate: np.ndarray | None = No
 
     Ring i begins at its panel's quarter chord (cfd.uvlm.ring_lattice), so the potential jump on panel i is the jump
     of ring i - 1 over its first quarter and ring i's over the rest: dPhi_i/dt = (dGamma_i-1/dt + 3 dGamma_i/dt) / 4,
-    by area exactly on a parallelogram. Ahead of the first bound row the jump is ``upstream_rate``'s (ns,), a leading-
-    edge sheet's tied ring (cfd.uvlm), or none: 0 in attached flow. Katz & Plotkin's eq. 13.148 takes dGamma_i/dt over
-    the whole panel, which counts ring i's strip a quarter panel behind the trailing edge and none of the surface's
-    first quarter: an error in the unsteady lift of the order of the chordwise panel, dGamma_TE/dt dc/4 (on a
-    plunging plate of 8 chordwise panels at k = 1, 10.1 % against Theodorsen; 6.5 % with the panel's own jump,
-    docs/verification.md)."""
+    by area exactly on any planar panel whose chordwise edges are parallel (every planform of cfd.geometry's). Ahead
+    of the first bound row the jump is ``upstream_rate``'s (ns,), a leading-edge sheet's tied ring (cfd.uvlm), or
+    none: 0 in attached flow. Katz & Plotkin's eq. 13.148 takes dGamma_i/dt over the whole panel, which counts ring i's
+    strip a quarter panel behind the trailing edge and none of the surface's first quarter: an error in the unsteady
+    lift of the order of the chordwise panel, dGamma_TE/dt dc/4 (on a plunging plate of 8 chordwise panels at k = 1,
+    10.1 % against Theodorsen; 6.5 % with the panel's own jump, docs/verification.md)."""
     rate = 0.75 * np.asarray(ring_rate, dtype=float)
     rate[1:] += 0.25 * ring_rate[:-1]
     if upstream_rate is not None:

@@ -9,7 +9,7 @@ after two cycles, still in the starting transient) and small steps: the first ru
 its derivatives agree with those of runs at a tolerance of 1e-4 within 3 % (what the 1/20 allows for two-sided
 steps, with margin). The alpha steps are 0.25 degrees: with 0.2, since the unsteady term took each panel's own
 potential jump (cfd.panel_loads.panel_jump_rate), Xw's ratio after the tightening was 0.0505, on the 1/20 itself, and
-the stage flew a third round (as it should: the 1/20 is its rule).
+the stage flew a third round (as it should: the 1/20 is its rule); with 0.25 it is 0.041.
 """
 
 import math
