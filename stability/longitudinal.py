@@ -135,6 +135,11 @@ class Mode:
             val = getattr(self, key)
             if val is not None:
                 out[key] = float(val)
+        # an oscillation's cycles to half (or double) amplitude, the handling-qualities measure: ln2 sqrt(1 - zeta^2) /
+        # (2 pi |zeta|) (Etkin & Reid, sec. 6.2)
+        for time, key in ((self.time_to_half_s, "cycles_to_half"), (self.time_to_double_s, "cycles_to_double")):
+            if time is not None and self.period_s is not None:
+                out[key] = float(time / self.period_s)
         out["eigenvector"] = {
             name: [float(abs(c)), float(np.degrees(np.angle(c)))]
             for name, c in zip(("u", "w", "q", "theta"), self.eigenvector)

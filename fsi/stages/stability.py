@@ -143,9 +143,10 @@ STAGE = Stage(
     name="stability",
     reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz"),
     needs=("derivatives",),
-    version="7",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
+    version="8",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
     # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL);
-    # 6: the neutral point, the static margin, the modes against the flapping (averaging); 7: the modes' classic names
+    # 6: the neutral point, the static margin, the modes against the flapping (averaging); 7: the modes' classic names;
+    # 8: an oscillation's cycles to half or double amplitude
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

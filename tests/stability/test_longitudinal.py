@@ -118,6 +118,9 @@ def test_modes_classification_time_constants_and_eigenvectors():
     assert osc.time_to_half_s == pytest.approx(np.log(2.0) / 1.0, rel=1e-10)
     assert osc.period_s == pytest.approx(np.pi, rel=1e-10)
     assert osc.damping_ratio == pytest.approx(1.0 / np.sqrt(5.0), rel=1e-10)
+    zeta = 1.0 / np.sqrt(5.0)  # cycles to half amplitude, ln2 sqrt(1 - zeta^2) / (2 pi zeta): Etkin & Reid sec. 6.2
+    assert osc.summary()["cycles_to_half"] == pytest.approx(np.log(2.0) * np.sqrt(1 - zeta ** 2) / (2 * np.pi * zeta))
+    assert "cycles_to_half" not in sub.summary() and "cycles_to_double" not in osc.summary()
     assert sub.time_to_half_s == pytest.approx(np.log(2.0) / 3.0, rel=1e-10)
     assert div.time_to_double_s == pytest.approx(np.log(2.0) / 0.5, rel=1e-10)
     assert not res.stable
