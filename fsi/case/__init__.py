@@ -288,6 +288,17 @@ characters, before 2026-12-25: a mesh named by a path of 1010 characters was lef
 taken as up to date; a hostile-file trial.)"""
 
 
+def _content_digest(value: Any, case: Case) -> str | None:
+    """SHA-256 (hex) of the file a case text names (relative to the case file), or None where it names none."""
+    if not (isinstance(value, str) and value and len(value) <= PATH_MAX):  # a longer text names no file: not looked up
+        return None
+    try:
+        path = case.resolve_path(value)
+        return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+    except (OSError, ValueError):
+        return None
+
+
 def _file_digests(value: Any, case: Case, out: dict) -> None:
     # Data files named by a section enter its hash by content, not by name only.
     if isinstance(value, dict):
@@ -296,13 +307,8 @@ def _file_digests(value: Any, case: Case, out: dict) -> None:
     elif isinstance(value, list):
         for v in value:
             _file_digests(v, case, out)
-    elif isinstance(value, str) and value and len(value) <= PATH_MAX:  # a longer text names no file: not looked up
-        try:
-            path = case.resolve_path(value)
-            if path.is_file():
-                out[value] = hashlib.sha256(path.read_bytes()).hexdigest()
-        except (OSError, ValueError):
-            pass
+    elif (digest := _content_digest(value, case)) is not None:
+        out[value] = digest
 
 
 def _lookup(dump: dict, dotted: str) -> Any:
@@ -321,14 +327,8 @@ def sections_hash(case: Case, sections: tuple[str, ...] | list[str], extra: dict
     # a data file by its content alone: the case file's relative name and a results folder's case.toml's absolute one
     # (case_to_toml) are one input (a review: running the case.toml recomputed the stages that read the file)
     for section, key in FILE_KEYS:
-        value = dump.get(section, {}).get(key) if isinstance(dump.get(section), dict) else None
-        if isinstance(value, str) and value and len(value) <= PATH_MAX:
-            try:
-                path = case.resolve_path(value)
-                if path.is_file():
-                    dump[section][key] = "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
-            except (OSError, ValueError):
-                pass
+        if isinstance(dump.get(section), dict) and (digest := _content_digest(dump[section].get(key), case)):
+            dump[section][key] = "sha256:" + digest
     chosen = {name: _lookup(dump, name) for name in sorted(sections)}
     files: dict[str, str] = {}
     _file_digests(chosen, case, files)
