@@ -216,6 +216,9 @@ class _Interrupts:
         self.seen = False
         self.signum = None
         self._previous = None
+        self._lock = threading.Lock()  # a redelivery and the command's end exclude each other (_redeliver, __exit__)
+        self._timers: list[threading.Timer] = []
+        self._done = False
 
     @property
     def status(self) -> int:
@@ -223,6 +226,8 @@ class _Interrupts:
         return 128 + int(self.signum if self.signum is not None else signal.SIGINT)
 
     def _handler(self, signum, frame):
+        if self._done:  # a redelivery pending as the command ended: it is over, so nothing is left to interrupt
+            return
         self.seen = True
         self.signum = self.signum or signum
         if _in_ctypes_callback(frame):
@@ -231,13 +236,19 @@ class _Interrupts:
             # numba loading its cache as the aero stage starts): deliver the signal again once it has returned.
             timer = threading.Timer(_REDELIVER_S, self._redeliver, (signum,))
             timer.daemon = True
+            self._timers.append(timer)
             timer.start()
             return
+        for timer in self._timers:  # this interruption is the one they were to deliver
+            timer.cancel()
         raise KeyboardInterrupt
 
     def _redeliver(self, signum):
-        if self._previous is not None:  # still inside the command
-            signal.raise_signal(signum)
+        # the check and the signal under one lock: a signal raised after the command had restored the previous
+        # handlers would end the process by SIGINT (exit -2) after it printed "interrupted" (seen once in CI)
+        with self._lock:
+            if self._previous is not None:  # still inside the command
+                signal.raise_signal(signum)
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
@@ -245,10 +256,14 @@ class _Interrupts:
         return self
 
     def __exit__(self, *exc):
-        if self._previous is not None:
-            previous, self._previous = self._previous, None
-            for signum, handler in previous.items():
-                signal.signal(signum, handler)
+        self._done = True
+        with self._lock:
+            for timer in self._timers:
+                timer.cancel()
+            if self._previous is not None:
+                previous, self._previous = self._previous, None
+                for signum, handler in previous.items():
+                    signal.signal(signum, handler)
         return False
 
 
