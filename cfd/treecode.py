@@ -37,7 +37,10 @@ Groups: a binary tree over the vertex rows of one lattice (cfd.biot_savart layou
 leaf holds ``LEAF_ROWS`` rows of segments across the whole span. A target point takes a
 node's expansion when R > a / theta (Barnes & Hut, Nature 324, 1986, opening criterion)
 and otherwise opens it; leaves that are opened are summed segment by segment with the
-regularised kernel. theta = 0 is the direct sum.
+regularised kernel. theta = 0 is the direct sum. Nodes across the whole span are wide (a wake of the benchmark's
+0.15 m semi-span opens its leaves within 13 rows), yet narrower groups cost more: a tree per spanwise band of 3, 4
+or 6 columns, the same segments, took 0.34, 0.30 and 0.25 s for the benchmark's 6 x 12 run against 0.22 s (measured
+2026-12-25: each band's far part is one more expansion per point, and an expansion reads 78 moments).
 
 Used for the velocity the wake induces (cfd/uvlm.py): at the wake vertices (convection),
 at the collocation points (the known wake's part of the no-penetration condition) and at
@@ -51,7 +54,7 @@ from numba import njit, prange
 
 from .biot_savart import CHUNK, FASTMATH, FOUR_PI, lattice_regularisation, scratch, segment_sum, vertex_vectors
 
-LEAF_ROWS = 4  # vertex rows of segments per leaf
+LEAF_ROWS = 4  # vertex rows of segments per leaf (1, 2, 8: 13, 10 and 7 % slower on the benchmark, 2026-12-25)
 # The 10 distinct index triples j <= k <= l of a third moment M3_i(jkl), in storage order.
 M3_INDEX = ((0, 0, 0), (0, 0, 1), (0, 0, 2), (0, 1, 1), (0, 1, 2), (0, 2, 2), (1, 1, 1), (1, 1, 2), (1, 2, 2), (2, 2, 2))
 
