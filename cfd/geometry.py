@@ -273,6 +273,25 @@ def panel_areas(vertices: np.ndarray) -> np.ndarray:
     return np.linalg.norm(panel_area_vectors(vertices), axis=-1)
 
 
+def sharpest_crease(vertices: np.ndarray) -> tuple[float, tuple[int, int]]:
+    """(the largest angle [deg] between the normals of two neighbouring panels (chordwise or spanwise), one panel
+    (i, j) of that pair) of a lattice (nc + 1, ns + 1, 3): 0 for a flat or gently curved surface, beyond 90 where the
+    surface folds over between them. (0, (0, 0)) for a single panel."""
+    area = panel_area_vectors(np.asarray(vertices, dtype=float))
+    normal = area / np.maximum(np.linalg.norm(area, axis=-1, keepdims=True), 1e-300)
+    worst, where = -1.0, (0, 0)
+    for axis in (0, 1):
+        if normal.shape[axis] < 2:
+            continue
+        first = normal[:-1] if axis == 0 else normal[:, :-1]
+        second = normal[1:] if axis == 0 else normal[:, 1:]
+        angle = np.arccos(np.clip(np.einsum("ijk,ijk->ij", first, second), -1.0, 1.0))
+        k = np.unravel_index(int(np.argmax(angle)), angle.shape)
+        if angle[k] > worst:
+            worst, where = float(angle[k]), (int(k[0]), int(k[1]))
+    return (float(np.degrees(worst)), where) if worst >= 0.0 else (0.0, (0, 0))
+
+
 def panel_centroids(vertices: np.ndarray) -> np.ndarray:
     """Mean of the four corners of every panel (nc, ns, 3)."""
     a, b, c, d = panel_corners(vertices)

@@ -26,6 +26,14 @@ turns at q about the CG, which flies at the run's speed and accelerates by q x V
 at 10 m/s about g), with the Coriolis and centrifugal terms of the turn on the flapping wing
 (``PrescribedFrame``'s body_rate; gravity at the held attitude, as the aerodynamics hold it).
 Before 2026-12-24 that inertial part was left out (a review found it).
+
+A coupled run whose coupling iteration fails (not one whose accepted steps grew without bound) with its skeleton
+turned beyond the linear beam's small rotations (SMALL_ROTATION_DEG) says so in its message, with the deformed
+lattice's sharpest crease between neighbouring panels (cfd.geometry.sharpest_crease): there the geometry, not
+the iteration, may be what gives way. Measured on cases/dove-flexible.toml refined to 12 x 24 panels at 11 m/s
+(2026-12-25): the sharpest crease grew from 37 to 89 degrees over steps 15-25 and the failing step's iterates
+folded it over (142 degrees); 80 steps per cycle failed at the same phase of the cycle, and Aitken's
+acceleration failed there too.
 """
 
 from __future__ import annotations
@@ -36,6 +44,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from cfd.geometry import sharpest_crease
 from cfd.kinematics import freestream
 from coupling.acceleration import make_acceleration
 from coupling.beam import BeamStructure
@@ -52,6 +61,12 @@ from structure.newmark import Newmark
 from .aero_runs import AeroRun, AeroSetup, Recorder, fly
 from .builders import build_beam_model, build_transfer
 from .errors import StageError
+
+
+SMALL_ROTATION_DEG = 15.0
+"""The end of the linear beam's small-rotation range [deg]: the beam and the transfer rotate by theta x d, which at 15
+degrees puts a point 1 - cos = 3.4 % of its arm off its circle and makes the turn 1.1 % larger than the sine. Beyond
+it the fsi stage warns (its summary's ``max_rotation_deg``) and a failed run says so (module docstring)."""
 
 
 @dataclass
@@ -174,7 +189,10 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     try:
         result = run(setup, solver, fluid, structure, acceleration, cfg, log, progress, frames, history)
     except (CouplingError, StageError) as error:
-        raise CouplingFailed(str(error), log) from None
+        # a coupling iteration that failed on a bounded state, not a run that grew without bound (_Runaway)
+        bounded = type(error) is CouplingError and cfg.scheme != "loose"  # the loose scheme's failure is a runaway
+        note = _beyond_linear_note(setup.lattice, history) if bounded else ""
+        raise CouplingFailed(str(error) + note, log) from None
     u, v, f, lattice_x = history.last_cycle()
     energy = periodic_work_balance(model, integrator.frame_ops, frame, result.t, u, v, f, damping)
     return FsiRun(
@@ -182,6 +200,26 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
         elements=model.elements, tip_node=tip, nodal_displacement=u, nodal_velocity=v, nodal_loads=f,
         tip_deflection=-u[:, tip, 2], tip_twist=u[:, tip, 4], lattice_deflection=lattice_x, damping=(a_r, b_r),
         model=model, energy=energy)
+
+
+def _beyond_linear_note(lattice: np.ndarray, history: "StructureHistory") -> str:
+    """For a failed run's message: how far beyond the linear beam's rotations its skeleton had gone over the steps
+    accepted before the failure (those kept: the last cycle's at most), and the sharpest crease between neighbouring
+    panels of their deformed lattices (``lattice``: the undeformed one, wing frame; module docstring); '' within
+    SMALL_ROTATION_DEG, and beyond a full turn (a state that ran away; a failing step's own iterates may be
+    anything)."""
+    if not history.entries:
+        return ""
+    rotations = np.array([np.linalg.norm(entry[0][:, 3:], axis=-1) for entry in history.entries])  # (steps, nodes)
+    if not np.all(np.isfinite(rotations)) or not SMALL_ROTATION_DEG < np.degrees(rotations.max()) <= 360.0:
+        return ""  # within the linear range, or turned round: a state that ran away
+    node = int(np.unravel_index(int(np.argmax(rotations)), rotations.shape)[1])
+    angle, (i, j) = max(sharpest_crease(lattice + entry[3]) for entry in history.entries)
+    return (f". Over the {len(history.entries)} steps accepted before, the skeleton had turned by up to "
+            f"{np.degrees(rotations.max()):.3g} deg (node {node}), beyond the linear beam's small-rotation range "
+            f"(about {SMALL_ROTATION_DEG:g} deg), and its deformed lattice had neighbouring panels up to {angle:.3g} "
+            f"deg apart (panel {i}, {j} from the leading edge and the root); where that geometry is what fails, more "
+            "steps or sub-iterations do not help: stiffen the rods ([structure] rods: their sections)")
 
 
 def skeleton_frame(setup: AeroSetup, g: float, attitude: float) -> PrescribedFrame:
@@ -232,6 +270,10 @@ class StructureHistory:
         return tuple(np.array(column) for column in zip(*self.entries))
 
 
+class _Runaway(CouplingError):
+    """A coupled run whose accepted steps grew without bound (_refuse_divergence)."""
+
+
 def _refuse_divergence(setup, cfg, structure, result, step: int, t: float) -> None:
     """A step whose circulation or wing motion is out of bounds (AeroSetup.diverged, non-finite nodes) ends
     the run: a wake vortex passed through the deflected wing, or the coupled motion grew without bound."""
@@ -241,9 +283,9 @@ def _refuse_divergence(setup, cfg, structure, result, step: int, t: float) -> No
               "periodic": 'use coupling.scheme = "strong"'}.get(
         cfg.scheme, f"increase aero.vortex_core_radius (now {setup.options.core_radius:g} m; about a quarter of a "
                     "panel chord) or aero.steps_per_cycle")
-    raise CouplingError(f"the {cfg.scheme} coupling diverged at step {step} (t = {t:.4g} s): the circulation or the "
-                        f"wing's motion grew without bound (a wake vortex passing through the deflected wing, or an "
-                        f"unstable coupling); {remedy}")
+    raise _Runaway(f"the {cfg.scheme} coupling diverged at step {step} (t = {t:.4g} s): the circulation or the "
+                   f"wing's motion grew without bound (a wake vortex passing through the deflected wing, or an "
+                   f"unstable coupling); {remedy}")
 
 
 def _run_marching(setup, solver, fluid, structure, acceleration, cfg, log, progress, frames, history) -> AeroRun:

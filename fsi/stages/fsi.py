@@ -4,14 +4,15 @@ Applies with ``structure.model = "beam"``. Reads the geometry stage's lattice an
 and the rigid wing's last cycle from the aero stage (the comparison of forces.png and the
 summary's ``rigid``).
 
-Summary (DESIGN.md §6): mean {X, Y, Z, L, M, N} (whole vehicle, body axes, about the CG),
-lift, thrust, periodic, cycle_change, cycles, steps_per_cycle, panels, wake_panels,
-coupling_iterations, tip_deflection_amplitude; plus the scheme, the mean iterations per
-window, the tip twist amplitude, the largest nodal rotation (``max_rotation_deg``, its node and its part about
-that rod's own axis, ``max_rotation_torsion_deg``; with a warning beyond the linear beam's small rotations,
-SMALL_ROTATION_DEG), the last cycle's work balance (``energy_per_cycle``: the aerodynamic loads' work on the
-elastic motion, the flapping frame's, the structural damping's dissipation [J per cycle] and their imbalance
-relative to the largest, which a periodic response makes small: structure.energy) and the rigid wing's figures.
+Summary (DESIGN.md §6): mean {X, Y, Z, L, M, N} (whole vehicle, body axes, about the CG), lift, thrust, periodic,
+cycle_change, cycles, steps_per_cycle, panels, wake_panels, coupling_iterations, tip_deflection_amplitude; plus the
+scheme, the mean iterations per window, the tip twist amplitude, the largest nodal rotation (``max_rotation_deg``,
+its node and its part about that rod's own axis, ``max_rotation_torsion_deg``; with a warning beyond the linear
+beam's small rotations, SMALL_ROTATION_DEG), the deformed lattice's sharpest crease between neighbouring panels
+over the last cycle (``max_crease_deg``, cfd.geometry.sharpest_crease: beyond 90 the lattice has folded over), the
+last cycle's work balance (``energy_per_cycle``: the aerodynamic loads' work on the elastic motion, the flapping
+frame's, the structural damping's dissipation [J per cycle] and their imbalance relative to the largest, which a
+periodic response makes small: structure.energy) and the rigid wing's figures.
 
 Files: iterations.csv (per step or per cycle: iterations, residual, load change; written
 also when the coupling fails), history.h5 (the last cycle: forces, moments, pressure jumps,
@@ -27,8 +28,10 @@ import math
 
 import numpy as np
 
+from cfd.geometry import sharpest_crease
+
 from ..builders import load_skeleton
-from ..fsi_runs import CouplingFailed, FsiRun, run_fsi
+from ..fsi_runs import SMALL_ROTATION_DEG, CouplingFailed, FsiRun, run_fsi
 from ..jobs import FLEXIBLE_SECTIONS
 from ..plots import downstroke_spans, shade_downstroke
 from ..store import pyplot, save_figure, write_h5, write_pvd, write_text, write_vtu, write_wing_pair_vtu
@@ -36,11 +39,6 @@ from .base import Stage, StageContext
 
 SNAPSHOTS = 8
 """Phases of the downstroke drawn in snapshots.png."""
-
-SMALL_ROTATION_DEG = 15.0
-"""The end of the linear beam's small-rotation range [deg]: the beam and the transfer rotate by theta x d, which at 15
-degrees puts a point 1 - cos = 3.4 % of its arm off its circle and makes the turn 1.1 % larger than the sine. Beyond
-it the stage warns (the summary's ``max_rotation_deg``)."""
 
 
 def run(ctx: StageContext) -> dict:
@@ -77,6 +75,7 @@ def run(ctx: StageContext) -> dict:
     if case.aero.vtk:
         _write_vtk(ctx, result)
     rotation, node, torsion = largest_rotation(result)
+    crease = max(sharpest_crease(lattice + x)[0] for x in result.lattice_deflection)
     if rotation > SMALL_ROTATION_DEG:
         x, y = result.nodes[node, 0], result.nodes[node, 1]
         stiffness = "torsion (GJ)" if torsion > 0.5 * rotation else "bending (EI)"
@@ -84,7 +83,8 @@ def run(ctx: StageContext) -> dict:
                  f"{x:.3g} m, y = {y:.3g} m in the wing frame; up to {torsion:.3g} deg of it about the rod's own axis), "
                  f"beyond the linear beam's small-rotation range (about {SMALL_ROTATION_DEG:g} deg): the beam and the "
                  f"lattice it moves are first-order in the rotations (1 - cos is "
-                 f"{100 * (1 - math.cos(math.radians(rotation))):.2g} % there); stiffen that rod in {stiffness} "
+                 f"{100 * (1 - math.cos(math.radians(rotation))):.2g} % there, and neighbouring panels of the lattice "
+                 f"turn up to {crease:.3g} deg apart); stiffen that rod in {stiffness} "
                  "([structure] rods: its section) or read the coupled results as qualitative")
     ctx.log(f"lift {result.lift:.4g} N, net thrust (thrust - drag) {result.thrust:.4g} N after {result.cycles} cycles, "
             f"{result.coupling_iterations} coupling iterations, tip deflection +-{result.tip_deflection_amplitude:.3g} m")
@@ -97,6 +97,7 @@ def run(ctx: StageContext) -> dict:
         "max_rotation_deg": rotation,
         "max_rotation_node": node,
         "max_rotation_torsion_deg": torsion,
+        "max_crease_deg": crease,
         "scheme": result.scheme,
         "acceleration": cfg.acceleration,
         "mean_iterations": result.iterations.mean_iterations(),
@@ -296,8 +297,9 @@ STAGE = Stage(
     # 10: IQN-ILS keeps the accepted iterate's column (coupling.acceleration); 11: as aero 7
     # 12: the largest nodal rotation in the summary, with its warning (largest_rotation)
     # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic);
-    # energy_per_cycle; as aero 8; 14: as aero 9 (and the apparent mass of the strong scheme: cfd.apparent_mass)
-    version="14",
+    # energy_per_cycle; as aero 8; 14: as aero 9 (and the apparent mass of the strong scheme: cfd.apparent_mass);
+    # 15: the lattice's sharpest crease (max_crease_deg)
+    version="15",
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

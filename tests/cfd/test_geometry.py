@@ -13,6 +13,7 @@ from cfd.geometry import (
     panel_area_vectors,
     panel_areas,
     planform_properties,
+    sharpest_crease,
 )
 
 DEFAULT_NC, DEFAULT_NS = 6, 20  # the [wing] defaults (fsi/case/wing.py)
@@ -105,3 +106,28 @@ def test_an_outline_with_a_straight_tip_keeps_its_tip_chord(closed):
     assert panel_areas(v).sum() == pytest.approx(s * c, rel=1e-14)
     np.testing.assert_allclose(v[:, -1, 0], [0.0, -0.05, -0.1], atol=1e-15)
     np.testing.assert_allclose(v, build_wing_lattice("rectangle", s, c, 2, 4, "uniform"), atol=1e-15)
+
+
+def test_the_sharpest_crease_is_the_angle_between_neighbouring_panels():
+    """A flat lattice has no crease; folding it about a spanwise line by 30 degrees (the rows behind turned about the
+    line) gives 30 between the two panels at the fold, and folding it back over itself by 150 gives 150 (beyond 90:
+    the surface has folded over); the same about a chordwise line. Exact: the panels stay planar."""
+    flat = build_wing_lattice("rectangle", 0.2, 0.1, 4, 6, "uniform", "uniform")
+    assert sharpest_crease(flat)[0] == pytest.approx(0.0, abs=1e-6)
+
+    def folded(lattice, angle_deg, axis):
+        out = lattice.copy()
+        a = np.radians(angle_deg)
+        if axis == 0:  # rows behind row 2 turned about the spanwise line through row 2
+            d = out[2:, :, 0] - out[2, :, 0]
+            out[2:, :, 0], out[2:, :, 2] = out[2, :, 0] + d * np.cos(a), -d * np.sin(a)
+        else:  # columns beyond column 3 turned about the chordwise line through column 3
+            d = out[:, 3:, 1] - out[:, 3:4, 1]
+            out[:, 3:, 1], out[:, 3:, 2] = out[:, 3:4, 1] + d * np.cos(a), d * np.sin(a)
+        return out
+
+    for axis, where in ((0, (1, 0)), (1, (0, 2))):
+        for angle in (30.0, 150.0):
+            crease, panel = sharpest_crease(folded(flat, angle, axis))
+            assert crease == pytest.approx(angle, abs=1e-9)
+            assert panel[axis] == where[axis]

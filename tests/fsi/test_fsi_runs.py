@@ -1,6 +1,7 @@
 """Coupled runs of a case (fsi/fsi_runs.py): the limits and balances an aeroelastic solver must satisfy."""
 
 import pickle
+import re
 
 import numpy as np
 import pytest
@@ -189,6 +190,7 @@ def test_a_diverging_coupling_stops_with_a_message():
         run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
     message = str(error.value)
     assert "step" in message and ("strong" in message or "core" in message)
+    assert "small-rotation" not in message  # a runaway of the explicit scheme, not the geometry's (below)
     assert error.value.exit_status == 1
     log = error.value.iterations
     assert len(log.windows) > 1
@@ -196,6 +198,28 @@ def test_a_diverging_coupling_stops_with_a_message():
     assert f"step {log.windows[-1]}" in message
     copy = pickle.loads(pickle.dumps(error.value))
     assert type(copy) is CouplingFailed and str(copy) == message and copy.iterations.windows == log.windows
+
+
+def test_a_coupling_that_fails_beyond_the_linear_range_says_so():
+    """The bundled flexible bird wing at 20 m/s: its strong coupling diverges in step 37 (the first cycle), after the
+    accepted steps had turned the tip batten by 190 degrees and folded the lattice (neighbouring panels 142 degrees
+    apart, measured 2026-12-25). The message says so after the coupling's own remedy, with the remedy that applies:
+    stiffer rods. A failure within the linear range or a runaway of the explicit scheme does not (above)."""
+    import tomllib
+
+    from casedata import CASES
+
+    data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+    data["flight"]["velocity"] = 20.0
+    case = parse_case(data, CASES / "flexible-bird-wing.toml")
+    lattice = wing_lattice(case)
+    with pytest.raises(CouplingFailed, match="strong coupling") as error:
+        run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+    message = str(error.value)
+    assert "beyond the linear beam's small-rotation range" in message and "stiffen the rods" in message
+    turned = float(re.search(r"turned by up to ([0-9.e+]+) deg", message).group(1))
+    crease = float(re.search(r"neighbouring panels up to ([0-9.e+]+) deg apart", message).group(1))
+    assert 15.0 < turned <= 360.0 and 0.0 < crease <= 180.0
 
 
 def test_a_failed_strong_step_is_logged_with_its_iterations():

@@ -50,6 +50,7 @@ def test_fsi_stage_outputs_and_cache(tmp_path):
     assert summary["rigid"]["lift"] != summary["lift"]
     # the spar bends by millimetres: its rotations stay in the linear beam's range, without a warning
     assert 0.0 < summary["max_rotation_deg"] < 5.0 and not summary.get("warnings")
+    assert 0.0 < summary["max_crease_deg"] < 10.0
     again = run_pipeline(case, tmp_path, stages=["fsi"], quiet=True)
     assert not any(o.computed for o in again)
     d["structure"]["modes"] = 4  # the modes stage's count: a coupled run does not use it
@@ -119,4 +120,5 @@ def test_the_bundled_flexible_case_runs_its_fsi_stage(tmp_path):
     assert summary["mean_iterations"] < 8
     assert 0.01 < summary["tip_deflection_amplitude"] < 0.06
     assert summary["max_rotation_deg"] > 15.0 and summary["max_rotation_torsion_deg"] > 0.5 * summary["max_rotation_deg"]
-    assert any("small-rotation range" in w for w in summary["warnings"])
+    assert any("small-rotation range" in w and "neighbouring panels" in w for w in summary["warnings"])
+    assert 30.0 < summary["max_crease_deg"] < 90.0  # measured 81 over the case's three cycles
