@@ -70,16 +70,20 @@ def _label(job: Any) -> str:
 
 
 class JobsFailed(StageError):
-    """Jobs of a stage failed: ``failures`` lists (job label, error message); the other jobs' results are stored."""
+    """Jobs of a stage failed: ``failures`` lists (job label, error message); the other jobs' results are stored.
+    ``results``: every job's result in order, None for a failed one, and ``errors`` the failed ones' messages by
+    position (for a caller that can do without some: a trim's scan, stability.trim.FailedRun)."""
 
-    def __init__(self, failures: list[tuple[str, str]], total: int):
+    def __init__(self, failures: list[tuple[str, str]], total: int, results: Optional[list] = None,
+                 errors: Optional[dict] = None):
         self.failures, self.total = failures, total
+        self.results, self.errors = results, errors or {}
         lines = "; ".join(message if label in message else f"the run at {label}: {message}" for label, message in failures)
         super().__init__(f"{len(failures)} of {total} runs failed ({lines}); the results of the other runs are kept "
                          "and a rerun computes only the failed ones")
 
     def __reduce__(self):
-        return type(self), (self.failures, self.total)
+        return type(self), (self.failures, self.total, self.results, self.errors)
 
 
 class JobStore:
@@ -141,5 +145,6 @@ class JobStore:
             if progress:
                 progress(1)
         if failures:
-            raise JobsFailed([(label, message) for _, label, message in sorted(failures)], len(jobs))
+            raise JobsFailed([(label, message) for _, label, message in sorted(failures)], len(jobs), results,
+                             {k: message for k, _, message in failures})
         return results

@@ -23,7 +23,10 @@ and the equations are, with the unknowns they are paired with:
 
 One unknown: a scan of ``scan_points`` values across the bounds (all evaluated
 in one batch, so they can run in parallel), then Brent's method (scipy brentq)
-in the sign-change bracket nearest the starting value. Two unknowns (velocity and
+in the sign-change bracket nearest the starting value. A scan point whose run failed (the batch's
+:class:`FailedRun`: a flexible wing's coupled run beyond its aeroelastic limit, near a bound) is left out and
+named in the result (``failed_scan``), and the bracket is sought among the others; a failed run anywhere else
+ends the trim. Two unknowns (velocity and
 alpha): Newton's method on the residuals scaled by their tolerances, with a
 forward-difference Jacobian (its columns in one batch) updated by Broyden's formula, a
 trust region and a backtracking line search, kept inside the bounds. The tail incidence,
@@ -47,6 +50,13 @@ ForceFn = Callable[..., Sequence[float]]  # (U, alpha[, i_t]) -> (X, Z, M) body 
 BatchFn = Callable[[list[tuple]], list[Sequence[float]]]  # [(U, alpha[, i_t])] -> [(X, Z, M)]
 
 UNKNOWNS = ("velocity", "angle_of_attack", "tail_incidence")
+
+
+class FailedRun:
+    """A batch's entry for a flight point whose run failed; ``message`` says why (module docstring)."""
+
+    def __init__(self, message: str):
+        self.message = str(message)
 
 
 class TrimError(RuntimeError):
@@ -135,6 +145,7 @@ class TrimResult:
     evaluations: list[dict] = field(default_factory=list)
     message: str = ""
     tail_incidence: float | None = None
+    failed_scan: list[dict] = field(default_factory=list)  # scan points left out, their runs failed: point, message
 
 
 class _Cached:
@@ -146,6 +157,8 @@ class _Cached:
         self.weight = weight  # [N] of a given mass (the hint of an exhausted budget), None for "from-lift"
         self.cache: dict[tuple, tuple[float, float, float]] = {}
         self.log: list[dict] = []
+        self.failed: dict[tuple, str] = {}  # points whose runs failed (FailedRun), their messages
+        self.left_out: list[tuple] = []  # of those, the scan's points left out (_solve_1d)
 
     @staticmethod
     def key(point) -> tuple:
@@ -161,7 +174,7 @@ class _Cached:
         self.log.append({**entry, "X": X, "Z": Z, "M": M, "X_wind": Xw, "Z_wind": Zw})
 
     def _check_budget(self, n_new: int):
-        if len(self.cache) + n_new > self.budget:
+        if len(self.cache) + len(self.failed) + n_new > self.budget:
             raise TrimError(
                 f"trim: evaluation budget of {self.budget} exhausted before convergence "
                 f"(raise [trim] max_evaluations or loosen the tolerances)\n" + format_evaluations(self.log),
@@ -182,21 +195,37 @@ class _Cached:
                 f"{self.weight:.4g} N, so lift = weight may not exist within the bounds: a smaller [vehicle] mass, "
                 f"wider bounds, or [trim] mass = \"from-lift\" (the weight the wing carries)")
 
+    def failure(self, keys) -> str:
+        """The message of failed runs at ``keys`` (for a TrimError)."""
+        runs = "; ".join(f"{_describe(k)}: {self.failed[k]}" for k in keys)
+        return f"the run{'s' if len(keys) > 1 else ''} failed ({runs})"
+
     def __call__(self, point):
         k = self.key(point)
+        if k in self.failed:  # not flown again
+            raise TrimError("trim: " + self.failure([k]) + "\n" + format_evaluations(self.log), self.log)
         if k not in self.cache:
             self._check_budget(1)
             self._store(k, self.fn(*k))
         return self.cache[k]
 
-    def many(self, points: list):
-        new = list(dict.fromkeys(self.key(p) for p in points if self.key(p) not in self.cache))
+    def many(self, points: list, tolerate: bool = False):
+        """The (X, Z, M) of every point, in one batch where any are new; with ``tolerate``, None for a point whose
+        run failed (the batch's FailedRun), else a TrimError naming it."""
+        new = list(dict.fromkeys(self.key(p) for p in points if self.key(p) not in self.cache
+                                 and self.key(p) not in self.failed))
         if new:
             self._check_budget(len(new))
             vals = self.batch(new) if self.batch is not None else [self.fn(*k) for k in new]
             for k, v in zip(new, vals):
-                self._store(k, v)
-        return [self.cache[self.key(p)] for p in points]
+                if isinstance(v, FailedRun):
+                    self.failed[k] = v.message
+                else:
+                    self._store(k, v)
+        failed = [k for k in dict.fromkeys(self.key(p) for p in points) if k in self.failed]
+        if failed and not tolerate:
+            raise TrimError("trim: " + self.failure(failed) + "\n" + format_evaluations(self.log), self.log)
+        return [self.cache.get(self.key(p)) for p in points]
 
 
 def format_evaluations(log: list[dict]) -> str:
@@ -305,13 +334,20 @@ def _trim(f: "_Cached", velocity: float, angle_of_attack: float, settings: TrimS
     unsolved = [k for k in ("X", "Z") if k not in eqs and not (k == "Z" and settings.mass is None)]
     if unsolved:
         msg += f"; not solved (reported only): {', '.join(unsolved)}"
+    failed_scan = [{"velocity": k[0], "angle_of_attack_deg": float(np.degrees(k[1])),
+                    **({"tail_incidence_deg": float(np.degrees(k[2]))} if len(k) == 3 else {}), "message": f.failed[k]}
+                   for k in f.left_out]
+    if failed_scan:
+        several = len(failed_scan) > 1
+        msg += (f"; the scan's run{'s' if several else ''} at " + "; ".join(_describe(k) for k in f.left_out)
+                + f" failed and {'were' if several else 'was'} left out")
     if settings.mass is None and mass <= 0:
         raise TrimError(f"trim: mean lift {-Zw:.4g} N is not positive at the equilibrium "
                         f"(U = {U:.4g} m/s, alpha = {np.degrees(a):.4g} deg): mass from lift impossible\n"
                         + format_evaluations(f.log), f.log)
     return TrimResult(U, a, float(mass), float(tail), {"X": X, "Z": Z, "M": M},
                       {k: float(v) for k, v in residual.items()}, bool(converged), eqs, f.log, msg,
-                      float(point[2]) if with_incidence else None)
+                      float(point[2]) if with_incidence else None, failed_scan)
 
 
 class _TailBalance:
@@ -408,7 +444,15 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
     if scan_residuals is None and abs(r(x0)) <= s.force_tolerance:
         return point(x0)
     grid = np.unique(np.append(np.linspace(lo, hi, max(int(s.scan_points), 2)), x0))
-    f.many([point(x) for x in grid])
+    f.many([point(x) for x in grid], tolerate=True)
+    failed = [f.key(point(x)) for x in grid if f.key(point(x)) in f.failed]
+    if failed:  # left out (module docstring); the bracket is sought among the others
+        f.left_out.extend(k for k in failed if k not in f.left_out)
+        grid = np.array([x for x in grid if f.key(point(x)) not in f.failed])
+        if grid.size < 2:
+            raise TrimError("trim: " + f.failure(failed) + ": fewer than two of the scan's runs are left to "
+                            "bracket the equilibrium; narrow the [trim] bounds away from the failing runs\n"
+                            + format_evaluations(f.log), f.log)
     vals = np.array([float(scan_r(point(x))[0]) for x in grid])
     hit = np.flatnonzero(np.abs(vals) <= s.force_tolerance)
     if hit.size and scan_residuals is None:
@@ -423,10 +467,11 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
         where = "speed" if unknown == "velocity" else "angle of attack"
         meaning = ("" if eq != "X" else f" (thrust exceeds drag at every {where})" if above
                    else f" (drag exceeds thrust at every {where})")
+        left_out = f"; left out of the scan: {f.failure(failed)}" if failed else ""
         raise TrimError(
             f"trim: no equilibrium within the bounds: {name} {trend} for every {unknown} scanned in "
             f"[{shown[0]:.4g}, {shown[-1]:.4g}] {unit}{meaning}; "
-            f"widen [trim] bounds or change the drag/kinematics\n" + format_evaluations(f.log), f.log)
+            f"widen [trim] bounds or change the drag/kinematics{left_out}\n" + format_evaluations(f.log), f.log)
     mids = 0.5 * (grid[brackets] + grid[brackets + 1])
     i = brackets[np.argmin(np.abs(mids - x0))]
     if scan_residuals is not None:

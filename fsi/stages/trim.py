@@ -12,7 +12,8 @@ Writes summary.json (DESIGN.md §6 keys velocity, angle_of_attack_deg, mass,
 tail_moment, residual {X, Z, M}; plus evaluations, converged, moment_trimmed (false where the pitching moment is
 left untrimmed: no tail moment and no tail incidence among the unknowns; the message says so), forces, reference, the
 pitch inertia and its origin, and tail_incidence_deg: the [tail]'s, or the trimmed one
-when it is an unknown; the derivatives' runs fly at it)
+when it is an unknown; the derivatives' runs fly at it; failed_scan: the scan's points whose runs failed and were
+left out, each with its message, with a warning: stability.trim)
 and scan.png (thrust - drag and lift against the unknown, as in the study's
 figs. 5 and 6).
 """
@@ -25,11 +26,12 @@ import numpy as np
 
 from cfd.geometry import planform_properties
 from stability.derivatives import body_to_stability
-from stability.trim import TrimError, TrimSettings, trim
+from stability.trim import FailedRun, TrimError, TrimSettings, trim
 
 from ..builders import load_skeleton
 from ..errors import StageError, UserError
 from ..jobs import FLEXIBLE_SECTIONS, FlightJob, mean_forces
+from ..jobstore import JobsFailed
 from ..store import figure, save_figure
 from .base import Stage, StageContext
 
@@ -128,8 +130,13 @@ def run(ctx: StageContext) -> dict:
     def one(*point):  # a search step: kept in the job store like the scan's runs (a rerun resumes the search)
         return ctx.map_jobs(mean_forces, [job(point)], progress=bar.update, single=True)[0]
 
-    def batch(points):
-        return ctx.map_jobs(mean_forces, [job(p) for p in points], progress=bar.update)
+    def batch(points):  # a failed run is the trim's to judge (a scan leaves it out: stability.trim.FailedRun)
+        try:
+            return ctx.map_jobs(mean_forces, [job(p) for p in points], progress=bar.update)
+        except JobsFailed as error:
+            if error.results is None:
+                raise
+            return [FailedRun(error.errors[k]) if r is None else r for k, r in enumerate(error.results)]
 
     try:
         result = trim(one, case.flight.velocity, case.flight.angle_of_attack, settings, batch=batch)
@@ -148,6 +155,9 @@ def run(ctx: StageContext) -> dict:
         message += f" in X and Z; the pitching moment is not (M = {result.residual['M']:.3g} N m)"
         ctx.warn(f"mean pitching moment not trimmed: M = {result.residual['M']:.3g} N m ([trim] tail = false"
                  + (", and the tail incidence is not a trim unknown)" if case.tail is not None else ")"))
+    for point in result.failed_scan:
+        ctx.warn(f"the scan's run at U = {point['velocity']:.4g} m/s, alpha = {point['angle_of_attack_deg']:.4g} deg "
+                 f"failed and was left out, the equilibrium bracketed by the others: {point['message']}")
     if result.tail_incidence is not None:
         ctx.log(f"tail incidence {math.degrees(result.tail_incidence):.4f} deg")
     pitch_inertia = case.vehicle.pitch_inertia_at(result.mass)
@@ -173,6 +183,7 @@ def run(ctx: StageContext) -> dict:
         "lift": lift,
         "evaluations": result.evaluations,
         "runs": len(result.evaluations),
+        "failed_scan": result.failed_scan,
         "pitch_inertia": pitch_inertia,
         **common,
         **({"tail_incidence_deg": math.degrees(result.tail_incidence)} if result.tail_incidence is not None else {}),
@@ -221,8 +232,8 @@ STAGE = Stage(
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 8: as aero 5
-    version="14",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
-    # moment_trimmed; 14: as aero 9 and fsi 14
+    version="15",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
+    # moment_trimmed; 14: as aero 9 and fsi 14; 15: a scan's failed runs left out (failed_scan)
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

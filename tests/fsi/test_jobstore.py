@@ -5,6 +5,7 @@ interrupted stage computes only the missing jobs again, and a failed job is name
 from __future__ import annotations
 
 import json
+import pickle
 
 import pytest
 
@@ -81,6 +82,11 @@ def test_a_failed_job_is_named_the_others_kept_and_a_rerun_computes_only_it(tmp_
     assert failed.value.failures == [("value = 4", "RuntimeError: cannot square 4 now")]
     assert "1 of 4 runs failed" in str(failed.value) and "value = 4" in str(failed.value)
     assert failed.value.exit_status == 1
+    # every job's result by position, the failed one's message (a trim's scan leaves it out: stability.trim)
+    assert failed.value.results == [(1.0, -1.0), (4.0, -2.0), (9.0, -3.0), None]
+    assert failed.value.errors == {3: "RuntimeError: cannot square 4 now"}
+    copy = pickle.loads(pickle.dumps(failed.value))
+    assert (copy.results, copy.errors, str(copy)) == (failed.value.results, failed.value.errors, str(failed.value))
     block.unlink()
     assert store.map(make_executor(1), square, jobs)[-1] == (16.0, -4.0)
     assert executions(tmp_path / "log") == [1.0, 2.0, 3.0, 4.0, 4.0]

@@ -15,7 +15,7 @@ import pytest
 from scipy.optimize import fsolve
 
 from stability.derivatives import stability_to_body
-from stability.trim import TrimError, TrimSettings, trim
+from stability.trim import FailedRun, TrimError, TrimSettings, trim
 
 T, K, E, LL, A0, G = 0.5, 0.02, 10.0, 0.03, 0.02, 9.81
 
@@ -117,6 +117,48 @@ def test_batch_evaluation_used_for_the_scan():
 
     r = trim(f, 4.0, np.radians(4.0), TrimSettings(scan_points=7, velocity_bounds=(0.5, 30.0)), batch=batch)
     assert r.converged and batches == [7]
+
+
+def test_a_scan_run_that_fails_is_left_out_and_named():
+    """A run of the scan that fails (FailedRun from the batch: a coupled wing beyond its limit at the upper bound) is
+    left out: the root lies between the other points and the trim is the one without the failing point (the same
+    Brent iterates, so the same result to the last bit), named in failed_scan and the message, and never flown
+    again. Where the failed points leave fewer than two (the start, a single run before the scan, always flies), or
+    no bracket, the trim says so, naming them; a failed run of a Newton step (two unknowns) ends the trim with its
+    message."""
+    a = np.radians(4.0)
+    U_star = np.sqrt(T / (K * (1 + E * a * a)))  # 4.91 m/s
+    bounds = (1.0, 9.0)
+
+    def batch_failing(limit, model):
+        def batch(points):
+            return [FailedRun(f"diverged at U = {p[0]:g}") if p[0] > limit else model(*p) for p in points]
+        return batch
+
+    f = Model()
+    s = TrimSettings(unknowns=("velocity",), velocity_bounds=bounds, scan_points=5, force_tolerance=1e-9)
+    r = trim(f, 4.0, a, s, batch=batch_failing(8.0, f))
+    assert r.converged and r.velocity == pytest.approx(U_star, rel=1e-6)
+    assert r.failed_scan == [{"velocity": 9.0, "angle_of_attack_deg": pytest.approx(4.0),
+                              "message": "diverged at U = 9"}]
+    assert "U = 9 m/s" in r.message and "left out" in r.message
+    assert all(e["velocity"] != 9.0 for e in r.evaluations)
+    # the same search without the failing point's run: bounds (1, 7) scan 1, 3, 5, 7 as the first four of (1, 9)
+    plain = trim(Model(), 4.0, a, TrimSettings(unknowns=("velocity",), velocity_bounds=(1.0, 7.0), scan_points=4,
+                                                  force_tolerance=1e-9))
+    assert r.velocity == plain.velocity and plain.failed_scan == []
+
+    with pytest.raises(TrimError, match="fewer than two") as error:  # only the start (a single run) flies
+        trim(Model(), 4.0, a, s, batch=batch_failing(0.5, Model()))
+    assert "U = 1 m/s" in str(error.value) and "diverged at U = 9" in str(error.value)
+    with pytest.raises(TrimError, match="no equilibrium") as error:  # 1, 3 and the start 4 m/s fly: below the root
+        trim(Model(), 4.0, a, s, batch=batch_failing(3.5, Model()))
+    assert "left out of the scan" in str(error.value) and "U = 5 m/s" in str(error.value)
+
+    newton = TrimSettings(unknowns=("velocity", "angle_of_attack"), mass=0.01, force_tolerance=1e-9,
+                          velocity_bounds=(0.5, 30.0), alpha_bounds=(np.radians(-5), np.radians(30)))
+    with pytest.raises(TrimError, match="the runs? failed"):
+        trim(Model(), 4.0, np.radians(10.0), newton, batch=lambda points: [FailedRun("no") for _ in points])
 
 
 def test_two_unknowns_without_solution_says_so():
