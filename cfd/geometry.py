@@ -276,20 +276,27 @@ def panel_areas(vertices: np.ndarray) -> np.ndarray:
 def sharpest_crease(vertices: np.ndarray) -> tuple[float, tuple[int, int]]:
     """(the largest angle [deg] between the normals of two neighbouring panels (chordwise or spanwise), one panel
     (i, j) of that pair) of a lattice (nc + 1, ns + 1, 3): 0 for a flat or gently curved surface, beyond 90 where the
-    surface folds over between them. (0, (0, 0)) for a single panel."""
-    area = panel_area_vectors(np.asarray(vertices, dtype=float))
-    normal = area / np.maximum(np.linalg.norm(area, axis=-1, keepdims=True), 1e-300)
-    worst, where = -1.0, (0, 0)
+    surface folds over between them. Panels of no area (below 1e-9 of the median panel's), which have no normal, are
+    passed over; (0, (0, 0)) for a single panel, (nan, (0, 0)) for vertices that are not finite."""
+    vertices = np.asarray(vertices, dtype=float)
+    if not np.all(np.isfinite(vertices)):
+        return float("nan"), (0, 0)
+    area = panel_area_vectors(vertices)
+    size = np.linalg.norm(area, axis=-1)
+    valid = size > 1e-9 * np.median(size)
+    normal = area / np.where(valid, size, 1.0)[..., None]
+    worst, where = 0.0, (0, 0)
     for axis in (0, 1):
         if normal.shape[axis] < 2:
             continue
-        first = normal[:-1] if axis == 0 else normal[:, :-1]
-        second = normal[1:] if axis == 0 else normal[:, 1:]
-        angle = np.arccos(np.clip(np.einsum("ijk,ijk->ij", first, second), -1.0, 1.0))
+        pair = (slice(None, -1), slice(None)) if axis == 0 else (slice(None), slice(None, -1))
+        other = (slice(1, None), slice(None)) if axis == 0 else (slice(None), slice(1, None))
+        cosine = np.einsum("ijk,ijk->ij", normal[pair], normal[other])
+        angle = np.where(valid[pair] & valid[other], np.arccos(np.clip(cosine, -1.0, 1.0)), 0.0)
         k = np.unravel_index(int(np.argmax(angle)), angle.shape)
         if angle[k] > worst:
             worst, where = float(angle[k]), (int(k[0]), int(k[1]))
-    return (float(np.degrees(worst)), where) if worst >= 0.0 else (0.0, (0, 0))
+    return float(np.degrees(worst)), where
 
 
 def panel_centroids(vertices: np.ndarray) -> np.ndarray:

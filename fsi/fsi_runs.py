@@ -27,7 +27,7 @@ at 10 m/s about g), with the Coriolis and centrifugal terms of the turn on the f
 (``PrescribedFrame``'s body_rate; gravity at the held attitude, as the aerodynamics hold it).
 Before 2026-12-24 that inertial part was left out (a review found it).
 
-A coupled run whose coupling iteration fails (not one whose accepted steps grew without bound) with its skeleton
+A strong coupling's iteration that fails (not a run whose accepted steps grew without bound) with its skeleton
 turned beyond the linear beam's small rotations (SMALL_ROTATION_DEG) says so in its message, with the deformed
 lattice's sharpest crease between neighbouring panels (cfd.geometry.sharpest_crease): there the geometry, not
 the iteration, may be what gives way. Measured on cases/dove-flexible.toml refined to 12 x 24 panels at 11 m/s
@@ -189,10 +189,7 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
     try:
         result = run(setup, solver, fluid, structure, acceleration, cfg, log, progress, frames, history)
     except (CouplingError, StageError) as error:
-        # a coupling iteration that failed on a bounded state, not a run that grew without bound (_Runaway)
-        bounded = type(error) is CouplingError and cfg.scheme != "loose"  # the loose scheme's failure is a runaway
-        note = _beyond_linear_note(setup.lattice, history) if bounded else ""
-        raise CouplingFailed(str(error) + note, log) from None
+        raise CouplingFailed(str(error) + failure_note(error, cfg.scheme, setup.lattice, history, model), log) from None
     u, v, f, lattice_x = history.last_cycle()
     energy = periodic_work_balance(model, integrator.frame_ops, frame, result.t, u, v, f, damping)
     return FsiRun(
@@ -202,24 +199,47 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
         model=model, energy=energy)
 
 
-def _beyond_linear_note(lattice: np.ndarray, history: "StructureHistory") -> str:
-    """For a failed run's message: how far beyond the linear beam's rotations its skeleton had gone over the steps
-    accepted before the failure (those kept: the last cycle's at most), and the sharpest crease between neighbouring
-    panels of their deformed lattices (``lattice``: the undeformed one, wing frame; module docstring); '' within
-    SMALL_ROTATION_DEG, and beyond a full turn (a state that ran away; a failing step's own iterates may be
-    anything)."""
-    if not history.entries:
+def largest_rotation(u: np.ndarray, nodes: np.ndarray, elements: np.ndarray) -> tuple[float, int, float]:
+    """(the largest elastic rotation [deg] of any node over the steps of nodal displacements ``u`` (steps, nodes,
+    6), that node, the largest part of that node's rotation about the axis of its first element [deg], i.e. the
+    rod's torsion): the rotation vector's length (rx, ry, rz relative to the wing frame)."""
+    theta = np.asarray(u, dtype=float)[:, :, 3:]  # (steps, nodes, 3) [rad]
+    rotation = np.linalg.norm(theta, axis=-1)
+    _, node = np.unravel_index(int(np.argmax(rotation)), rotation.shape)
+    a, b = next(e for e in np.asarray(elements) if node in e)
+    axis = nodes[b] - nodes[a]
+    torsion = np.abs(theta[:, node] @ (axis / np.linalg.norm(axis))).max()
+    return float(np.degrees(rotation.max())), int(node), float(np.degrees(torsion))
+
+
+def largest_crease(lattice: np.ndarray, deflections) -> tuple[float, tuple[int, int]]:
+    """The sharpest crease between neighbouring panels (cfd.geometry.sharpest_crease) of the lattice (wing frame)
+    deflected by any of ``deflections`` (steps, nc + 1, ns + 1, 3) [m], and its panel; the undeformed lattice's
+    own creases (a cambered surface's) are part of it."""
+    return max(sharpest_crease(lattice + x) for x in deflections)
+
+
+def failure_note(error: Exception, scheme: str, lattice: np.ndarray, history: "StructureHistory", model) -> str:
+    """What a failed coupled run's message adds (module docstring): how far beyond the linear beam's rotations the
+    skeleton ``model`` had gone over the last accepted steps that ``history`` keeps (a cycle at most), and the
+    sharpest crease of their deformed ``lattice``. Nothing for a run that grew without bound (_Runaway), for the
+    loose scheme (its failure is the explicit scheme's runaway), for the periodic scheme (which keeps no steps
+    until it ends), within SMALL_ROTATION_DEG, or beyond a full turn (a state that ran away; a failing step's own
+    iterates may be anything)."""
+    if type(error) is not CouplingError or scheme == "loose" or not history.entries:
         return ""
-    rotations = np.array([np.linalg.norm(entry[0][:, 3:], axis=-1) for entry in history.entries])  # (steps, nodes)
-    if not np.all(np.isfinite(rotations)) or not SMALL_ROTATION_DEG < np.degrees(rotations.max()) <= 360.0:
-        return ""  # within the linear range, or turned round: a state that ran away
-    node = int(np.unravel_index(int(np.argmax(rotations)), rotations.shape)[1])
-    angle, (i, j) = max(sharpest_crease(lattice + entry[3]) for entry in history.entries)
-    return (f". Over the {len(history.entries)} steps accepted before, the skeleton had turned by up to "
-            f"{np.degrees(rotations.max()):.3g} deg (node {node}), beyond the linear beam's small-rotation range "
-            f"(about {SMALL_ROTATION_DEG:g} deg), and its deformed lattice had neighbouring panels up to {angle:.3g} "
-            f"deg apart (panel {i}, {j} from the leading edge and the root); where that geometry is what fails, more "
-            "steps or sub-iterations do not help: stiffen the rods ([structure] rods: their sections)")
+    u = np.array([entry[0] for entry in history.entries])
+    if not np.all(np.isfinite(u)):
+        return ""
+    turned, node, _ = largest_rotation(u, model.nodes, model.elements)
+    if not SMALL_ROTATION_DEG < turned <= 360.0:
+        return ""
+    crease, (i, j) = largest_crease(lattice, [entry[3] for entry in history.entries])
+    return (f". Over the last {len(history.entries)} accepted steps the skeleton had turned by up to {turned:.3g} deg "
+            f"(node {node}), beyond the linear beam's small-rotation range (about {SMALL_ROTATION_DEG:g} deg), and "
+            f"its deformed lattice had neighbouring panels up to {crease:.3g} deg apart (panel {i}, {j} from the "
+            "leading edge and the root); where that geometry is what fails, the remedies above do not help: "
+            "stiffen the rods ([structure] rods: their sections)")
 
 
 def skeleton_frame(setup: AeroSetup, g: float, attitude: float) -> PrescribedFrame:

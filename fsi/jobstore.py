@@ -10,7 +10,8 @@ as soon as its job completes, in whatever order the executor finishes them. So a
 interrupted by a crash, Ctrl-C, a SIGKILL or a lost cluster computes, when it runs again,
 only the jobs whose results are missing; and a job that fails is reported with its flight
 point and its error, while the others' results are kept (the stage then fails, exit 1, naming
-every failed job, and a rerun computes only those).
+every failed job, and a rerun computes only those; a trim's scan may go on without a run that the case's physics
+stopped: stability.trim.FailedRun).
 
 Results are tuples of numbers (the job functions' cycle means), stored as JSON with every
 float exact (Python's repr round-trips); a stored file that does not read back is computed
@@ -71,19 +72,21 @@ def _label(job: Any) -> str:
 
 class JobsFailed(StageError):
     """Jobs of a stage failed: ``failures`` lists (job label, error message); the other jobs' results are stored.
-    ``results``: every job's result in order, None for a failed one, and ``errors`` the failed ones' messages by
-    position (for a caller that can do without some: a trim's scan, stability.trim.FailedRun)."""
+    ``results``: every job's result in order, None for a failed one; ``errors`` the failed ones' messages by
+    position, and ``stopped`` the positions of those a StageError ended (a run the case's physics or settings
+    stopped, with its message; the others are internal errors or lost workers), for a caller that can do without
+    some (a trim's scan: stability.trim.FailedRun)."""
 
     def __init__(self, failures: list[tuple[str, str]], total: int, results: Optional[list] = None,
-                 errors: Optional[dict] = None):
+                 errors: Optional[dict] = None, stopped: frozenset = frozenset()):
         self.failures, self.total = failures, total
-        self.results, self.errors = results, errors or {}
+        self.results, self.errors, self.stopped = results, errors or {}, frozenset(stopped)
         lines = "; ".join(message if label in message else f"the run at {label}: {message}" for label, message in failures)
         super().__init__(f"{len(failures)} of {total} runs failed ({lines}); the results of the other runs are kept "
                          "and a rerun computes only the failed ones")
 
     def __reduce__(self):
-        return type(self), (self.failures, self.total, self.results, self.errors)
+        return type(self), (self.failures, self.total, self.results, self.errors, self.stopped)
 
 
 class JobStore:
@@ -136,7 +139,7 @@ class JobStore:
             if error is not None:
                 label = _label(jobs[k])
                 failures.append((k, label, f"{type(error).__name__}: {error}" if not isinstance(error, StageError)
-                                 else str(error)))
+                                 else str(error), isinstance(error, StageError)))
                 continue
             result = tuple(result)
             self.save(keys[k], func, jobs[k], result)
@@ -145,6 +148,8 @@ class JobStore:
             if progress:
                 progress(1)
         if failures:
-            raise JobsFailed([(label, message) for _, label, message in sorted(failures)], len(jobs), results,
-                             {k: message for k, _, message in failures})
+            failures.sort()
+            raise JobsFailed([(label, message) for _, label, message, _ in failures], len(jobs), results,
+                             {k: message for k, _, message, _ in failures},
+                             frozenset(k for k, _, _, stage in failures if stage))
         return results

@@ -24,9 +24,10 @@ and the equations are, with the unknowns they are paired with:
 One unknown: a scan of ``scan_points`` values across the bounds (all evaluated
 in one batch, so they can run in parallel), then Brent's method (scipy brentq)
 in the sign-change bracket nearest the starting value. A scan point whose run failed (the batch's
-:class:`FailedRun`: a flexible wing's coupled run beyond its aeroelastic limit, near a bound) is left out and
-named in the result (``failed_scan``), and the bracket is sought among the others; a failed run anywhere else
-ends the trim. Two unknowns (velocity and
+:class:`FailedRun`: typically a flexible wing's coupled run beyond its aeroelastic limit, near a bound) is left
+out, wherever it lies, and named in the result (``failed_scan``); the bracket is sought among the others, and
+where they show none the message says the equilibrium may lie where the runs failed. A failed run of Brent's or
+Newton's steps, or of the start flown before the scan, ends the trim. Two unknowns (velocity and
 alpha): Newton's method on the residuals scaled by their tolerances, with a
 forward-difference Jacobian (its columns in one batch) updated by Broyden's formula, a
 trust region and a backtracking line search, kept inside the bounds. The tail incidence,
@@ -259,7 +260,7 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
     try:
         return _trim(f, velocity, angle_of_attack, settings)
     except TrimError as error:  # a failure with a given mass: how far the runs' lift fell short of its weight
-        hint = f.lift_hint() if "Z" in settings.equations() else ""
+        hint = f.lift_hint() if "Z" in settings.equations() and not f.failed else ""  # not from a few runs
         if not hint:
             raise
         head, _, table = str(error).partition("\n")
@@ -467,11 +468,16 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
         where = "speed" if unknown == "velocity" else "angle of attack"
         meaning = ("" if eq != "X" else f" (thrust exceeds drag at every {where})" if above
                    else f" (drag exceeds thrust at every {where})")
-        left_out = f"; left out of the scan: {f.failure(failed)}" if failed else ""
+        if failed:  # the sign change may lie where the runs failed: no bound to widen then
+            flew = ", ".join(f"{v:.4g}" for v in shown)
+            raise TrimError(
+                f"trim: no sign change of {name} among the scan's runs that flew ({unknown} {flew} {unit}: it "
+                f"{trend}{meaning}); the equilibrium may lie where the runs failed: {f.failure(failed)}; narrow the "
+                f"[trim] bounds to where the runs fly, or make them fly there\n" + format_evaluations(f.log), f.log)
         raise TrimError(
             f"trim: no equilibrium within the bounds: {name} {trend} for every {unknown} scanned in "
             f"[{shown[0]:.4g}, {shown[-1]:.4g}] {unit}{meaning}; "
-            f"widen [trim] bounds or change the drag/kinematics{left_out}\n" + format_evaluations(f.log), f.log)
+            f"widen [trim] bounds or change the drag/kinematics\n" + format_evaluations(f.log), f.log)
     mids = 0.5 * (grid[brackets] + grid[brackets + 1])
     i = brackets[np.argmin(np.abs(mids - x0))]
     if scan_residuals is not None:

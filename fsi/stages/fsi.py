@@ -28,10 +28,8 @@ import math
 
 import numpy as np
 
-from cfd.geometry import sharpest_crease
-
 from ..builders import load_skeleton
-from ..fsi_runs import SMALL_ROTATION_DEG, CouplingFailed, FsiRun, run_fsi
+from ..fsi_runs import SMALL_ROTATION_DEG, CouplingFailed, FsiRun, largest_crease, largest_rotation, run_fsi
 from ..jobs import FLEXIBLE_SECTIONS
 from ..plots import downstroke_spans, shade_downstroke
 from ..store import pyplot, save_figure, write_h5, write_pvd, write_text, write_vtu, write_wing_pair_vtu
@@ -74,8 +72,8 @@ def run(ctx: StageContext) -> dict:
     _plot_snapshots(ctx, result, lattice)
     if case.aero.vtk:
         _write_vtk(ctx, result)
-    rotation, node, torsion = largest_rotation(result)
-    crease = max(sharpest_crease(lattice + x)[0] for x in result.lattice_deflection)
+    rotation, node, torsion = largest_rotation(result.nodal_displacement, result.nodes, result.elements)
+    crease, _ = largest_crease(lattice, result.lattice_deflection)
     if rotation > SMALL_ROTATION_DEG:
         x, y = result.nodes[node, 0], result.nodes[node, 1]
         stiffness = "torsion (GJ)" if torsion > 0.5 * rotation else "bending (EI)"
@@ -112,19 +110,6 @@ def run(ctx: StageContext) -> dict:
                              "imbalance": result.energy["imbalance"]},
         "rigid": {"mean": aero["mean"], "lift": aero["lift"], "thrust": aero["thrust"]},
     }
-
-
-def largest_rotation(result: FsiRun) -> tuple[float, int, float]:
-    """(the largest elastic rotation [deg] of any node over the last cycle, that node, the largest part of that
-    node's rotation about the axis of its first element [deg], i.e. the rod's torsion): the rotation vector's
-    length (rx, ry, rz relative to the wing frame)."""
-    theta = np.asarray(result.nodal_displacement)[:, :, 3:]  # (steps, nodes, 3) [rad]
-    rotation = np.linalg.norm(theta, axis=-1)
-    _, node = np.unravel_index(int(np.argmax(rotation)), rotation.shape)
-    a, b = next(e for e in np.asarray(result.elements) if node in e)
-    axis = result.nodes[b] - result.nodes[a]
-    torsion = np.abs(theta[:, node] @ (axis / np.linalg.norm(axis))).max()
-    return math.degrees(float(rotation.max())), int(node), math.degrees(float(torsion))
 
 
 def _write_iterations(ctx: StageContext, log) -> None:

@@ -130,11 +130,11 @@ def run(ctx: StageContext) -> dict:
     def one(*point):  # a search step: kept in the job store like the scan's runs (a rerun resumes the search)
         return ctx.map_jobs(mean_forces, [job(point)], progress=bar.update, single=True)[0]
 
-    def batch(points):  # a failed run is the trim's to judge (a scan leaves it out: stability.trim.FailedRun)
+    def batch(points):  # a run the case stopped is the trim's to judge (a scan leaves it out: stability.trim)
         try:
             return ctx.map_jobs(mean_forces, [job(p) for p in points], progress=bar.update)
         except JobsFailed as error:
-            if error.results is None:
+            if error.results is None or set(error.errors) - error.stopped:  # an internal error, a lost worker
                 raise
             return [FailedRun(error.errors[k]) if r is None else r for k, r in enumerate(error.results)]
 

@@ -131,3 +131,10 @@ def test_the_sharpest_crease_is_the_angle_between_neighbouring_panels():
             crease, panel = sharpest_crease(folded(flat, angle, axis))
             assert crease == pytest.approx(angle, abs=1e-9)
             assert panel[axis] == where[axis]
+    # a panel of no area has no normal and is passed over; vertices that are not finite give nan
+    collapsed = folded(flat, 60.0, 0)
+    collapsed[4] = collapsed[3]  # the last row of panels flattened to lines
+    assert sharpest_crease(collapsed)[0] == pytest.approx(60.0, abs=1e-9)
+    broken = folded(flat, 60.0, 0)
+    broken[0, 0, 2] = np.nan
+    assert np.isnan(sharpest_crease(broken)[0])

@@ -201,25 +201,68 @@ def test_a_diverging_coupling_stops_with_a_message():
 
 
 def test_a_coupling_that_fails_beyond_the_linear_range_says_so():
-    """The bundled flexible bird wing at 20 m/s: its strong coupling diverges in step 37 (the first cycle), after the
-    accepted steps had turned the tip batten by 190 degrees and folded the lattice (neighbouring panels 142 degrees
-    apart, measured 2026-12-25). The message says so after the coupling's own remedy, with the remedy that applies:
-    stiffer rods. A failure within the linear range or a runaway of the explicit scheme does not (above)."""
+    """The bundled flexible bird wing at 20 m/s: its strong coupling fails in the first cycle after the accepted steps
+    had turned the tip batten by far more than a linear beam's rotations and creased the lattice (measured
+    2026-12-25 with one BLAS thread, as the stages run and this test does: diverging at step 37 after 190 degrees,
+    neighbouring panels 142 degrees apart; with the default BLAS threads a review found it failing at step 27 after
+    141 and 123 degrees: the summation order moves a borderline step). The message says so after the coupling's own
+    remedy, with the remedy that applies: stiffer rods."""
     import tomllib
 
     from casedata import CASES
+    from fsi.executor import single_blas_thread
 
     data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
     data["flight"]["velocity"] = 20.0
     case = parse_case(data, CASES / "flexible-bird-wing.toml")
     lattice = wing_lattice(case)
-    with pytest.raises(CouplingFailed, match="strong coupling") as error:
-        run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+    limiter = single_blas_thread()
+    try:
+        with pytest.raises(CouplingFailed, match="strong coupling") as error:
+            run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+    finally:
+        limiter.restore_original_limits()
     message = str(error.value)
     assert "beyond the linear beam's small-rotation range" in message and "stiffen the rods" in message
     turned = float(re.search(r"turned by up to ([0-9.e+]+) deg", message).group(1))
     crease = float(re.search(r"neighbouring panels up to ([0-9.e+]+) deg apart", message).group(1))
     assert 15.0 < turned <= 360.0 and 0.0 < crease <= 180.0
+
+
+def test_the_failure_note_names_the_geometry_only_where_it_applies():
+    """fsi.fsi_runs.failure_note on prepared histories of a three-node rod under a flat 2 x 2 lattice whose last
+    chordwise row is folded up by 40 degrees: a strong coupling's failure after accepted steps turned by 40 degrees
+    gets the note, with the rotation, its node and the crease; none for 10 degrees (the linear range), 400 (a run
+    that turned round), non-finite steps, no kept steps, a run that grew without bound (_Runaway) or the loose
+    scheme."""
+    from types import SimpleNamespace
+
+    from coupling.interfaces import CouplingError
+    from fsi.fsi_runs import _Runaway, failure_note
+
+    model = SimpleNamespace(nodes=np.array([[0.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.2, 0.0]]),
+                            elements=np.array([[0, 1], [1, 2]]))
+    lattice = np.zeros((3, 3, 3))
+    lattice[..., 0], lattice[..., 1] = -0.05 * np.arange(3)[:, None], 0.1 * np.arange(3)[None, :]
+    fold = np.zeros_like(lattice)
+    a = np.radians(40.0)
+    fold[2, :, 0], fold[2, :, 2] = 0.05 * (1.0 - np.cos(a)), -0.05 * np.sin(a)  # row 2 turned about row 1
+
+    def history(degrees, steps=3):
+        u = np.zeros((3, 6))
+        u[2, 4] = np.radians(degrees)  # the tip node's twist about the rod (y)
+        return SimpleNamespace(entries=[(u, u, u, fold)] * steps)
+
+    note = failure_note(CouplingError("the strong coupling did not converge"), "strong", lattice, history(40.0), model)
+    assert "turned by up to 40 deg (node 2)" in note and "neighbouring panels up to 40 deg apart" in note
+    assert "last 3 accepted steps" in note and "stiffen the rods" in note
+    error = CouplingError("x")
+    assert failure_note(error, "strong", lattice, history(10.0), model) == ""
+    assert failure_note(error, "strong", lattice, history(400.0), model) == ""
+    assert failure_note(error, "strong", lattice, history(float("nan")), model) == ""
+    assert failure_note(error, "strong", lattice, history(40.0, steps=0), model) == ""
+    assert failure_note(_Runaway("grew"), "strong", lattice, history(40.0), model) == ""
+    assert failure_note(error, "loose", lattice, history(40.0), model) == ""
 
 
 def test_a_failed_strong_step_is_logged_with_its_iterations():

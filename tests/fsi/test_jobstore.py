@@ -85,8 +85,10 @@ def test_a_failed_job_is_named_the_others_kept_and_a_rerun_computes_only_it(tmp_
     # every job's result by position, the failed one's message (a trim's scan leaves it out: stability.trim)
     assert failed.value.results == [(1.0, -1.0), (4.0, -2.0), (9.0, -3.0), None]
     assert failed.value.errors == {3: "RuntimeError: cannot square 4 now"}
+    assert failed.value.stopped == frozenset()  # an internal error, not a run its case stopped (a StageError)
     copy = pickle.loads(pickle.dumps(failed.value))
-    assert (copy.results, copy.errors, str(copy)) == (failed.value.results, failed.value.errors, str(failed.value))
+    assert (copy.results, copy.errors, copy.stopped, str(copy)) == (failed.value.results, failed.value.errors,
+                                                                    failed.value.stopped, str(failed.value))
     block.unlink()
     assert store.map(make_executor(1), square, jobs)[-1] == (16.0, -4.0)
     assert executions(tmp_path / "log") == [1.0, 2.0, 3.0, 4.0, 4.0]

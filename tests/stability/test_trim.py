@@ -151,14 +151,35 @@ def test_a_scan_run_that_fails_is_left_out_and_named():
     with pytest.raises(TrimError, match="fewer than two") as error:  # only the start (a single run) flies
         trim(Model(), 4.0, a, s, batch=batch_failing(0.5, Model()))
     assert "U = 1 m/s" in str(error.value) and "diverged at U = 9" in str(error.value)
-    with pytest.raises(TrimError, match="no equilibrium") as error:  # 1, 3 and the start 4 m/s fly: below the root
+    with pytest.raises(TrimError, match="no sign change") as error:  # 1, 3 and the start 4 m/s fly: below the root
         trim(Model(), 4.0, a, s, batch=batch_failing(3.5, Model()))
-    assert "left out of the scan" in str(error.value) and "U = 5 m/s" in str(error.value)
+    assert "may lie where the runs failed" in str(error.value) and "U = 5 m/s" in str(error.value)
+    assert "widen" not in str(error.value)
+    # a run failing inside the range is left out as well; the failed runs count against the budget, and a failed
+    # point is not flown again
+    r = trim(Model(), 4.0, a, s, batch=lambda points: [FailedRun("no") if p[0] == 7.0 else Model()(*p) for p in points])
+    assert r.velocity == pytest.approx(U_star, rel=1e-6) and [e["velocity"] for e in r.failed_scan] == [7.0]
+    with pytest.raises(TrimError, match="budget"):
+        trim(Model(), 4.0, a, TrimSettings(unknowns=("velocity",), velocity_bounds=bounds, scan_points=5,
+                                           max_evaluations=5), batch=batch_failing(8.0, Model()))
 
     newton = TrimSettings(unknowns=("velocity", "angle_of_attack"), mass=0.01, force_tolerance=1e-9,
                           velocity_bounds=(0.5, 30.0), alpha_bounds=(np.radians(-5), np.radians(30)))
-    with pytest.raises(TrimError, match="the runs? failed"):
+    with pytest.raises(TrimError, match="the runs? failed") as error:
         trim(Model(), 4.0, np.radians(10.0), newton, batch=lambda points: [FailedRun("no") for _ in points])
+    assert "lift reached" not in str(error.value)  # the weight is not judged from the runs that flew before
+
+
+def test_a_failed_scan_run_with_the_tail_incidence_as_an_unknown():
+    """With the tail incidence as an unknown the scan flies at the starting incidence, the start among its points:
+    a failed run there is left out too, and the trim balances the moment at the bracketed equilibrium."""
+    f = TailModel()
+    s = TrimSettings(unknowns=("velocity", "tail_incidence"), tail=False, velocity_bounds=(1.0, 9.0), scan_points=5,
+                     force_tolerance=1e-9, moment_tolerance=1e-9)
+    r = trim(f, 4.0, np.radians(4.0), s,
+             batch=lambda points: [FailedRun("stopped") if p[0] > 8.0 else f(*p) for p in points])
+    assert r.converged and abs(r.residual["M"]) <= 1e-9 and [e["velocity"] for e in r.failed_scan] == [9.0]
+    assert r.failed_scan[0]["tail_incidence_deg"] == pytest.approx(0.0)
 
 
 def test_two_unknowns_without_solution_says_so():
