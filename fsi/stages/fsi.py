@@ -82,7 +82,8 @@ def run(ctx: StageContext) -> dict:
                  f"beyond the linear beam's small-rotation range (about {SMALL_ROTATION_DEG:g} deg): the beam and the "
                  f"lattice it moves are first-order in the rotations (1 - cos is "
                  f"{100 * (1 - math.cos(math.radians(rotation))):.2g} % there, and neighbouring panels of the lattice "
-                 f"turn up to {crease:.3g} deg apart); stiffen that rod in {stiffness} "
+                 f"turn up to {crease:.3g} deg apart{': it has folded over' if crease > 90.0 else ''}); stiffen that "
+                 f"rod in {stiffness} "
                  "([structure] rods: its section) or read the coupled results as qualitative")
     ctx.log(f"lift {result.lift:.4g} N, net thrust (thrust - drag) {result.thrust:.4g} N after {result.cycles} cycles, "
             f"{result.coupling_iterations} coupling iterations, tip deflection +-{result.tip_deflection_amplitude:.3g} m")
