@@ -169,10 +169,7 @@ class _Cached:
         X, Z, M = (float(v) for v in val[:3])
         self.cache[k] = (X, Z, M)
         Xw, Zw = _to_wind(X, Z, k[1])
-        entry = {"velocity": k[0], "angle_of_attack_deg": float(np.degrees(k[1]))}
-        if len(k) == 3:
-            entry["tail_incidence_deg"] = float(np.degrees(k[2]))
-        self.log.append({**entry, "X": X, "Z": Z, "M": M, "X_wind": Xw, "Z_wind": Zw})
+        self.log.append({**_point_entry(k), "X": X, "Z": Z, "M": M, "X_wind": Xw, "Z_wind": Zw})
 
     def _check_budget(self, n_new: int):
         if len(self.cache) + len(self.failed) + n_new > self.budget:
@@ -335,9 +332,7 @@ def _trim(f: "_Cached", velocity: float, angle_of_attack: float, settings: TrimS
     unsolved = [k for k in ("X", "Z") if k not in eqs and not (k == "Z" and settings.mass is None)]
     if unsolved:
         msg += f"; not solved (reported only): {', '.join(unsolved)}"
-    failed_scan = [{"velocity": k[0], "angle_of_attack_deg": float(np.degrees(k[1])),
-                    **({"tail_incidence_deg": float(np.degrees(k[2]))} if len(k) == 3 else {}), "message": f.failed[k]}
-                   for k in f.left_out]
+    failed_scan = [{**_point_entry(k), "message": f.failed[k]} for k in f.left_out]
     if failed_scan:
         several = len(failed_scan) > 1
         msg += (f"; the scan's run{'s' if several else ''} at " + "; ".join(_describe(k) for k in f.left_out)
@@ -515,6 +510,15 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
     except _Done as done:
         x = done.x
     return point(float(x))
+
+
+def _point_entry(point: tuple) -> dict:
+    """A flight point (U, alpha[, i_t]) as the evaluations' records give it: velocity, angle_of_attack_deg and
+    tail_incidence_deg."""
+    entry = {"velocity": point[0], "angle_of_attack_deg": float(np.degrees(point[1]))}
+    if len(point) == 3:
+        entry["tail_incidence_deg"] = float(np.degrees(point[2]))
+    return entry
 
 
 def _describe(point: tuple) -> str:
