@@ -11,7 +11,10 @@ steps per cycle, the bundled skeleton):
   of them listed;
 - ``coupling_fraction``: the time of the coupling itself (RBF transfer both ways, the
   structure's Newmark steps, snapshots, predictions) over the time of the fluid's solves,
-  per step (target below 0.15);
+  per step (target below 0.15); ``phase_setup_s`` is the part of the coupling's time that a run
+  spends once, on the first step: the moving frame's step matrices of the cycle's phases, made
+  and factorised together (structure.newmark), and ``coupling_fraction_steps`` the fraction
+  without it (what every further cycle adds);
 - ``iterations_per_step``: mean sub-iterations of the strong scheme (target 5 with IQN-ILS);
 - ``periodic``: the periodic scheme's cycle iterations on the same case (target 6), or the
   reason it does not converge;
@@ -81,6 +84,7 @@ def main() -> None:
     from fsi.case import load_case, parse_case
     from fsi.executor import single_blas_thread
     from fsi.fsi_runs import run_fsi
+    from structure.newmark import Newmark
 
     single_blas_thread()  # as fsi.pipeline does for the stages
     case = load_case(CASE)
@@ -91,8 +95,8 @@ def main() -> None:
     run_aero(case, wing_vertices=lattice)  # compiled kernels loaded: every timing below is warm
     run_fsi(case, skeleton, lattice=lattice)
 
-    fluid_timer, coupling_timer = Timer(), Timer()
-    aero_times, fsi_times, fluid_s, coupling_s = [], [], [], []
+    fluid_timer, coupling_timer, setup_timer = Timer(), Timer(), Timer()
+    aero_times, fsi_times, fluid_s, coupling_s, setup_s = [], [], [], [], []
     for _ in range(args.repeat):
         t0 = time.perf_counter()
         rigid = run_aero(case, wing_vertices=lattice)
@@ -102,12 +106,14 @@ def main() -> None:
             fluid_timer.wrap(FlappingWing, "commit")
             for name in ("advance", "velocity", "predict", "snapshot", "restore", "interface"):
                 coupling_timer.wrap(BeamStructure, name)
-        fluid_timer.seconds = coupling_timer.seconds = 0.0
+            setup_timer.wrap(Newmark, "_prepare_period")  # within the coupling's time (the first step's)
+        fluid_timer.seconds = coupling_timer.seconds = setup_timer.seconds = 0.0
         t0 = time.perf_counter()
         flexible = run_fsi(case, skeleton, lattice=lattice)
         fsi_times.append(time.perf_counter() - t0)
         fluid_s.append(fluid_timer.seconds)
         coupling_s.append(coupling_timer.seconds)
+        setup_s.append(setup_timer.seconds)
     aero_s, fsi_s = min(aero_times), min(fsi_times)
     best = int(np.argmin(fsi_times))
     out["aero"] = {"seconds": aero_s, "all_seconds": aero_times, "cycles": rigid.cycles, "thrust": rigid.thrust,
@@ -118,7 +124,9 @@ def main() -> None:
                   "iterations_target": 5, "tip_deflection_amplitude": flexible.tip_deflection_amplitude,
                   "ratio": fsi_s / aero_s, "ratio_target": 3.0, "ratio_moonshot": 2.0,
                   "fluid_s": fluid_s[best], "coupling_s": coupling_s[best],
-                  "coupling_fraction": coupling_s[best] / fluid_s[best], "coupling_fraction_target": 0.15}
+                  "coupling_fraction": coupling_s[best] / fluid_s[best], "coupling_fraction_target": 0.15,
+                  "phase_setup_s": setup_s[best],
+                  "coupling_fraction_steps": (coupling_s[best] - setup_s[best]) / fluid_s[best]}
 
     if not args.skip_periodic:
         data = tomllib.loads(CASE.read_text())

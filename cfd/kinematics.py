@@ -150,15 +150,15 @@ class WingPose(NamedTuple):
     origin_acceleration: np.ndarray
 
 
-def _rx(angle):
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
 def _ry(angle):
     """Right-hand rotation about +y by +angle (nose-up in body axes): +x -> -z, a positive angle lifts the leading edge."""
     c, s = math.cos(angle), math.sin(angle)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _cross3(a, b):
+    """a x b of two 3-tuples of floats."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def _dry(angle):
@@ -219,20 +219,29 @@ class WingKinematics:
             return cached[1]
         phi, dphi, ddphi = self.flap.evaluate(t)
         theta, dtheta, ddtheta = self.pitch.evaluate(t)
-        rx = _rx(-phi)
-        rot = rx @ _ry(theta)
-        u_y = rx[:, 1]
-        w_flap = np.array([-dphi, 0.0, 0.0])
-        a_flap = np.array([-ddphi, 0.0, 0.0])
-        omega = w_flap + dtheta * u_y
-        alpha = a_flap + ddtheta * u_y + dtheta * cross(w_flap, u_y)
-        hinge = np.asarray(self.root_position, dtype=float)
-        arm = rx[:, 0] * self.pitch_axis_x  # P - h
-        p_vel = cross(w_flap, arm)
-        p_acc = cross(a_flap, arm) + cross(w_flap, p_vel)
-        ra = rot[:, 0] * self.pitch_axis_x  # R a
-        w_ra = cross(omega, ra)
-        pose = WingPose(rot, omega, alpha, hinge + arm - ra, p_vel - w_ra, p_acc - cross(alpha, ra) - cross(omega, w_ra))
+        # plain float arithmetic on 3-tuples (the same operations as the matrix and vector forms of the module
+        # docstring, which cost 70 us a pose in numpy's small-array calls against 8 us)
+        c, s = math.cos(-phi), math.sin(-phi)
+        ct, st = math.cos(theta), math.sin(theta)
+        rot = ((ct, 0.0, st), (s * st, c, -s * ct), (-c * st, s, c * ct))  # R_x(-phi) R_y(theta)
+        u_y = (0.0, c, s)
+        w_flap = (-dphi, 0.0, 0.0)
+        a_flap = (-ddphi, 0.0, 0.0)
+        omega = (w_flap[0], dtheta * c, dtheta * s)
+        wu = _cross3(w_flap, u_y)
+        alpha = (a_flap[0] + dtheta * wu[0], ddtheta * c + dtheta * wu[1], ddtheta * s + dtheta * wu[2])
+        xa = self.pitch_axis_x
+        arm = (xa, 0.0, 0.0)  # P - h = R_x(-phi) a
+        p_vel = _cross3(w_flap, arm)
+        p_euler, p_centripetal = _cross3(a_flap, arm), _cross3(w_flap, p_vel)
+        ra = (ct * xa, s * st * xa, -c * st * xa)  # R a
+        w_ra = _cross3(omega, ra)
+        a_ra, w_w_ra = _cross3(alpha, ra), _cross3(omega, w_ra)
+        hinge = self.root_position
+        pose = WingPose(np.array(rot), np.array(omega), np.array(alpha),
+                        np.array([hinge[i] + arm[i] - ra[i] for i in range(3)]),
+                        np.array([p_vel[i] - w_ra[i] for i in range(3)]),
+                        np.array([(p_euler[i] + p_centripetal[i]) - a_ra[i] - w_w_ra[i] for i in range(3)]))
         for array in pose:
             array.setflags(write=False)
         object.__setattr__(self, "_last_pose", (t, pose))

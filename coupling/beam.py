@@ -96,6 +96,7 @@ class BeamStructure:
         self._nodal = None
         self._saved = None
         self._start = None
+        self._images = None  # (x, x', x'') of the integrator's present state, or None where not known
         self._interface_loads = np.zeros((transfer.points.shape[0], 3))  # of the last advance [N]
         self._last_loads = np.zeros((integrator.model.n_nodes, 6))
         self._period = integrator.period_steps
@@ -137,8 +138,7 @@ class BeamStructure:
         it = self.integrator
         state = it.snapshot()
         self._saved = state
-        # three matrix-vector products: OpenBLAS's product with three columns took 68 us against 3 x 19 (273 x 252)
-        self._start = tuple(self._x(q) for q in (it.u, it.v, it.a))
+        self._start = self._present_images()
         if self._stepped:  # the last advance was the accepted step's (the start at rest had no loads)
             self._loads.append(self._last_free)
             self._accepted += 1
@@ -147,6 +147,31 @@ class BeamStructure:
     def restore(self, state) -> None:
         self.integrator.restore(state)
         self._nodal = None
+        self._images = self._start if state is self._saved else None
+
+    def _present_images(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x, x', x'') at the aerodynamic points of the integrator's present state: those its last step left
+        (:meth:`_step`), else three matrix-vector products (OpenBLAS's product with three columns took 68 us against
+        3 x 19, 273 x 252)."""
+        if self._images is None:
+            it = self.integrator
+            self._images = tuple(self._x(q) for q in (it.u, it.v, it.a))
+        return self._images
+
+    def _step(self, loads_free: np.ndarray, step_mass_load: np.ndarray | None = None) -> np.ndarray:
+        """The integrator's step from its present state; returns the new interface displacement. Its images follow
+        from those of the start and of the new acceleration alone, by Newmark's relations (module docstring), which
+        the integrator's state obeys too: one matrix-vector product a step instead of three; their round-off walks
+        as the integrator's own does, without growing."""
+        x_n, v_n, a_n = self._present_images()
+        it = self.integrator
+        it.step_free(loads_free, step_mass_load)
+        dt, beta, gamma = it.dt, it.beta, it.gamma
+        a = self._x(it.a)
+        x = x_n + dt * v_n + dt * dt * ((0.5 - beta) * a_n + beta * a)
+        self._images = (x, v_n + dt * ((1.0 - gamma) * a_n + gamma * a), a)
+        self._nodal = None
+        return x
 
     def advance(self, loads: np.ndarray, trial: np.ndarray | None = None) -> np.ndarray:
         """One time step under interface loads (m, 3) [N]; returns the new interface displacement (m, 3). With an
@@ -158,21 +183,21 @@ class BeamStructure:
         aero = self._interface_loads.reshape(-1) @ self._T_free
         if self.added_mass is None:
             self._last_free = aero
-            it.step_free(aero)
+            x = self._step(aero)
         else:
             if trial is None:
                 raise ValueError("a step with the fluid's added mass needs the iterate its loads were computed at")
             balance = self._balance @ self._acceleration(trial).reshape(-1)
-            it.step_free(aero, balance)
+            x = self._step(aero, balance)
             # what the prediction extrapolates: the whole right-hand side as one load (a predicted step is undone)
             self._last_free = aero + balance * ((1.0 - it.alpha_m) / (1.0 - it.alpha_f))
-        self._nodal = None
         self._stepped = True
-        return self._x(self.integrator.u)
+        return x
 
     def interface(self) -> tuple[np.ndarray, np.ndarray]:
         """(x, x') of the present state at the aerodynamic points."""
-        return self._x(self.integrator.u), self._x(self.integrator.v)
+        x, v, _ = self._present_images()
+        return x, v
 
     def velocity(self, x: np.ndarray) -> np.ndarray:
         """The end-of-step interface velocity of a trial displacement x (module docstring), from the state
@@ -199,8 +224,7 @@ class BeamStructure:
         (module docstring)."""
         if len(self._loads) >= 3:
             self.restore(self._saved)
-            self.integrator.step_free(self._predicted_loads())
-            x = self._x(self.integrator.u)
+            x = self._step(self._predicted_loads())
             self.restore(self._saved)
             return x
         dt = self.integrator.dt

@@ -150,7 +150,9 @@ class FrameOperators:
     """Precomputed operators of the moving-frame terms on the free DOFs of a model.
 
     G (nf, 9), H (nf, 3), R (nf, 3): load vectors of the unit fields (G on the translational mass);
-    B_data (9, nnz), KG_data (12, nnz): data arrays on ``pattern`` of B_ij and KG_k.
+    B_data (9, nnz): data arrays on ``pattern`` of B_ij; KG_data (12, k) of KG_k and ``rotary_data`` on the pattern's
+    data positions ``rod_positions`` (k,) (the rods' element entries and the node blocks of masses on arms: all they
+    touch, few of the pattern's entries where mapped masses make it dense).
     """
 
     G: np.ndarray
@@ -161,18 +163,18 @@ class FrameOperators:
     KG_data: np.ndarray
     pattern: object
     geometric: bool
-    rotary_data: np.ndarray  # (18, nnz): the sections' rotary inertia, K_in (coefficients E_ij), C_cor
+    rotary_data: np.ndarray  # (18, k): the sections' rotary inertia, K_in (coefficients E_ij), C_cor
     # (coefficients 2 [omega]x_ij) (module docstring)
+    rod_positions: np.ndarray  # (k,): where KG_data and rotary_data lie in the pattern's data
 
     def __post_init__(self):
         # stacked forms: one product per step for the loads and one for both matrices; the rows of the rods alone
-        # (geometric stiffness, rotary inertia) on the pattern's entries they touch, which are few when mapped masses
-        # (a skin moved with the lattice) make the pattern dense
+        # (geometric stiffness, rotary inertia) on the pattern's entries they touch (their non-zero ones)
         object.__setattr__(self, "_loads", np.ascontiguousarray(np.hstack([self.G + self.Gr, self.H, self.R])))
         rods = np.vstack([self.KG_data, self.rotary_data])
-        support = np.flatnonzero(np.any(rods != 0.0, axis=0))
-        object.__setattr__(self, "_support", support)
-        object.__setattr__(self, "_stacks", (np.ascontiguousarray(self.B_data), np.ascontiguousarray(rods[:, support])))
+        touched = np.flatnonzero(np.any(rods != 0.0, axis=0))
+        object.__setattr__(self, "_support", self.rod_positions[touched])
+        object.__setattr__(self, "_stacks", (np.ascontiguousarray(self.B_data), np.ascontiguousarray(rods[:, touched])))
 
     def load(self, state: FrameState) -> np.ndarray:
         """F_frame (nf,) [N, N m]: inertial loads of the rigid frame motion."""
@@ -282,7 +284,8 @@ def _unit_field_loads(model: BeamModel) -> tuple[np.ndarray, np.ndarray, np.ndar
                 model.nodes[off, j][:, None] * np.cross(s[off], e) + np.cross(S[off, :, j], e))
     # Mapped masses (displacement T_k q at r_k): the force m_k a(r_k) through T_k^T
     T, m, r = model.mapped_map, model.mapped_mass, model.mapped_position
-    G += np.einsum("kia,k,kj->aij", T, m, r, optimize=True)
+    k, n_dof = T.shape[0], T.shape[2]  # G_aij += sum_k T_kia m_k r_kj, one matrix product (einsum's path: 5.4 ms)
+    G += ((T * m[:, None, None]).reshape(k, 3 * n_dof).T @ r).reshape(3, n_dof, 3).transpose(1, 0, 2)
     H += np.einsum("kia,k->ai", T, m, optimize=True)
     return G, H, R
 
@@ -328,14 +331,13 @@ def _rotary_matrices(model: BeamModel, stiffness: np.ndarray, gyroscopic: np.nda
     (_rotary_coefficients)."""
     Rm = model.frames
     w, _, Nr, _ = _mass_quadrature(model)
-    out = np.empty((18,) + model.k_el.shape)
-    for n, X in enumerate((stiffness, gyroscopic)):
-        local = np.einsum("mai,mklij,mbj->mklab", Rm, X, Rm, optimize=True)  # R X R^T: local components
-        for k in range(3):
-            for l in range(3):
-                el = np.einsum("mg,mgap,mab,mgbq->mpq", w, Nr, local[:, k, l], Nr, optimize=True)
-                out[9 * n + 3 * k + l] = tim.to_global(el, Rm)
-    return out
+    m = Rm.shape[0]
+    X = np.concatenate([stiffness.reshape(m, 9, 3, 3), gyroscopic.reshape(m, 9, 3, 3)], axis=1)  # (m, 18, 3, 3)
+    local = np.einsum("mai,mkij,mbj->mkab", Rm, X, Rm, optimize=True)  # R X R^T: local components
+    el = np.einsum("mg,mgap,mkab,mgbq->kmpq", w, Nr, local, Nr, optimize=True)  # all 18 in one product (0.5 ms each)
+    # T^T el T, T = blockdiag(R, R, R, R) (timoshenko.to_global of each)
+    out = np.einsum("mai,kmpaqb,mbj->kmpiqj", Rm, el.reshape(18, m, 4, 3, 4, 3), Rm, optimize=True)
+    return np.ascontiguousarray(out.reshape((18,) + model.k_el.shape))
 
 
 def _split_mass(model: BeamModel) -> np.ndarray:
@@ -353,21 +355,22 @@ def _split_mass(model: BeamModel) -> np.ndarray:
     return out
 
 
-def _add_arm_stiffness(model: BeamModel, KG_data: np.ndarray) -> None:
+def _add_arm_stiffness(model: BeamModel, KG_data: np.ndarray, positions: np.ndarray) -> None:
     """The geometric stiffness of the rigid-field loads on masses rigidly attached off their nodes, added to KG_data
-    (coefficients E_ij, c_k). A mass m on a rigid arm r turned by theta sits at r + theta x r + 1/2 theta x (theta x
-    r); its inertial force -f, f = m a(x_n + r), does work on the second-order part, which gives the node's rotations
-    the stiffness sym(r f^T) - (f.r) I (the first-order link u + theta x r alone misses it: a mass spun about the
-    normal to its arm would soften the arm's in-plane turn by m Omega^2 r^2, where the centrifugal force, along the
-    arm, turns with it and makes no moment). Summed over a node's masses with their moments s = sum m r and
-    S = sum m r r^T: for E_ij, t = x_n,j s + S[:, j] in 1/2 (t e_i^T + e_i t^T) - t_i I; for c_k, s in
-    1/2 (s e_k^T + e_k s^T) - s_k I. (The skin moved with the lattice keeps the transfer's linear map, as the lattice
-    does: no such term.)"""
+    (coefficients E_ij, c_k; on the pattern's data ``positions``, which hold the masses' node blocks). A mass m on a
+    rigid arm r turned by theta sits at r + theta x r + 1/2 theta x (theta x r); its inertial force -f, f =
+    m a(x_n + r), does work on the second-order part, which gives the node's rotations the stiffness sym(r f^T) -
+    (f.r) I (the first-order link u + theta x r alone misses it: a mass spun about the normal to its arm would soften
+    the arm's in-plane turn by m Omega^2 r^2, where the centrifugal force, along the arm, turns with it and makes no
+    moment). Summed over a node's masses with their moments s = sum m r and S = sum m r r^T: for E_ij, t = x_n,j s +
+    S[:, j] in 1/2 (t e_i^T + e_i t^T) - t_i I; for c_k, s in 1/2 (s e_k^T + e_k s^T) - s_k I. (The skin moved with
+    the lattice keeps the transfer's linear map, as the lattice does: no such term.)"""
     s, S = model.node_first_moment, model.node_second_moment
     off = masses_off_nodes(s, S)
     if off.size == 0:
         return
     pos, ok = node_block_positions(model.pattern, off)
+    pos = np.searchsorted(positions, pos)
     eye = np.eye(3)
     for k in range(12):
         if k < 9:
@@ -418,22 +421,30 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
     coupled = mapped_dofs(model.mapped_map)  # and the mapped masses, sum m_k T_k^T e_i e_j^T T_k
     if coupled.size:
         pos, ok = block_positions(pattern, coupled)
-        T = model.mapped_map[:, :, coupled]
+        T = [np.ascontiguousarray(model.mapped_map[:, i, coupled]) for i in range(3)]
+        weighted = [np.ascontiguousarray((t * model.mapped_mass[:, None]).T) for t in T]
         for i in range(3):
             for j in range(3):
-                block = np.einsum("ka,k,kb->ab", T[:, i], model.mapped_mass, T[:, j], optimize=True)
-                np.add.at(B_data[3 * i + j], pos, block.ravel()[ok])
-    KG_data = np.zeros((12, pattern.nnz))
+                # sum_k m_k T_ki^T T_kj as one matrix product (einsum's path for it took 3.3 ms against 0.2)
+                block = weighted[i] @ T[j]
+                scatter_add(B_data[3 * i + j], pos, block.ravel()[ok])
+    rod_positions = pattern.element_positions  # and the node blocks of the masses on arms (_add_arm_stiffness)
+    if off.size:
+        rod_positions = np.union1d(rod_positions, node_block_positions(pattern, off)[0])
+    rod_index = pattern.element_index(rod_positions)
+    KG_data = np.zeros((12, rod_positions.size))
     if geometric:
         if model.clamped.size == 0:
             raise ValueError("the geometric stiffness of the frame loads needs a constrained (clamped) model")
         loads = np.concatenate([(G + Gr).reshape(model.n_dof, 9), H], axis=1)[free]  # unit fields, (nf, 12)
         u = np.zeros((model.n_dof, 12))
-        u[free] = spla.splu(model.K_free.tocsc()).solve(-loads)  # response to the inertial force -m a
+        K = model.K_free.tocsc()
+        K.eliminate_zeros()  # the stored zeros of a dense mapped-mass block: SuperLU took 18 ms with them, 1 without
+        u[free] = spla.splu(K).solve(-loads)  # response to the inertial force -m a
         for k in range(12):
             N = model.axial_forces(u[:, k].reshape(model.n_nodes, DOF_PER_NODE))
-            KG_data[k] = pattern.data(N[:, None, None] * model.kg_el)
-        _add_arm_stiffness(model, KG_data)
+            KG_data[k] = pattern.data_on(N[:, None, None] * model.kg_el, rod_positions, rod_index)
+        _add_arm_stiffness(model, KG_data, rod_positions)
     rotary_el = _rotary_matrices(model, rotary_stiffness, rotary_gyroscopic)
     return FrameOperators(
         G=G.reshape(model.n_dof, 9)[free],
@@ -444,5 +455,6 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
         KG_data=KG_data,
         pattern=pattern,
         geometric=geometric,
-        rotary_data=np.stack([pattern.data(rotary_el[k]) for k in range(18)]),
+        rotary_data=np.stack([pattern.data_on(rotary_el[k], rod_positions, rod_index) for k in range(18)]),
+        rod_positions=rod_positions,
     )

@@ -143,6 +143,26 @@ class Pattern:
         values = element_matrices.reshape(-1)[self._valid]
         return np.bincount(self._inverse, weights=values, minlength=self.nnz)
 
+    @property
+    def element_positions(self) -> np.ndarray:
+        """The sorted data positions (k,) of the elements' entries."""
+        return np.unique(self._inverse)
+
+    def element_index(self, positions: np.ndarray) -> np.ndarray:
+        """For sorted data positions holding every element entry (:attr:`element_positions` or more), the index in
+        them of each kept element entry: what :meth:`data_on` takes."""
+        index = np.searchsorted(positions, self._inverse)
+        if index.size and (index.max() >= positions.size or np.any(positions[index] != self._inverse)):
+            raise ValueError("the positions do not hold every element entry")
+        return index
+
+    def data_on(self, element_matrices: np.ndarray, positions: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """``data(element_matrices)[positions]`` without the full array (``index``: :meth:`element_index` of the
+        positions), which a dense block of mapped masses makes large (63,504 entries on the flexible bird wing, of which
+        the elements' are 5,832: allocating the full arrays took most of frame_operators' time)."""
+        values = element_matrices.reshape(-1)[self._valid]
+        return np.bincount(index, weights=values, minlength=positions.size)
+
     def positions(self, rows_global: np.ndarray, cols_global: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Data positions of entries given by global DOFs (only those kept); returns (positions, mask of kept)."""
         r = self.map[np.asarray(rows_global, int)]
@@ -345,7 +365,9 @@ def build_model(
     full = Pattern(dofs, n_dof, np.arange(n_dof), coupled)
     red = Pattern(dofs, n_dof, free, coupled)
     maps = mapped[2][:, :, coupled]
-    mapped_block = np.einsum("kia,k,kib->ab", maps, mapped[0], maps, optimize=True)  # sum m maps^T maps
+    # sum m maps^T maps, one matrix product (einsum's path for it took 20 ms against 1 on the flexible bird wing)
+    rows = (3 * maps.shape[0], maps.shape[2])
+    mapped_block = (maps * mapped[0][:, None, None]).reshape(rows).T @ maps.reshape(rows)
     mapped_block = 0.5 * (mapped_block + mapped_block.T)  # symmetric to the last bit (the sum's order)
     translational = (DOF_PER_NODE * np.arange(n)[:, None] + np.arange(3)).ravel()
     lumped = np.repeat(node_mass, 3)
