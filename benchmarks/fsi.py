@@ -14,7 +14,8 @@ steps per cycle, the bundled skeleton):
   per step (target below 0.15); ``phase_setup_s`` is the part of the coupling's time that a run
   spends once, on the first step: the moving frame's step matrices of the cycle's phases, made
   and factorised together (structure.newmark), and ``coupling_fraction_steps`` the fraction
-  without it (what every further cycle adds);
+  without it (the run's other coupling time over its fluid time: what a run's fraction tends to
+  as its cycles grow in number);
 - ``iterations_per_step``: mean sub-iterations of the strong scheme (target 5 with IQN-ILS);
 - ``periodic``: the periodic scheme's cycle iterations on the same case (target 6), or the
   reason it does not converge;

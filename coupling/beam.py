@@ -63,6 +63,12 @@ PERIODIC_PREDICTION_CYCLES = 2
 """Cycles accepted before the prediction takes the correction of the same phase one cycle earlier (module
 docstring)."""
 
+EXACT_IMAGES_STEPS = 40
+"""Steps after which the interface images carried by Newmark's relations (:meth:`BeamStructure._step`) are formed
+from the nodal state again: carried, their round-off in x grows as the steps' count to the power 1.5 (the velocity's
+random walk, integrated), 1.5e-13 of the deflection after 400 steps and 1.2e-11 after 8,000 (a review, 2026-12-25);
+formed again every 40 steps it stays at 1e-14."""
+
 
 class BeamStructure:
     """Newmark integrator + transfer (module docstring); the nodal histories are kept for output.
@@ -96,7 +102,11 @@ class BeamStructure:
         self._nodal = None
         self._saved = None
         self._start = None
-        self._images = None  # (x, x', x'') of the integrator's present state, or None where not known
+        self._start_carried = 0
+        # (x, x', x'') of the integrator's state (its arrays u, v, a: ``_owner``), and the steps they were carried
+        self._images = None
+        self._owner = None
+        self._carried = 0
         self._interface_loads = np.zeros((transfer.points.shape[0], 3))  # of the last advance [N]
         self._last_loads = np.zeros((integrator.model.n_nodes, 6))
         self._period = integrator.period_steps
@@ -139,6 +149,7 @@ class BeamStructure:
         state = it.snapshot()
         self._saved = state
         self._start = self._present_images()
+        self._start_carried = self._carried
         if self._stepped:  # the last advance was the accepted step's (the start at rest had no loads)
             self._loads.append(self._last_free)
             self._accepted += 1
@@ -147,30 +158,45 @@ class BeamStructure:
     def restore(self, state) -> None:
         self.integrator.restore(state)
         self._nodal = None
-        self._images = self._start if state is self._saved else None
+        if state is self._saved and self._start is not None:
+            self._keep_images(self._start, self._start_carried)
+
+    def _keep_images(self, images, carried: int) -> None:
+        """Take ``images`` (read-only: the callers get them) as those of the integrator's present arrays."""
+        for q in images:
+            q.setflags(write=False)
+        it = self.integrator
+        self._images, self._owner, self._carried = images, (it.u, it.v, it.a), carried
 
     def _present_images(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x, x', x'') at the aerodynamic points of the integrator's present state: those its last step left
-        (:meth:`_step`), else three matrix-vector products (OpenBLAS's product with three columns took 68 us against
+        (:meth:`_step`) while its arrays are the ones they were made for (Newmark replaces its arrays at every change
+        of state, never edits them in place: a state set from outside, a restore or a step of the integrator alone
+        gives new ones), else three matrix-vector products (OpenBLAS's product with three columns took 68 us against
         3 x 19, 273 x 252)."""
-        if self._images is None:
-            it = self.integrator
-            self._images = tuple(self._x(q) for q in (it.u, it.v, it.a))
+        it = self.integrator
+        owner = self._owner
+        if self._images is None or owner[0] is not it.u or owner[1] is not it.v or owner[2] is not it.a:
+            self._keep_images(tuple(self._x(q) for q in (it.u, it.v, it.a)), 0)
         return self._images
 
     def _step(self, loads_free: np.ndarray, step_mass_load: np.ndarray | None = None) -> np.ndarray:
         """The integrator's step from its present state; returns the new interface displacement. Its images follow
         from those of the start and of the new acceleration alone, by Newmark's relations (module docstring), which
-        the integrator's state obeys too: one matrix-vector product a step instead of three; their round-off walks
-        as the integrator's own does, without growing."""
+        the integrator's state obeys too: one matrix-vector product a step instead of three; every
+        EXACT_IMAGES_STEPS steps they are formed from the nodal state instead."""
         x_n, v_n, a_n = self._present_images()
+        carried = self._carried + 1
         it = self.integrator
         it.step_free(loads_free, step_mass_load)
+        self._nodal = None
+        if carried >= EXACT_IMAGES_STEPS:
+            self._images = None
+            return self._present_images()[0]
         dt, beta, gamma = it.dt, it.beta, it.gamma
         a = self._x(it.a)
         x = x_n + dt * v_n + dt * dt * ((0.5 - beta) * a_n + beta * a)
-        self._images = (x, v_n + dt * ((1.0 - gamma) * a_n + gamma * a), a)
-        self._nodal = None
+        self._keep_images((x, v_n + dt * ((1.0 - gamma) * a_n + gamma * a), a), carried)
         return x
 
     def advance(self, loads: np.ndarray, trial: np.ndarray | None = None) -> np.ndarray:

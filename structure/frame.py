@@ -370,7 +370,10 @@ def _add_arm_stiffness(model: BeamModel, KG_data: np.ndarray, positions: np.ndar
     if off.size == 0:
         return
     pos, ok = node_block_positions(model.pattern, off)
-    pos = np.searchsorted(positions, pos)
+    index = np.minimum(np.searchsorted(positions, pos), positions.size - 1)
+    if np.any(positions[index] != pos):
+        raise ValueError("the positions do not hold the node blocks of the masses on arms")
+    pos = index
     eye = np.eye(3)
     for k in range(12):
         if k < 9:

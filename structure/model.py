@@ -159,7 +159,7 @@ class Pattern:
     def data_on(self, element_matrices: np.ndarray, positions: np.ndarray, index: np.ndarray) -> np.ndarray:
         """``data(element_matrices)[positions]`` without the full array (``index``: :meth:`element_index` of the
         positions), which a dense block of mapped masses makes large (63,504 entries on the flexible bird wing, of which
-        the elements' are 5,832: allocating the full arrays took most of frame_operators' time)."""
+        the elements' occupy 4,392: 15 MB for the full arrays of the frame's 30 rod terms, against 1 MB)."""
         values = element_matrices.reshape(-1)[self._valid]
         return np.bincount(index, weights=values, minlength=positions.size)
 

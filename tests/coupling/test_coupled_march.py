@@ -191,3 +191,47 @@ def test_a_periodic_structures_prediction_corrects_its_extrapolation_by_the_last
         misses[k] = np.abs(predicted - exact).max() / np.abs(exact).max()
     assert min(misses[k] for k in range(5, 2 * n)) > 1e-6  # the plain extrapolation is inexact
     assert max(misses[k] for k in range(2 * n + 5, 3 * n + 6)) < 1e-10
+
+
+def _exact_images(structure):
+    it = structure.integrator
+    return [structure.transfer.displacements(it.model.expand(q)) for q in (it.u, it.v, it.a)]
+
+
+def test_the_beam_structures_carried_interface_images_are_its_nodal_states():
+    """BeamStructure carries the interface images (x, x', x'') from step to step by Newmark's relations, one
+    matrix-vector product a step (coupling/beam.py): they are the transfer's images of the integrator's nodal state to
+    round-off over a long strong-scheme-like march (snapshot, predict, repeated trial steps from the restored snapshot),
+    formed again every EXACT_IMAGES_STEPS steps (carried, their error grows with the steps: a review measured 1.2e-11
+    of the deflection after 8,000); a state the integrator takes without the structure (set from outside, its own
+    restore or step) makes them from the nodal state again; and a caller cannot change them in place."""
+    wing = FlappingSparWing(spar_model())
+    structure, it = wing.structure, wing.integrator
+    rng = np.random.default_rng(5)
+    points = wing.lattice.reshape(-1, 3)
+    errors, scales = [], []  # |image - exact| and |exact| of x and x' per step
+    for k in range(1, 301):
+        structure.snapshot()
+        structure.predict()
+        for _ in range(2):
+            structure.restore(structure._saved)
+            loads = np.zeros_like(points)
+            loads[:, 2] = 2e-3 * np.sin(2 * np.pi * k / 20) + 1e-4 * rng.normal(size=len(points))
+            x = structure.advance(loads)
+        exact = _exact_images(structure)
+        x_now, v_now = structure.interface()
+        errors.append([np.abs(x - exact[0]).max(), np.abs(v_now - exact[1]).max()])
+        scales.append([np.abs(exact[0]).max(), np.abs(exact[1]).max()])
+        assert x_now is x
+    # against the run's largest deflection and velocity (a deflection passing through zero has no relative error):
+    # the relations' sums round off over a 40-step chain (measured 2.9e-13 in x, 3.9e-14 in x')
+    assert np.all(np.max(errors, axis=0) < 1e-12 * np.max(scales, axis=0))
+    with pytest.raises(ValueError):
+        x[0, 0] = 1.0  # read-only: the structure's own state
+    state = it.snapshot()
+    it.u = it.u * 2.0  # from outside the structure
+    np.testing.assert_allclose(structure.interface()[0], _exact_images(structure)[0], rtol=1e-13, atol=1e-18)
+    it.restore(state)
+    np.testing.assert_allclose(structure.interface()[0], _exact_images(structure)[0], rtol=1e-13, atol=1e-18)
+    it.step_free(np.zeros(it.n))
+    np.testing.assert_allclose(structure.interface()[1], _exact_images(structure)[1], rtol=1e-13, atol=1e-18)
