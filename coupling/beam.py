@@ -67,7 +67,8 @@ EXACT_IMAGES_STEPS = 40
 """Steps after which the interface images carried by Newmark's relations (:meth:`BeamStructure._step`) are formed
 from the nodal state again: carried, their round-off in x grows as the steps' count to the power 1.5 (the velocity's
 random walk, integrated), 1.5e-13 of the deflection after 400 steps and 1.2e-11 after 8,000 (a review, 2026-12-25);
-formed again every 40 steps it stays at 1e-14."""
+formed again every 40 steps it stays within 3e-13 of the run's largest deflection
+(tests/coupling/test_coupled_march.py)."""
 
 
 class BeamStructure:

@@ -284,8 +284,7 @@ def _unit_field_loads(model: BeamModel) -> tuple[np.ndarray, np.ndarray, np.ndar
                 model.nodes[off, j][:, None] * np.cross(s[off], e) + np.cross(S[off, :, j], e))
     # Mapped masses (displacement T_k q at r_k): the force m_k a(r_k) through T_k^T
     T, m, r = model.mapped_map, model.mapped_mass, model.mapped_position
-    k, n_dof = T.shape[0], T.shape[2]  # G_aij += sum_k T_kia m_k r_kj, one matrix product (einsum's path: 5.4 ms)
-    G += ((T * m[:, None, None]).reshape(k, 3 * n_dof).T @ r).reshape(3, n_dof, 3).transpose(1, 0, 2)
+    G += np.einsum("kia,k,kj->aij", T, m, r, optimize=True)
     H += np.einsum("kia,k->ai", T, m, optimize=True)
     return G, H, R
 
@@ -334,7 +333,7 @@ def _rotary_matrices(model: BeamModel, stiffness: np.ndarray, gyroscopic: np.nda
     m = Rm.shape[0]
     X = np.concatenate([stiffness.reshape(m, 9, 3, 3), gyroscopic.reshape(m, 9, 3, 3)], axis=1)  # (m, 18, 3, 3)
     local = np.einsum("mai,mkij,mbj->mkab", Rm, X, Rm, optimize=True)  # R X R^T: local components
-    el = np.einsum("mg,mgap,mkab,mgbq->kmpq", w, Nr, local, Nr, optimize=True)  # all 18 in one product (0.5 ms each)
+    el = np.einsum("mg,mgap,mkab,mgbq->kmpq", w, Nr, local, Nr, optimize=True)  # all 18 at once: 2.4 ms against 5.8
     # T^T el T, T = blockdiag(R, R, R, R) (timoshenko.to_global of each)
     out = np.einsum("mai,kmpaqb,mbj->kmpiqj", Rm, el.reshape(18, m, 4, 3, 4, 3), Rm, optimize=True)
     return np.ascontiguousarray(out.reshape((18,) + model.k_el.shape))
@@ -424,13 +423,11 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
     coupled = mapped_dofs(model.mapped_map)  # and the mapped masses, sum m_k T_k^T e_i e_j^T T_k
     if coupled.size:
         pos, ok = block_positions(pattern, coupled)
-        T = [np.ascontiguousarray(model.mapped_map[:, i, coupled]) for i in range(3)]
-        weighted = [np.ascontiguousarray((t * model.mapped_mass[:, None]).T) for t in T]
+        T = model.mapped_map[:, :, coupled]
         for i in range(3):
             for j in range(3):
-                # sum_k m_k T_ki^T T_kj as one matrix product (einsum's path for it took 3.3 ms against 0.2)
-                block = weighted[i] @ T[j]
-                scatter_add(B_data[3 * i + j], pos, block.ravel()[ok])
+                block = np.einsum("ka,k,kb->ab", T[:, i], model.mapped_mass, T[:, j], optimize=True)
+                scatter_add(B_data[3 * i + j], pos, block.ravel()[ok])  # distinct positions (np.add.at: 0.15 ms)
     rod_positions = pattern.element_positions  # and the node blocks of the masses on arms (_add_arm_stiffness)
     if off.size:
         rod_positions = np.union1d(rod_positions, node_block_positions(pattern, off)[0])
@@ -442,7 +439,7 @@ def frame_operators(model: BeamModel, geometric: bool = True) -> FrameOperators:
         loads = np.concatenate([(G + Gr).reshape(model.n_dof, 9), H], axis=1)[free]  # unit fields, (nf, 12)
         u = np.zeros((model.n_dof, 12))
         K = model.K_free.tocsc()
-        K.eliminate_zeros()  # the stored zeros of a dense mapped-mass block: SuperLU took 18 ms with them, 1 without
+        K.eliminate_zeros()  # the stored zeros of a dense mapped-mass block: SuperLU took 2.6 ms with them, 0.2 without
         u[free] = spla.splu(K).solve(-loads)  # response to the inertial force -m a
         for k in range(12):
             N = model.axial_forces(u[:, k].reshape(model.n_nodes, DOF_PER_NODE))

@@ -365,7 +365,7 @@ def build_model(
     full = Pattern(dofs, n_dof, np.arange(n_dof), coupled)
     red = Pattern(dofs, n_dof, free, coupled)
     maps = mapped[2][:, :, coupled]
-    # sum m maps^T maps, one matrix product (einsum's path for it took 20 ms against 1 on the flexible bird wing)
+    # sum m maps^T maps, one matrix product (einsum's path for it: 6.6 ms against 3.6 on the flexible bird wing)
     rows = (3 * maps.shape[0], maps.shape[2])
     mapped_block = (maps * mapped[0][:, None, None]).reshape(rows).T @ maps.reshape(rows)
     mapped_block = 0.5 * (mapped_block + mapped_block.T)  # symmetric to the last bit (the sum's order)
