@@ -67,7 +67,8 @@ import scipy.sparse.linalg as spla
 
 from . import timoshenko as tim
 from .kernels import combine_rows, scatter_add
-from .model import DOF_PER_NODE, BeamModel, block_positions, mapped_dofs, masses_off_nodes, node_block_positions
+from .model import (DOF_PER_NODE, BeamModel, block_positions, mapped_dofs, masses_off_nodes, node_block_positions,
+                    position_index)
 
 
 def skew(v) -> np.ndarray:
@@ -369,10 +370,7 @@ def _add_arm_stiffness(model: BeamModel, KG_data: np.ndarray, positions: np.ndar
     if off.size == 0:
         return
     pos, ok = node_block_positions(model.pattern, off)
-    index = np.minimum(np.searchsorted(positions, pos), positions.size - 1)
-    if np.any(positions[index] != pos):
-        raise ValueError("the positions do not hold the node blocks of the masses on arms")
-    pos = index
+    pos = position_index(positions, pos, "the node blocks of the masses on arms")
     eye = np.eye(3)
     for k in range(12):
         if k < 9:

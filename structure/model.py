@@ -151,10 +151,7 @@ class Pattern:
     def element_index(self, positions: np.ndarray) -> np.ndarray:
         """For sorted data positions holding every element entry (:attr:`element_positions` or more), the index in
         them of each kept element entry: what :meth:`data_on` takes."""
-        index = np.searchsorted(positions, self._inverse)
-        if index.size and (index.max() >= positions.size or np.any(positions[index] != self._inverse)):
-            raise ValueError("the positions do not hold every element entry")
-        return index
+        return position_index(positions, self._inverse, "every element entry")
 
     def data_on(self, element_matrices: np.ndarray, positions: np.ndarray, index: np.ndarray) -> np.ndarray:
         """``data(element_matrices)[positions]`` without the full array (``index``: :meth:`element_index` of the
@@ -412,6 +409,15 @@ def build_model(
         mapped_position=mapped[1],
         mapped_map=mapped[2],
     )
+
+
+def position_index(positions: np.ndarray, wanted: np.ndarray, what: str) -> np.ndarray:
+    """The index in sorted data ``positions`` of each of the data positions ``wanted``; a ValueError naming ``what``
+    where one is not among them."""
+    index = np.minimum(np.searchsorted(positions, wanted), max(positions.size - 1, 0))
+    if np.size(wanted) and (positions.size == 0 or np.any(positions[index] != wanted)):
+        raise ValueError(f"the positions do not hold {what}")
+    return index
 
 
 def mapped_dofs(maps: np.ndarray) -> np.ndarray:

@@ -211,10 +211,10 @@ def test_the_beam_structures_carried_interface_images_are_its_nodal_states():
     points = wing.lattice.reshape(-1, 3)
     errors, scales = [], []  # |image - exact| and |exact| of x and x' per step
     for k in range(1, 301):
-        structure.snapshot()
+        saved = structure.snapshot()
         structure.predict()
         for _ in range(2):
-            structure.restore(structure._saved)
+            structure.restore(saved)
             loads = np.zeros_like(points)
             loads[:, 2] = 2e-3 * np.sin(2 * np.pi * k / 20) + 1e-4 * rng.normal(size=len(points))
             x = structure.advance(loads)
