@@ -29,6 +29,14 @@ FEW_STEPS = 20
 """Fewer steps per cycle than this are noted: on the bird wing 20 steps moved the lift by 36 % from 40 (and the
 run was not periodic in 10 cycles; a user's trial), 40 to 80 by 0.4 %."""
 
+WING_LOADING_RANGE = (0.5, 2000.0)
+"""Weights per wing area [N/m^2] beyond which [vehicle] mass is noted, where the stages use it: from butterflies
+(about 1) to the heaviest flying birds (about 200, the mute swan's; a dove's is about 30) with a factor of 2 and 10 of
+margin; 30 g typed as 30 (kilograms) on a bird-sized wing gives some 10,000 (a user's trial: it passed, and the trim
+failed later)."""
+PLANFORM_AREA = {"rectangle": 1.0, "ellipse": math.pi / 4.0, "quarter-ellipse": math.pi / 4.0}
+"""One wing's area over semi_span x root_chord for the built-in planforms (cfd.geometry)."""
+
 
 def case_notes(case) -> list[str]:
     """The notes on ``case`` (module docstring), in the order of the case's sections; [] when nothing is odd."""
@@ -113,6 +121,22 @@ def _vehicle_notes(case) -> list[str]:
     if distance > CG_SPANS * span:
         notes.append(f"vehicle.cg = {list(case.vehicle.cg)} m lies {distance:.3g} m from the wing root's leading edge, "
                      f"more than the wing span ({span:g} m): body axes from the wing-root leading edge, in m")
+    area = PLANFORM_AREA.get(case.wing.planform, 0.0) * 2.0 * case.wing.semi_span * case.wing.root_chord
+    mass_used = case.trim is None or case.trim.given or case.trim.mass == "given"  # not a weight from the lift
+    if area > 0.0 and mass_used:
+        loading = case.vehicle.mass * case.flight.gravity / area
+        low, high = WING_LOADING_RANGE
+        if not low <= loading <= high:
+            notes.append(f"vehicle.mass = {case.vehicle.mass:g} kg on {area:.3g} m^2 of wing is a wing loading of "
+                         f"{loading:.3g} N/m^2, outside the {low:g}-{high:g} of flying animals and ornithopters: "
+                         "the mass is in kg")
+    tail = case.tail
+    if tail is not None:  # the tail's root chord over the wing's root chord, near its plane (a user's trial)
+        x, _, z = tail.position
+        if -case.wing.root_chord < x and x - tail.chord < 0.0 and abs(z) < 0.25 * case.wing.root_chord:
+            notes.append(f"tail.position = {list(tail.position)} m puts the tail's root chord over the wing's (x "
+                         f"from 0 to -{case.wing.root_chord:g} m behind the wing-root leading edge, within a quarter "
+                         "chord of its plane): the two lattices overlap; a tail sits behind the wing, x negative")
     d = case.dynamics
     if d is not None:
         reach = math.hypot(case.wing.semi_span, case.wing.root_chord)

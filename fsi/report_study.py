@@ -168,11 +168,22 @@ def trim_table(found: list[CaseResults]) -> Table | None:
         t = f.case.trim
         if s.get("given"):
             return "given in the case (no runs)"
-        solved = " and ".join(u.replace("_", " ") for u in t.unknowns if u != "tail_incidence")
-        weight = "weight = mean lift" if t.mass == "from-lift" else "mass given, weight = lift solved"
-        moment = "tunable tail moment" if t.tail else ("tail incidence" if "tail_incidence" in t.unknowns
-                                                       else "pitching moment not trimmed")
-        return f"thrust = drag by {solved}; {weight}; M = 0 by the {moment}"
+        flight = [u.replace("_", " ") for u in t.unknowns if u != "tail_incidence"]
+        solved = s.get("solved", ["X", "Z"] if len(flight) == 2 else ["X"])
+        if t.mass == "from-lift":
+            forces = f"thrust = drag by the {flight[0]}; weight = mean lift"
+        elif len(flight) == 2:
+            forces = "thrust = drag and lift = weight by the velocity and angle of attack; mass given"
+        else:  # one force equation for the one unknown, the other left out of balance (the summary's residual)
+            done, left = ("thrust = drag", "lift = weight") if "X" in solved else ("lift = weight", "thrust = drag")
+            forces = f"{done} by the {flight[0]}; mass given, {left} not solved"
+        if t.tail:
+            moment = "M = 0 by the tunable tail moment"
+        elif "tail_incidence" in t.unknowns:
+            moment = "M = 0 by the tail incidence"
+        else:
+            moment = "M not trimmed"
+        return f"{forces}; {moment}"
 
     rows = (
         ("trimmed", *(how(f, s) for f, s in zip(with_trim, sums))),
@@ -181,7 +192,7 @@ def trim_table(found: list[CaseResults]) -> Table | None:
         ("mass [g]", *(num(_get(s, "mass"), scale=1e3) for s in sums)),
         ("mean lift [N]", *(num(_get(s, "lift")) for s in sums)),
         ("wing pair mass / vehicle mass [%]", *(ratio(s, w) for s, w in zip(sums, wing))),
-        ("tail moment [N m]", *(num(_get(s, "tail_moment")) for s in sums)),
+        ("tunable tail moment [N m]", *(num(_get(s, "tail_moment")) for s in sums)),
         ("tail incidence [deg]", *(num(_get(s, "tail_incidence_deg")) for s in sums)),
         ("residual X_w (wind axes) [N]", *(num(_get(s, "residual", "X"), 3) for s in sums)),
         ("residual Z_w + m g (wind axes) [N]", *(num(_get(s, "residual", "Z"), 3) for s in sums)),
@@ -415,7 +426,9 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
 
     if _shown(found, "trim"):
         doc.add(Heading("Trim"), _state_note(found, "trim"), trim_table(found))
-        doc.add(*_figures(found, "trim", "scan.png", "thrust - drag and lift against the flight speed (trim scan)"))
+        doc.add(*_figures(found, "trim", "scan.png", "thrust - drag and lift of the trim's runs, against the flight "
+                                                    "speed (or the incidence, where it is a trim unknown)"))
+        doc.add(*_warnings(found, "trim"))
 
     if _shown(found, "derivatives"):
         doc.add(Heading("Stability derivatives"), _state_note(found, "derivatives"), derivatives_table(found))
@@ -426,6 +439,7 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
         for f in _with(found, "stability"):
             doc.add(*eigen_tables(f))
         doc.add(*_figures(found, "stability", "eigenvalues.png", "eigenvalues in the complex plane"))
+        doc.add(*_warnings(found, "stability"))
 
     if _shown(found, "sweep"):
         doc.add(Heading("CG sweep (root locus)"), _state_note(found, "sweep"), sweep_table(found))

@@ -189,9 +189,15 @@ class _Cached:
             return ""
         point = tuple(np.radians(best[k]) if k.endswith("_deg") else best[k]
                       for k in ("velocity", "angle_of_attack_deg", "tail_incidence_deg") if k in best)
+        speeds = [e["velocity"] for e in self.log]
+        alphas = [e["angle_of_attack_deg"] for e in self.log]
+        # A search that flew part of the bounds only (Newton from a slow start: a user's trial) may have missed it.
         return (f"; no run's lift reached the weight: at most {lift:.4g} N ({_describe(point)}) against "
-                f"{self.weight:.4g} N, so lift = weight may not exist within the bounds: a smaller [vehicle] mass, "
-                f"wider bounds, or [trim] mass = \"from-lift\" (the weight the wing carries)")
+                f"{self.weight:.4g} N. The runs flew U = {min(speeds):.4g} to {max(speeds):.4g} m/s and alpha = "
+                f"{min(alphas):.4g} to {max(alphas):.4g} deg: lift = weight may lie beyond them (lift grows as U^2: "
+                f"start nearer it, from the [flight] velocity and angle_of_attack_deg, or allow more runs, [trim] "
+                f"max_evaluations), or not exist within the bounds: then a smaller [vehicle] mass, wider bounds, or "
+                f"[trim] mass = \"from-lift\" (the weight the wing carries)")
 
     def failure(self, keys) -> str:
         """The message of failed runs at ``keys`` (for a TrimError)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import re
 import tomllib
 from pathlib import Path
 from typing import Any, Optional, get_args
@@ -52,6 +53,16 @@ class Case(Section):
     batch: Optional[Batch] = Field(None, description="a sweep of this case over key paths (fsi batch)")
 
     _source: Optional[Path] = PrivateAttr(None)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _tunable_tail_default(cls, data):
+        """[trim] tail is false by default in a case with a [tail] section: the tail surface's moment is in the runs
+        (and its incidence may trim it), so a tunable moment on top would hide it; true without one."""
+        if isinstance(data, dict) and isinstance(data.get("tail"), dict) and isinstance(data.get("trim"), dict) \
+                and "tail" not in data["trim"]:
+            return {**data, "trim": {**data["trim"], "tail": False}}
+        return data
 
     @model_validator(mode="after")
     def _one_tail(self):
@@ -131,6 +142,21 @@ def _shown(value: Any) -> str:
     return f"{text[:SHOWN_CHARACTERS]}... ({len(text)} characters)"
 
 
+_KEY_PREFIX = re.compile(r"([A-Za-z_]\w*(?:\.[A-Za-z_]\w*|\[\d+\])*): (.*)", re.DOTALL)
+
+
+def _named_key(loc: tuple[Any, ...], message: str) -> tuple[tuple[Any, ...], str]:
+    """A section's or the case's own check names the key it is about at the head of its message ("unknowns: ..."):
+    that key's path then becomes the problem's (trim.unknowns), not the section's or "(top level)"."""
+    match = _KEY_PREFIX.fullmatch(message)
+    if match is None:
+        return loc, message
+    parts = tuple(int(p[1:-1]) if p.startswith("[") else p for p in re.findall(r"[A-Za-z_]\w*|\[\d+\]", match[1]))
+    if parts[0] not in _section_keys(loc + parts[:1]):
+        return loc, message
+    return loc + parts, match[2]
+
+
 def format_validation_error(error: ValidationError) -> list[str]:
     """One line per problem: key path, what is wrong and what is expected; an unknown key with the section's
     nearest key as a suggestion."""
@@ -138,6 +164,8 @@ def format_validation_error(error: ValidationError) -> list[str]:
     for e in error.errors(include_url=False):
         loc = tuple(p for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-")))
         message = _EXPECTED.get(e["type"], e["msg"].removeprefix("Value error, "))
+        if e["type"] == "value_error":
+            loc, message = _named_key(loc, message)
         if e["type"] not in ("missing",):
             given = e.get("input")
             if e["type"] == "extra_forbidden" or not isinstance(given, dict):

@@ -31,15 +31,20 @@ class Trim(Section):
 
     unknowns: list[Literal["velocity", "angle_of_attack", "tail_incidence"]] = Field(
         ["velocity"], min_length=1, max_length=3,
-        description="trim unknowns: ['velocity'], ['angle_of_attack'] or both (both need mass = 'given'), and "
-                    "'tail_incidence' (M = 0 by the [tail]'s incidence; with tail = false)")
+        description="trim unknowns: ['velocity'], ['angle_of_attack'] or both (both need mass = 'given', their "
+                    "default), and 'tail_incidence' (M = 0 by the [tail]'s incidence, no tunable moment on top: tail = "
+                    "false, the default with a [tail])")
     mass: Literal["from-lift", "given"] = Field(
-        "from-lift", description="weight equals the mean lift (the study's tunable weight), or the [vehicle] mass is used")
+        "from-lift", description="weight equals the mean lift (the study's tunable weight), or the [vehicle] mass is "
+                                 "used; default 'given' where both the velocity and the angle of attack are unknowns "
+                                 "(X = 0 and Z = -m g solved for both), 'from-lift' otherwise")
     given: bool = Field(
         False, description="take [flight] velocity, angle_of_attack_deg and [vehicle] mass as the trim state, "
                            "without aero runs (tail moment 0, the summary's residuals null: none was computed; for "
                            "given derivatives)")
-    tail: bool = Field(True, description="a tunable tail supplies the moment that cancels the mean pitching moment")
+    tail: bool = Field(True, description="a tunable tail supplies the moment that cancels the mean pitching moment; "
+                                         "default true without a [tail] section, false with one (the [tail]'s own "
+                                         "moment is in the runs)")
     velocity_bounds: list[Speed] = Field([0.5, 30.0], min_length=2, max_length=2, description="search bounds of the velocity [m/s]")
     angle_of_attack_bounds_deg: list[Angle] = Field([-10.0, 30.0], min_length=2, max_length=2, description="search bounds of alpha [deg]")
     tail_incidence_bounds_deg: list[Angle] = Field(
@@ -52,6 +57,16 @@ class Trim(Section):
     fd_velocity_step: float = Field(0.05, gt=0.0, description="finite-difference step of the velocity for Newton (two unknowns) [m/s]")
     fd_alpha_step_deg: float = Field(0.25, gt=0.0, description="finite-difference step of alpha for Newton (two unknowns) [deg]")
     fd_incidence_step_deg: float = Field(0.5, gt=0.0, description="first step of the tail-incidence secant (the tail balance) [deg]")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _mass_default(cls, data):
+        """mass = 'given' by default where both flight unknowns are asked for: with the weight from the lift only X = 0
+        is left to solve, so DESIGN.md's ["velocity", "angle_of_attack"] needs the [vehicle] mass."""
+        if isinstance(data, dict) and "mass" not in data and isinstance(data.get("unknowns"), list):
+            if {"velocity", "angle_of_attack"} <= set(u for u in data["unknowns"] if isinstance(u, str)):
+                return {**data, "mass": "given"}
+        return data
 
     @model_validator(mode="after")
     def _bounds(self):

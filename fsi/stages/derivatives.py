@@ -43,7 +43,7 @@ from ..errors import UserError
 from ..store import write_npz
 from ..jobs import FLEXIBLE_SECTIONS, mean_forces_and_scatter
 from .base import Stage, StageContext
-from .trim import AERO_SECTIONS, FLEXIBLE_FILES, GEOMETRY_FILES, flight_job
+from .trim import AERO_SECTIONS, FLEXIBLE_FILES, GEOMETRY_FILES, flight_job, unbalanced_trim
 
 
 SAMPLES_UNITS = ("X, Z [N]: the runs' cycle-mean forces in body axes (x forward, z down), M [N m] about the CG; "
@@ -85,6 +85,7 @@ def condition(ctx: StageContext) -> dict:
         "density": ref.density, "reference_time": ref.time,
         "mass_nondim": mass_to_nondim(mass, ref), "pitch_inertia_nondim": inertia_to_nondim(iy, ref),
         "gravity_nondim": gravity_to_nondim(g, ref), "speed_ratio": U0 / ref.speed,
+        "trim_unbalanced": unbalanced_trim(t),
     }
 
 
@@ -222,9 +223,15 @@ def run(ctx: StageContext) -> dict:
             if tighter is not None and attempt and not follows_tolerance(previous, worst_ratio(scatter_ratio),
                                                                          rounds[-2]["periodic_tolerance"],
                                                                          tolerance):
-                # still too uncertain, and not much less than at the looser tolerance: the wake's own scatter
-                ctx.warn("the runs' cycle means scatter nearly as much at the tighter periodicity tolerance: "
-                         "the free wake's own cycle-to-cycle scatter; take larger [derivatives] steps")
+                # still too uncertain, and not much less than at the looser tolerance: the wake's own scatter, or
+                # runs that end at their cycle limit before they meet the tolerance (a prescribed wake does not
+                # scatter: there it can only be the limit; a user's trial was told of a free wake it did not have)
+                limit = f"[aero] max_cycles = {case.aero.max_cycles}"
+                ctx.warn("the runs' cycle means scatter nearly as much at the tighter periodicity tolerance: " + (
+                    f"they end at {limit} before they meet it (a prescribed wake does not scatter); raise it, or take "
+                    "larger [derivatives] steps" if case.aero.wake == "prescribed" else
+                    f"the free wake's own cycle-to-cycle scatter, or runs that end at {limit} before they meet it; "
+                    "take larger [derivatives] steps"))
                 break
             # a fixed cycle count ([aero] cycles) does not depend on the tolerance: nothing to refine
             if case.aero.cycles or tighter is None or attempt == MAX_REFINEMENTS:
@@ -314,8 +321,8 @@ STAGE = Stage(
     # 8: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 9: as aero 5
     # 10: the least scattered round kept; a refinement tightens up to 30 times (MAX_TIGHTENING)
-    version="15",  # 11: as aero 6 and fsi 9; 12: as fsi 10; 13: as aero 7 and fsi 11; 14: samples.npz's units and
-    # stability-axis forces; as aero 8 and fsi 13; 15: as aero 9 and fsi 14
+    version="16",  # 11: as aero 6 and fsi 9; 12: as fsi 10; 13: as aero 7 and fsi 11; 14: samples.npz's units and
+    # stability-axis forces; as aero 8 and fsi 13; 15: as aero 9 and fsi 14; 16: the condition's trim_unbalanced
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

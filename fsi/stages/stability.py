@@ -66,6 +66,10 @@ def run(ctx: StageContext) -> dict:
     include_q = _include_q(ctx.case)
     if include_q and not any(k in dsum for k in ("Xq", "Zq", "Mq")):
         ctx.warn("include_pitch_rate_derivatives = true but no Xq, Zq, Mq were computed or given: taken as 0")
+    unbalanced = cond.get("trim_unbalanced") or []
+    if unbalanced:  # the trim's own warning stays in its stage; the verdict here was read without it (a user's trial)
+        ctx.warn("the trim state is not an equilibrium: " + "; ".join(unbalanced) + ". The eigenvalues describe small "
+                 "motions about a state that itself accelerates: trim it fully ([trim] unknowns) before reading them")
     d = derivatives_of(dsum, include_q)
     fc = flight_condition_of(cond)
     A = system_matrix(d, fc, include_pitch_rate=include_q)
@@ -143,10 +147,10 @@ STAGE = Stage(
     name="stability",
     reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz"),
     needs=("derivatives",),
-    version="8",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
+    version="9",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
     # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL);
     # 6: the neutral point, the static margin, the modes against the flapping (averaging); 7: the modes' classic names;
-    # 8: an oscillation's cycles to half or double amplitude
+    # 8: an oscillation's cycles to half or double amplitude; 9: a trim state out of equilibrium warned of
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

@@ -150,9 +150,17 @@ def run(ctx: StageContext) -> dict:
     if not result.converged:
         ctx.warn(f"trim not converged: residual {result.residual} ({result.message})")
     moment_trimmed = not (abs(result.residual["M"]) > settings.moment_tolerance and "M" not in result.solved)
+    unbalanced = unbalanced_forces(result, settings)
     message = result.message
+    if unbalanced:  # a given mass with one flight unknown solves one force equation (a user's trial: "converged")
+        message += "; " + "; ".join(f"{FORCE_BALANCE[k]} is not ({k}: {v:.3g} N)" for k, v in unbalanced.items())
+        for k, v in unbalanced.items():
+            ctx.warn(f"{FORCE_BALANCE[k]} not trimmed: residual {k} = {v:.3g} N (with a given mass one flight unknown "
+                     "solves one force equation: give both 'velocity' and 'angle_of_attack' as [trim] unknowns, or "
+                     "mass = 'from-lift')")
     if not moment_trimmed:  # "trimmed" read as the whole equilibrium, and the stages after it went on (a user's trial)
-        message += f" in X and Z; the pitching moment is not (M = {result.residual['M']:.3g} N m)"
+        message += (f"{'' if unbalanced else ' in X and Z'}; the pitching moment is not "
+                    f"(M = {result.residual['M']:.3g} N m)")
         ctx.warn(f"mean pitching moment not trimmed: M = {result.residual['M']:.3g} N m ([trim] tail = false"
                  + (", and the tail incidence is not a trim unknown)" if case.tail is not None else ")"))
     for point in result.failed_scan:
@@ -179,6 +187,8 @@ def run(ctx: StageContext) -> dict:
         "solved": result.solved,
         "message": message,
         "moment_trimmed": moment_trimmed,
+        "force_trimmed": not unbalanced,
+        "unbalanced_forces": unbalanced,
         "forces": result.forces,
         "lift": lift,
         "evaluations": result.evaluations,
@@ -188,6 +198,27 @@ def run(ctx: StageContext) -> dict:
         **common,
         **({"tail_incidence_deg": math.degrees(result.tail_incidence)} if result.tail_incidence is not None else {}),
     }
+
+
+FORCE_BALANCE = {"X": "thrust = drag", "Z": "lift = weight"}
+"""The force equations of the trim, by the residual that measures each (wind axes: stability.trim)."""
+
+
+def unbalanced_forces(result, settings: TrimSettings) -> dict:
+    """{residual name: value [N]} of the force equations the trim did not solve and that its state leaves out of
+    balance by more than the force tolerance: with a given mass and one flight unknown, Z (velocity) or X (angle of
+    attack); with the weight from the lift Z is balanced by construction."""
+    return {k: float(result.residual[k]) for k in ("X", "Z") if k not in result.solved
+            and not (k == "Z" and settings.mass is None) and abs(result.residual[k]) > settings.force_tolerance}
+
+
+def unbalanced_trim(summary: dict) -> list[str]:
+    """What the trim stage's state leaves out of equilibrium (its summary's unbalanced_forces and moment_trimmed), in
+    words for the stages that linearise about it; [] for an equilibrium, or a trim given in the case (none computed)."""
+    out = [f"{FORCE_BALANCE[k]} is not ({k} = {v:.3g} N)" for k, v in (summary.get("unbalanced_forces") or {}).items()]
+    if summary.get("moment_trimmed") is False:
+        out.append(f"the pitching moment is not trimmed (M = {summary['residual']['M']:.3g} N m)")
+    return out
 
 
 def _inertia_origin(vehicle) -> str:
@@ -232,8 +263,9 @@ STAGE = Stage(
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 8: as aero 5
-    version="15",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
-    # moment_trimmed; 14: as aero 9 and fsi 14; 15: a scan's failed runs left out (failed_scan)
+    version="16",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
+    # moment_trimmed; 14: as aero 9 and fsi 14; 15: a scan's failed runs left out (failed_scan); 16: force_trimmed and
+    # unbalanced_forces (a force equation left unsolved)
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

@@ -138,6 +138,33 @@ def test_bad_input_exits_2_naming_the_key_and_writes_nothing(tmp_path, capsys, m
         assert not out.exists()
 
 
+def test_a_sections_own_checks_name_the_key_they_are_about(minimal_case):
+    """Checks across a section's keys (or the case's sections) name the key path, not only the section or "(top
+    level)" (a review: "trim: velocity_bounds: ..." and "(top level): trim.unknowns: ...")."""
+    minimal_case["trim"] = {"unknowns": ["velocity", "tail_incidence"], "velocity_bounds": [5.0, 3.0]}
+    with pytest.raises(CaseError) as info:
+        parse_case(minimal_case, "x.toml")
+    problems = info.value.problems
+    assert any(p.startswith("trim.velocity_bounds: lower bound must be below") for p in problems), problems
+    minimal_case["trim"] = {"unknowns": ["velocity", "tail_incidence"], "tail": False}
+    with pytest.raises(CaseError) as info:
+        parse_case(minimal_case, "x.toml")
+    assert info.value.problems == ["trim.unknowns: 'tail_incidence' needs a [tail] section"]
+
+
+def test_both_flight_unknowns_take_the_vehicles_mass_by_default(minimal_case):
+    """DESIGN.md's [trim] unknowns = ["velocity", "angle_of_attack"] solves X = 0 and Z = -m g, so its mass is the
+    [vehicle]'s unless the case says otherwise (a review found the example refused under the from-lift default);
+    one unknown keeps the weight from the lift, and from-lift given with both is refused naming the key."""
+    minimal_case["trim"] = {"unknowns": ["velocity", "angle_of_attack"]}
+    assert parse_case(minimal_case).trim.mass == "given"
+    minimal_case["trim"] = {"unknowns": ["velocity"]}
+    assert parse_case(minimal_case).trim.mass == "from-lift"
+    minimal_case["trim"] = {"unknowns": ["velocity", "angle_of_attack"], "mass": "from-lift"}
+    with pytest.raises(CaseError, match="trim.unknowns: with mass = 'from-lift' only X = 0 is solved"):
+        parse_case(minimal_case)
+
+
 def test_all_problems_are_reported_at_once(minimal_case):
     minimal_case["vehicle"]["mass"] = -1
     minimal_case["wing"]["root_chord"] = "wide"

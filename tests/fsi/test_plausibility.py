@@ -44,6 +44,29 @@ def test_a_cg_far_from_the_wing_is_noted():
     assert len(notes) == 1 and "vehicle.cg = [-5.0, 0.0, 0.01]" in notes[0]
 
 
+def test_a_mass_in_the_wrong_unit_is_noted_where_the_stages_use_it():
+    """30 g typed as 30 on the dove's wing (about 0.1 m^2): some 2,900 N/m^2 against a dove's 30 (a user's trial:
+    it passed the check, and the trim failed later). A weight from the lift ([trim] mass = 'from-lift') makes the
+    case's mass unused: no note then."""
+    def given(mass):
+        def edit(data):
+            data["vehicle"]["mass"] = mass
+            data["trim"].update(mass="given", unknowns=["velocity", "angle_of_attack", "tail_incidence"])
+        return edit
+
+    notes = case_notes(_case("dove-rigid.toml", given(30.0)))
+    assert len(notes) == 1 and "vehicle.mass = 30 kg" in notes[0] and "wing loading" in notes[0]
+    assert case_notes(_case("dove-rigid.toml", given(0.3))) == []
+    assert case_notes(_case("dove-rigid.toml", lambda data: data["vehicle"].update(mass=30.0))) == []  # from-lift
+
+
+def test_a_tail_over_the_wing_is_noted():
+    """A [tail] at position [0, 0, 0] lies on the wing's root chord (a user's trial: accepted silently, the aero run
+    gave numbers); the dove's own tail, behind the wing, has no note (above)."""
+    notes = case_notes(_case("dove-rigid.toml", lambda data: data["tail"].update(position=[0.0, 0.0, 0.0])))
+    assert len(notes) == 1 and "tail.position = [0.0, 0.0, 0.0] m" in notes[0] and "overlap" in notes[0]
+
+
 def test_pitch_rate_derivatives_left_out_of_the_eigen_analysis_are_noted():
     notes = case_notes(_case("given-derivatives.toml", lambda data: data["derivatives"].update(Mq=-1e-3)))
     assert len(notes) == 1 and "derivatives.Mq" in notes[0] and "include_pitch_rate_derivatives" in notes[0]

@@ -80,8 +80,23 @@ def test_tail_lattice_placement_and_incidence():
 def test_tail_refuses_the_tunable_tail_moment():
     data = steady_case(tail=TAIL)
     data["trim"] = {"unknowns": ["velocity"], "tail": True}
-    with pytest.raises(CaseError, match="trim.tail: the case has a"):
+    with pytest.raises(CaseError, match="trim.tail: the case has a") as error:
         parse_case(data)
+    assert "(top level)" not in str(error.value)  # the case's own check names the key it is about
+
+
+def test_a_case_with_a_tail_has_no_tunable_tail_moment_by_default():
+    """DESIGN.md's fixed keys alone make a case that runs: a [tail] and [trim] unknowns = ["velocity"] without
+    [trim] tail (a review found them refused, the tunable moment being on by default); given, true is still refused
+    above, and without a [tail] the tunable moment stays the default."""
+    with_tail = steady_case(tail=TAIL)
+    with_tail["trim"] = {"unknowns": ["velocity"]}
+    assert parse_case(with_tail).trim.tail is False
+    with_tail["trim"] = {"unknowns": ["velocity", "tail_incidence"]}
+    assert parse_case(with_tail).trim.tail is False
+    without = steady_case()
+    without["trim"] = {"unknowns": ["velocity"]}
+    assert parse_case(without).trim.tail is True
 
 
 def test_neutral_point_moves_aft_by_the_tail_volume_estimate():

@@ -101,6 +101,10 @@ def test_budget_and_bad_unknowns():
         trim(Model(), 4.0, np.radians(4.0), heavy)
     most = max(-e["Z_wind"] for e in err.value.evaluations)
     assert most < 10.0 * G and f"at most {most:.4g} N" in str(err.value) and "from-lift" in str(err.value)
+    # and which speeds the runs flew (a user's trial was told the trim may not exist where Newton from a slow start
+    # had flown only a part of the bounds, the trim lying beyond)
+    speeds = [e["velocity"] for e in err.value.evaluations]
+    assert f"The runs flew U = {min(speeds):.4g} to {max(speeds):.4g} m/s" in str(err.value)
     # the weight is not an equation of a speed-only trim (X alone): no word of the lift then
     with pytest.raises(TrimError) as err:
         trim(Model(), 1.0, np.radians(4.0), TrimSettings(unknowns=("velocity",), mass=10.0, velocity_bounds=(0.5, 2.0)))

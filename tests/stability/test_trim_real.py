@@ -83,3 +83,33 @@ def test_trimmed_mass_carries_its_pitch_inertia_through_the_radius_of_gyration(t
     held = run_pipeline(parse_case(tiny_case_dict()), tmp_path / "held", stages=["geometry", "trim"], quiet=True)
     assert held[1].result.summary["pitch_inertia"] == 2.0e-5
     assert held[1].result.summary["pitch_inertia_from"] == "pitch_inertia"
+
+
+def test_a_force_equation_left_unsolved_is_said_so_and_carried_to_the_eigen_analysis(tmp_path):
+    """A given mass with the velocity the only unknown solves thrust = drag alone (stability.trim): the summary's
+    force_trimmed is false with lift = weight's residual, the stage warns, and the stability stage, which linearises
+    about that state, warns too (a user's trial: the trim read "converged" with Z = 0.29 N against 0.0001 N of lift,
+    and the eigenvalues came without a word). A full trim of the same case is an equilibrium: no such warning."""
+    from fsi.pipeline import run_pipeline
+
+    given = {"Xu": -0.02, "Xw": 0.01, "Zu": -0.05, "Zw": -1.0, "Mu": 0.001, "Mw": -0.02}
+    data = tiny_case_dict(mass="given")
+    data["derivatives"] = given
+    _, trimmed = run_pipeline(parse_case(data), tmp_path / "one", stages=["geometry", "trim"], quiet=True)
+    t = trimmed.result.summary
+    assert t["converged"] and t["solved"] == ["X"] and not t["force_trimmed"]
+    lift_short = t["residual"]["Z"]
+    assert t["unbalanced_forces"] == {"Z": lift_short} and abs(lift_short) > 1e-3
+    assert "lift = weight is not" in t["message"]
+    assert any(w.startswith("lift = weight not trimmed: residual Z") for w in t["warnings"])
+    outcomes = run_pipeline(parse_case(data), tmp_path / "one", stages=["derivatives", "stability"], quiet=True)
+    warnings = outcomes[-1].result.summary["warnings"]
+    assert any(w.startswith("the trim state is not an equilibrium: lift = weight is not (Z = ") for w in warnings)
+    both = tiny_case_dict(unknowns=["velocity", "angle_of_attack"], mass="given", force_tolerance=1e-4)
+    both["vehicle"]["mass"] = 0.01
+    both["derivatives"] = given
+    stages = ["geometry", "trim", "derivatives", "stability"]
+    outcomes = run_pipeline(parse_case(both), tmp_path / "both", stages=stages, quiet=True)
+    summaries = {o.name: o.result.summary for o in outcomes}
+    assert summaries["trim"]["force_trimmed"] and summaries["trim"]["unbalanced_forces"] == {}
+    assert not any("not an equilibrium" in w for w in summaries["stability"].get("warnings", []))
