@@ -28,7 +28,8 @@ in the sign-change bracket nearest the starting value. A scan point whose run fa
 out, wherever it lies, and named in the result (``failed_scan``); the bracket is sought among the others, and
 where they show none the message says the equilibrium may lie where the runs failed. A failed run of Brent's or
 Newton's steps, or of the start flown before the scan, ends the trim. Two unknowns (velocity and
-alpha): Newton's method on the residuals scaled by their tolerances, with a
+alpha): Newton's method on the residuals scaled by their tolerances (from a start far from the equilibrium, again
+from the thrust = drag speed of a velocity scan at the starting alpha, one batch), with a
 forward-difference Jacobian (its columns in one batch) updated by Broyden's formula, a
 trust region and a backtracking line search, kept inside the bounds. The tail incidence,
 when an unknown, is solved for M = 0 at every flight point the outer method visits
@@ -306,7 +307,8 @@ def _trim(f: "_Cached", velocity: float, angle_of_attack: float, settings: TrimS
             point = _solve_1d(f, balanced_residuals, start, flight[0], flight_eqs[0], settings,
                               scan_residuals=lambda p: residuals(p)[keep])
         else:
-            point = _solve_newton(f, balanced_residuals, start, [index[u] for u in flight], flight_eqs, settings)
+            point = _solve_newton(f, balanced_residuals, start, [index[u] for u in flight], flight_eqs, settings,
+                                  far_start=lambda: _newton_start(f, lambda p: residuals(p)[keep], start, settings))
         point = balance(point)
         M = f(point)[2]
         if abs(M) > settings.moment_tolerance:
@@ -322,7 +324,8 @@ def _trim(f: "_Cached", velocity: float, angle_of_attack: float, settings: TrimS
     elif len(unknowns) == 1:
         point = _solve_1d(f, residuals, start, unknowns[0], eqs[0], settings)
     else:
-        point = _solve_newton(f, residuals, start, [index[u] for u in unknowns], eqs, settings)
+        point = _solve_newton(f, residuals, start, [index[u] for u in unknowns], eqs, settings,
+                              far_start=lambda: _newton_start(f, residuals, start, settings))
     U, a = point[0], point[1]
     X, Z, M = f(point)
     Xw, Zw = _to_wind(X, Z, a)
@@ -518,6 +521,33 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
     return point(float(x))
 
 
+def _newton_start(f: _Cached, residuals, start: tuple, s: TrimSettings) -> tuple:
+    """Where Newton on the velocity and the angle of attack starts again when its first step from the start reaches
+    beyond its trust region (_solve_newton's far_start): the speed at which thrust = drag at the starting
+    incidence, interpolated in a scan of the velocity bounds (``scan_points`` runs and the start, in one batch) in the
+    sign change of X_w (``residuals(point)[0]``) nearest the starting speed; the start itself where the scan shows
+    none. Thrust - drag is far from linear in the speed and nearly flat at a slow start: from 6 m/s Newton walked to
+    slow, steep flight, away from the trim at 18 m/s, and spent its runs (a user's trial); at the thrust = drag speed
+    the lift is what is left to balance, nearly linear in the incidence. A scan's failed run is left out, as the
+    one-unknown scan's (module docstring)."""
+    grid = np.unique(np.append(np.linspace(*s.velocity_bounds, max(int(s.scan_points), 2)), start[0]))
+    points = [(float(x),) + tuple(start[1:]) for x in grid]
+    f.many(points, tolerate=True)
+    failed = [f.key(p) for p in points if f.key(p) in f.failed]
+    f.left_out.extend(k for k in failed if k not in f.left_out)
+    flown = [(x, p) for x, p in zip(grid, points) if f.key(p) not in f.failed]
+    if len(flown) < 2:
+        return start
+    speeds = np.array([x for x, _ in flown])
+    thrust = np.array([float(residuals(p)[0]) for _, p in flown])
+    brackets = np.flatnonzero(np.sign(thrust[:-1]) * np.sign(thrust[1:]) < 0)
+    if brackets.size == 0:
+        return start
+    i = brackets[np.argmin(np.abs(0.5 * (speeds[brackets] + speeds[brackets + 1]) - start[0]))]
+    speed = speeds[i] - thrust[i] * (speeds[i + 1] - speeds[i]) / (thrust[i + 1] - thrust[i])
+    return (float(speed),) + tuple(start[1:])
+
+
 def _point_entry(point: tuple) -> dict:
     """A flight point (U, alpha[, i_t]) as the evaluations' records give it: velocity, angle_of_attack_deg and
     tail_incidence_deg."""
@@ -532,7 +562,8 @@ def _describe(point: tuple) -> str:
     return text + (f", i_t = {np.degrees(point[2]):.4g} deg" if len(point) == 3 else "")
 
 
-def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: list[str], s: TrimSettings) -> tuple:
+def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: list[str], s: TrimSettings,
+                  far_start=None) -> tuple:
     """Newton on the unknowns ``free`` (indices into the point (U, alpha[, i_t])), each residual scaled by its
     tolerance (forces by force_tolerance, M by moment_tolerance: the step weighs a newton against a newton-metre
     as the tolerances do), converged when every scaled residual is at most 1.
@@ -542,7 +573,9 @@ def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: lis
     Methods for Unconstrained Optimization and Nonlinear Equations, section 8.1): one run per iteration instead
     of n + 1. A step is limited to a quarter of each unknown's bounds (a trust region: thrust - drag is far from
     linear in the speed, and a full step from a distant start leaves the region where the linearisation holds)
-    and halved until the scaled residual norm decreases."""
+    and halved until the scaled residual norm decreases. ``far_start``: called once, where the first step from the
+    start reaches beyond that region (the start far from the equilibrium, where the linearisation says little), for
+    a better start (:func:`_newton_start`), from which the search begins again."""
     bounds = [s.velocity_bounds, s.alpha_bounds, s.tail_incidence_bounds]
     fd = [s.fd_velocity_step, s.fd_alpha_step, s.fd_incidence_step]
     lo = np.array([bounds[j][0] for j in free])
@@ -582,7 +615,15 @@ def _solve_newton(f: _Cached, residuals, start: tuple, free: list[int], eqs: lis
             raise TrimError(f"trim: singular Jacobian of ({', '.join(eqs)}) in the unknowns: the forces do not "
                             f"depend on them near {_describe(point(x))}\n" + format_evaluations(f.log),
                             f.log) from None
-        dx *= min(1.0, float(np.min(reach / np.maximum(np.abs(dx), 1e-300))))
+        limit = min(1.0, float(np.min(reach / np.maximum(np.abs(dx), 1e-300))))
+        if limit < 1.0 and far_start is not None:
+            better, far_start = far_start(), None
+            moved = np.array([better[j] for j in free])
+            if np.any(moved != x):
+                x, J = moved, None
+                r = scaled(x)
+                continue
+        dx *= limit
         step, norm0 = 1.0, np.linalg.norm(r)
         while True:
             xn = np.clip(x + step * dx, lo, hi)

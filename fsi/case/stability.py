@@ -53,7 +53,9 @@ class Trim(Section):
     force_tolerance: float = Field(1e-3, gt=0.0, description="tolerance on the X (and Z) residual [N]")
     moment_tolerance: float = Field(1e-5, gt=0.0, description="tolerance on the M residual [N m] (met exactly with the tail)")
     max_evaluations: int = Field(20, ge=1, le=1000, description="most force evaluations (aero runs)")
-    scan_points: int = Field(5, ge=2, le=200, description="values scanned across the bounds of a single unknown (run in parallel)")
+    scan_points: int = Field(5, ge=2, le=200, description=(
+        "values scanned across the bounds of a single unknown, or of the velocity where Newton on two starts far from "
+        "the equilibrium (run in parallel)"))
     fd_velocity_step: float = Field(0.05, gt=0.0, description="finite-difference step of the velocity for Newton (two unknowns) [m/s]")
     fd_alpha_step_deg: float = Field(0.25, gt=0.0, description="finite-difference step of alpha for Newton (two unknowns) [deg]")
     fd_incidence_step_deg: float = Field(0.5, gt=0.0, description="first step of the tail-incidence secant (the tail balance) [deg]")

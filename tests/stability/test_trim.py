@@ -345,3 +345,21 @@ def test_a_tail_that_moves_the_root_to_another_scan_interval():
                      moment_tolerance=1e-10, velocity_bounds=(0.5, 30.0), scan_points=6, max_evaluations=60)
     r = trim(Dragging(), 4.0, np.radians(4.0), s)
     assert r.converged and abs(r.residual["X"]) <= 1e-9 and abs(r.residual["M"]) <= 1e-10
+
+
+def test_newton_from_a_distant_start_begins_again_from_the_thrust_equals_drag_speed():
+    """Where Newton's first step from the start reaches beyond its trust region, a velocity scan at the starting
+    incidence gives it a start at the speed where thrust = drag (a user's trial: from 6 m/s the search walked to slow,
+    steep flight and spent its runs, the trim lying at 18 m/s). On this model from 1 m/s and 5 deg: 20 runs against
+    32 without the scan (measured), so a budget of 25 now suffices; from a start near the equilibrium no scan is
+    flown (11 runs either way)."""
+    s = TrimSettings(unknowns=("velocity", "angle_of_attack"), mass=0.01, force_tolerance=1e-9,
+                     velocity_bounds=(0.5, 30.0), alpha_bounds=(np.radians(-5), np.radians(30)), max_evaluations=25)
+    far, near = Model(), Model()
+    r = trim(far, 1.0, np.radians(5.0), s)
+    assert r.converged and abs(r.residual["X"]) <= 1e-9 and abs(r.residual["Z"]) <= 1e-9
+    speeds = sorted(e["velocity"] for e in r.evaluations)
+    assert np.all(np.isin(np.linspace(0.5, 30.0, s.scan_points), speeds))  # the scan across the bounds
+    r_near = trim(near, 4.0, np.radians(10.0), s)
+    assert r_near.velocity == pytest.approx(r.velocity, rel=1e-6) and len(r_near.evaluations) <= 12
+    assert 30.0 not in [e["velocity"] for e in r_near.evaluations]  # no scan
