@@ -73,8 +73,10 @@ def test_slow_flight_with_leading_edge_shedding_stops_with_the_divergence_messag
     """With leading_edge = "lesp" the bird wing at 2 m/s and 25 degrees (10 mm core) still blows up (measured: step
     267, cycle 7). docs/fidelity.md "A wake that survives slow flight" rules out the time step and the convection
     inside the cores: it is the sheet's vorticity near the root of the slow wing, in a free field that is chaotic in
-    every flight; a lag of the shedding calms it, but only where it leaves the LDVM's validated case. The run stops with the solver's divergence message (exit 1), which names
-    the core radius and no longer suggests the prescribed wake that leading-edge shedding refuses."""
+    every flight; a lag of the shedding calms it, but only where it leaves the LDVM's validated case, and dropping
+    the sheet's old vorticity moves it (step 183 to 372 for 20 to 120 rows kept). The run stops with the solver's
+    divergence message (exit 1), which names the core radius and no longer suggests the prescribed wake that
+    leading-edge shedding refuses."""
     from fsi.errors import StageError
 
     with pytest.raises(StageError, match="diverged at .* increase aero.vortex_core_radius") as error:
