@@ -110,7 +110,8 @@ class RBFMap:
     source (n, 3), target (m, 3) [m]; kernel one of KERNELS; radius [m]. ``H`` is dense (the
     inverse of the sparse Wendland system is not sparse); ``spanned`` the number of polynomial
     directions kept; ``uncovered`` the target points beyond the support of every source point
-    (Wendland only: they follow the linear polynomial alone).
+    (Wendland only: they follow the linear polynomial alone), and ``covering_radius`` [m] the smallest radius that
+    leaves none (the largest distance from a target point to its nearest source point; 0 for the global kernels).
     """
 
     def __init__(self, source: np.ndarray, target: np.ndarray, kernel: str, radius: float):
@@ -149,6 +150,8 @@ class RBFMap:
             phi_ss = self._sparse_kernel(tree, tree, n, n)
             phi_as = self._sparse_kernel(cKDTree(target), tree, target.shape[0], n)
             self.uncovered = int(np.sum(np.asarray(abs(phi_as).sum(axis=1)).ravel() == 0.0))
+            # the radius that would cover every target point: its largest distance to the nearest source point
+            self.covering_radius = float(tree.query(target)[0].max()) if target.shape[0] else 0.0
             A = sp.bmat([[phi_ss, sp.csc_matrix(P_s)], [sp.csc_matrix(P_s.T), None]], format="csc")
             rhs = np.vstack([phi_as.toarray().T, P_a.T])
             try:
@@ -160,6 +163,7 @@ class RBFMap:
             phi_ss = f(np.linalg.norm(source[:, None, :] - source[None, :, :], axis=-1), radius)
             phi_as = f(np.linalg.norm(target[:, None, :] - source[None, :, :], axis=-1), radius)
             self.uncovered = 0
+            self.covering_radius = 0.0  # global kernels cover every point
             A = np.block([[phi_ss, P_s], [P_s.T, np.zeros((n_poly, n_poly))]])
             try:
                 X = la.solve(A, np.vstack([phi_as.T, P_a.T]), assume_a="sym")

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .acceleration import IQNILS
+from .acceleration import IQNILS, ConstantRelaxation
 from .interfaces import CouplingError, Fluid, Structure
 
 ABSOLUTE_FLOOR = 1e-14
@@ -65,7 +65,7 @@ def strong_step(fluid: Fluid, structure: Structure, step: int, acceleration, tol
         residual = norm_r / scale if scale > 0.0 else (0.0 if norm_r == 0.0 else float("inf"))
         if not (np.isfinite(norm_r) and np.all(np.isfinite(loads))):
             raise CouplingError(f"the strong coupling diverged at step {step}, iteration {iteration}: non-finite "
-                                f"residual; {_remedy(acceleration)}", iteration, residual)
+                                f"residual; {_remedy(acceleration, structure)}", iteration, residual)
         if norm_r <= tolerance * scale or norm_r <= ABSOLUTE_FLOOR * np.sqrt(r.size):
             fluid.commit()
             acceleration.converged(x.ravel(), x_tilde.ravel())
@@ -73,20 +73,30 @@ def strong_step(fluid: Fluid, structure: Structure, step: int, acceleration, tol
         first = norm_r if first is None else first
         if norm_r > 1e3 * first:
             raise CouplingError(f"the strong coupling diverged at step {step}, iteration {iteration}: residual "
-                                f"{residual:.3g} grew {norm_r / first:.3g} times; {_remedy(acceleration)}", iteration,
-                                residual)
+                                f"{residual:.3g} grew {norm_r / first:.3g} times; "
+                                f"{_remedy(acceleration, structure)}", iteration, residual)
         x = acceleration.update(x.ravel(), x_tilde.ravel()).reshape(x.shape)
     raise CouplingError(f"the strong coupling did not converge at step {step}: residual {residual:.3g} after "
                         f"{max_iterations} iterations (tolerance {tolerance:g}); raise coupling.max_iterations or "
-                        f"{_remedy(acceleration)}", max_iterations, residual)
+                        f"{_remedy(acceleration, structure)}", max_iterations, residual)
 
 
-def _remedy(acceleration) -> str:
-    """What to change in [coupling] / [aero] after a failed strong step, given the acceleration in use."""
+def _remedy(acceleration, structure=None) -> str:
+    """What to change in [coupling] / [aero] after a failed strong step, given the acceleration in use and whether the
+    structure's steps take the air's apparent mass (coupling.beam: without it the fixed point's gain is the ratio of
+    the air's added mass to the wing's, about 10 on the bird wing)."""
+    apparent = ("" if structure is None or getattr(structure, "added_mass", False) is not None else
+                "; coupling.added_mass = \"apparent\" (the air's apparent mass in the structure's steps) calms it most")
     if isinstance(acceleration, IQNILS):
         return ("try more aero.steps_per_cycle (a smaller step is a milder fixed point) or a smaller "
-                "coupling.relaxation (IQN-ILS's first iteration)")
-    return "use acceleration = \"iqn-ils\", or try a smaller coupling.relaxation or more aero.steps_per_cycle"
+                "coupling.relaxation (IQN-ILS's first iteration)" + apparent)
+    if type(acceleration) is ConstantRelaxation and acceleration.omega == 1.0:  # a user's trial lowered the
+        # relaxation of acceleration = "none", which takes none, as the message had said
+        return ("the plain fixed point (acceleration = \"none\", which takes no coupling.relaxation, or a relaxation "
+                "of 1) does not converge here: use acceleration = \"iqn-ils\" or \"aitken\", or \"constant\" with a "
+                "coupling.relaxation below 1" + apparent)
+    return ("use acceleration = \"iqn-ils\", or try a smaller coupling.relaxation or more aero.steps_per_cycle"
+            + apparent)
 
 
 class CoupledMarch:

@@ -169,6 +169,11 @@ class Transfer:
         the beam spline)."""
         return 0 if self.rbf is None else self.rbf.uncovered
 
+    @property
+    def covering_radius(self) -> float:
+        """The smallest compact-kernel radius [m] that leaves no aerodynamic point uncovered (RBFMap)."""
+        return 0.0 if self.rbf is None else self.rbf.covering_radius
+
     def displacements(self, nodal: np.ndarray) -> np.ndarray:
         """Displacements (m, 3) of the aerodynamic points from nodal (n, 6) [u (m), theta (rad)]; applied to
         nodal velocities (n, 6) it gives the points' velocities."""

@@ -36,7 +36,7 @@ from .executor import single_blas_thread
 from .store import FolderLocked, cannot_write, file_digest, folder_lock, read_json, text_or_none, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
-           "Mw", "eigenvalues_1_s", "stable", "critical_cg", "state")
+           "Mw", "eigenvalues_1_s", "stable", "critical_cg", "critical_cg_measure", "state")
 MD_TITLE = "# fsi batch results"
 CASES_PER_WORKER = 2
 """Cases flown at once per worker: a case's stages come one after another and a trim's steps one run at a time, so
@@ -272,6 +272,8 @@ def table_row(name: str, folder: Path, state: str, fresh: Optional[dict] = None)
     row["eigenvalues_1_s"] = " ".join(f"{re:.4g}{im:+.4g}j" for re, im in eig)
     row["stable"] = "" if "stable" not in stab else ("yes" if stab["stable"] else "no")
     row["critical_cg"] = " ".join(_number(float(v)) for v in sweep.get("critical", []) or [])
+    # in the sweep's own measure, which the values alone do not say (a user's trial read chord fractions as metres)
+    row["critical_cg_measure"] = " ".join(str(sweep[k]) for k in ("parameter", "unit") if sweep.get(k))
     row["state"] = state + (f" (not up to date, left blank: {', '.join(stale)})" if stale else "")
     return row
 

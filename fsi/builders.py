@@ -336,5 +336,6 @@ def _transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndarray,
         raise UserError(f"coupling.rbf_radius = {cfg.rbf_radius:g} m: {transfer.uncovered} of {len(points)} {what} "
                         f"lie farther than that from every skeleton node {consequence} (measured within the "
                         f"skeleton's plane, or along it for a single straight spar); give a radius of at least the "
-                        f"largest such distance (a few node spacings; about a chord across battens){other}")
+                        f"largest such distance, {transfer.covering_radius:.3g} m here (a few node spacings; about a "
+                        f"chord across battens){other}")
     return transfer

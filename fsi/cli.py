@@ -126,17 +126,17 @@ def _check(args) -> int:
             print(f"# {path}")
         print(case_to_toml(case))
         print(f"# fsi run {path} runs the stages: {', '.join(plan)}")
+        # on the error stream, as fsi run's: the resolved case on the output (a file, or 250 lines on a terminal)
+        # hid them (a user's trial: "fsi check case.toml > /dev/null" showed nothing of a modulus typed in GPa)
         note = time_warning(case, plan, case.run.workers)
-        if note:
-            print(f"# note: {note}")
-        for note in case_notes(case):  # valid but implausible values (fsi.plausibility), as fsi run warns of them
-            print(f"# note: {note}")
+        for note in ([note] if note else []) + case_notes(case):  # valid but implausible values (fsi.plausibility)
+            print(f"fsi: note: {note}", file=sys.stderr)
     return 0
 
 
 def _run(args, stages: Optional[list[str]], interrupted=lambda: False) -> int:
     from .case import load_case
-    from .pipeline import run_pipeline
+    from .pipeline import case_folder, run_pipeline
 
     case = load_case(args.case)
     _check_parallel_options(args)
@@ -148,10 +148,12 @@ def _run(args, stages: Optional[list[str]], interrupted=lambda: False) -> int:
         for outcome in outcomes:
             state = "computed" if outcome.computed else "up to date"
             print(f"{outcome.name:12s} {state:10s} {outcome.result.dir}")
-    if stages is None:  # the whole pipeline: its report, written again only when a result changed
+    out = _out(args, case)
+    # the whole pipeline: its report, written again only when a result changed; with --stages too where the case has
+    # one, which would otherwise show the results from before (a user's trial: a stale eigenvalue, no word)
+    if stages is None or (case_folder(case, out) / "report" / "report.html").is_file():
         from .report import load_results
 
-        out = _out(args, case)
         try:
             html, written = _write_report([load_results(case, out)], out, only_if_changed=True)
         except Exception as error:  # the stages' results stand (e.g. a read-only results folder read up to date)

@@ -261,7 +261,7 @@ def run_pipeline(
     requested = stages if stages is not None else default_stages(case)
     order = plan_stages(case, requested)
     if not quiet:
-        for note in case_notes(case):
+        for note in case_notes(case, out):
             print(f"fsi: note: {note}", file=sys.stderr, flush=True)
     workers = workers if workers is not None else case.run.workers
     # the scheduler is the caller's (the command line's): fsi.case refuses one in a case file (DESIGN.md §4)

@@ -38,10 +38,17 @@ PLANFORM_AREA = {"rectangle": 1.0, "ellipse": math.pi / 4.0, "quarter-ellipse": 
 """One wing's area over semi_span x root_chord for the built-in planforms (cfd.geometry)."""
 
 
-def case_notes(case) -> list[str]:
-    """The notes on ``case`` (module docstring), in the order of the case's sections; [] when nothing is odd."""
+def case_notes(case, out=None) -> list[str]:
+    """The notes on ``case`` (module docstring), in the order of the case's sections; [] when nothing is odd. ``out``:
+    the results folder a run writes to, where the command line chose it: [run] output_directory is then not used,
+    and not noted (a user's trial was told of it beside --out)."""
     where = case.source or "case"
-    notes = _aero_notes(case) + _rod_notes(case) + _vehicle_notes(case) + _ignored(case) + _output_notes(case)
+    import os.path
+
+    chosen = out is not None and os.path.abspath(os.path.expanduser(str(out))) != os.path.abspath(
+        os.path.expanduser(case.run.output_directory))
+    notes = (_aero_notes(case) + _rod_notes(case) + _vehicle_notes(case) + _ignored(case)
+             + ([] if chosen else _output_notes(case)))
     return [f"{where}: {note}" for note in notes]
 
 
@@ -122,7 +129,11 @@ def _vehicle_notes(case) -> list[str]:
         notes.append(f"vehicle.cg = {list(case.vehicle.cg)} m lies {distance:.3g} m from the wing root's leading edge, "
                      f"more than the wing span ({span:g} m): body axes from the wing-root leading edge, in m")
     area = PLANFORM_AREA.get(case.wing.planform, 0.0) * 2.0 * case.wing.semi_span * case.wing.root_chord
-    mass_used = case.trim is None or case.trim.given or case.trim.mass == "given"  # not a weight from the lift
+    nondim = case.derivatives if case.derivatives is not None and case.derivatives.given_form == "nondimensional" \
+        else None
+    # not a weight from the lift, nor one the non-dimensional derivatives' m+ replaces (a user's trial was told of it)
+    mass_used = (case.trim is None or case.trim.given or case.trim.mass == "given") and not (nondim and
+                                                                                         nondim.mass_nondim)
     if area > 0.0 and mass_used:
         loading = case.vehicle.mass * case.flight.gravity / area
         low, high = WING_LOADING_RANGE
@@ -130,6 +141,12 @@ def _vehicle_notes(case) -> list[str]:
             notes.append(f"vehicle.mass = {case.vehicle.mass:g} kg on {area:.3g} m^2 of wing is a wing loading of "
                          f"{loading:.3g} N/m^2, outside the {low:g}-{high:g} of flying animals and ornithopters: "
                          "the mass is in kg")
+    inertia_used = mass_used and case.vehicle.pitch_inertia is not None and not (nondim and
+                                                                                 nondim.pitch_inertia_nondim)
+    if inertia_used and math.sqrt(case.vehicle.pitch_inertia / case.vehicle.mass) > span:
+        notes.append(f"vehicle.pitch_inertia = {case.vehicle.pitch_inertia:g} kg m^2 is a radius of gyration of "
+                     f"{math.sqrt(case.vehicle.pitch_inertia / case.vehicle.mass):.3g} m for {case.vehicle.mass:g} kg, "
+                     f"more than the wing span ({span:g} m): kg m^2")
     tail = case.tail
     if tail is not None:  # the tail's root chord over the wing's root chord, near its plane (a user's trial)
         x, _, z = tail.position
@@ -173,4 +190,9 @@ def _ignored(case) -> list[str]:
         if set_keys:
             notes.append(", ".join(f"dynamics.{name}" for name in set_keys)
                          + f" not used: dynamics.loads = {dyn.loads!r} (they are the quasi-steady loads')")
+    c = case.coupling
+    if case.structure.model == "beam" and c.acceleration == "none" and "relaxation" in c.model_fields_set \
+            and c.scheme == "strong":  # a user's trial lowered it, as a divergence message had said, to no effect
+        notes.append(f"coupling.relaxation = {c.relaxation:g} not used: coupling.acceleration = 'none' is the plain "
+                     "fixed point ('constant' relaxes by it)")
     return notes

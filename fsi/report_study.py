@@ -299,6 +299,17 @@ def _static_margin(summary: dict) -> str:
             f" of the {num(summary.get('static_margin_reference_chord'))} m chord")
 
 
+def _condition_used(f: CaseResults) -> str:
+    """The flight condition the eigen-analysis took (the derivatives stage's: the trim's, or the non-dimensional
+    derivatives' m+, Iy+ and g+ where given, which the trim table does not show; a user's trial found the analysis's
+    0.174 g nowhere but in a summary file)."""
+    cond = _get(f.results["derivatives"].summary, "condition") if "derivatives" in f.results else None
+    if not cond:
+        return ""
+    return (f", U0 = {num(_get(cond, 'velocity'))} m/s, m = {num(_get(cond, 'mass'), scale=1e3)} g, "
+            f"Iy = {num(_get(cond, 'pitch_inertia'))} kg m^2, g = {num(_get(cond, 'gravity'))} m/s^2")
+
+
 def eigen_tables(f: CaseResults) -> list:
     s = f.results["stability"].summary
     modes = s.get("modes", [])
@@ -309,7 +320,7 @@ def eigen_tables(f: CaseResults) -> list:
                           num(_get(m, "eigenvalue", 1)), _mode_time(m), num(m.get("period_s")),
                           num(m.get("damping_ratio"), 3), num(m.get("natural_frequency_rad_s")))
                          for i, m in enumerate(modes)),
-                   f"{name}: eigenvalues of the longitudinal equations at trim "
+                   f"{name}: eigenvalues of the longitudinal equations at trim{_condition_used(f)} "
                    f"({'stable' if s.get('stable') else 'UNSTABLE'}; "
                    f"{_pitch_rate_use(s)}{_static_margin(s)})")
     parts = ("u", "w", "q", "theta")

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import re
 from typing import Any, Union
 
 from pydantic import Field, field_validator, model_validator
@@ -33,7 +34,8 @@ class Batch(Section):
 
     vary: dict[str, list[Value]] = Field(
         ..., description="key path -> values: the cases of the sweep (every combination, or with zip the i-th "
-                         "values together); key paths as 'flight.velocity' or 'structure.rods.0.section.diameter'")
+                         "values together); key paths as 'flight.velocity' or 'structure.rods.0.section.diameter' "
+                         "(or rods[0])")
     zip: bool = Field(False, description="pair the i-th values of every key path instead of taking every combination")
 
     @field_validator("vary")
@@ -41,6 +43,8 @@ class Batch(Section):
     def _paths_and_values(cls, vary):
         if not vary:
             raise ValueError("name at least one key path")
+        # the case's messages write an entry of a list as rods[0]: taken here as rods.0 (a user's trial wrote it so)
+        vary = {re.sub(r"\[(\d+)\]", r".\1", path): values for path, values in vary.items()}
         for path, values in vary.items():
             parts = path.split(".")
             if len(parts) < 2 or not all(parts) or parts[0] in ("batch", "case", "run"):

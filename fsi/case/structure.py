@@ -197,7 +197,9 @@ class Coupling(Section):
                                 "balanced by its load at the iterate (cfd/apparent_mass.py, coupling/beam.py): the "
                                 "same coupled solution in fewer sub-iterations; 'none': the plain fixed point. The "
                                 "loose and periodic schemes do not use it")
-    relaxation: float = Field(0.5, gt=0.0, le=1.0, description="(initial) relaxation factor")
+    relaxation: float = Field(0.5, gt=0.0, le=1.0, description=(
+        "relaxation factor of acceleration 'constant', the first one of 'aitken' and 'iqn-ils'; 'none' takes none "
+        "(the plain fixed point)"))
     tolerance: float = Field(1e-4, gt=0.0, lt=1.0, description="relative residual of the coupling iteration (interface displacement)")
     max_iterations: int = Field(
         30, ge=1, le=1000, description="most sub-iterations per step ('strong'), or cycle iterations ('periodic')")

@@ -115,6 +115,6 @@ def test_wendland_is_compact_and_reports_uncovered_targets():
     y = np.linspace(0.0, 1.0, 21)
     spar = np.column_stack([np.zeros_like(y), y, np.zeros_like(y)])
     m = RBFMap(spar, np.array([[0.0, 0.5, 0.0], [0.0, 0.5, 0.5], [0.0, 1.5, 0.0]]), "wendland-c2", R)
-    assert m.uncovered == 1
+    assert m.uncovered == 1 and m.covering_radius == pytest.approx(0.5, abs=1e-15)  # the end's point, 0.5 beyond it
     np.testing.assert_array_equal(m.H[0], m.H[1])
     np.testing.assert_allclose(m(3.0 + 2.0 * y), [4.0, 4.0, 6.0], atol=1e-12)  # linear along the spar: exact

@@ -89,7 +89,7 @@ def test_the_table_row_reads_every_stage_summary(tmp_path):
     figures = {"trim": {"velocity": 7.5, "angle_of_attack_deg": 4.0, "mass": 0.05, "tail_moment": -0.001},
                "derivatives": {"Xu": -0.1, "Xw": 0.2, "Zu": -0.3, "Zw": -1.5, "Mu": 0.01, "Mw": -0.02},
                "stability": {"eigenvalues": [[-1.0, 2.0], [-1.0, -2.0], [0.5, 0.0]], "stable": False},
-               "sweep": {"critical": [-0.021]}}
+               "sweep": {"critical": [-0.021], "parameter": "cg_x", "unit": "m"}}
     for stage, summary in figures.items():
         (folder / stage).mkdir(parents=True)
         (folder / stage / "summary.json").write_text(json.dumps(summary))
@@ -97,6 +97,7 @@ def test_the_table_row_reads_every_stage_summary(tmp_path):
     assert set(row) == set(COLUMNS)
     assert (row["velocity_m_s"], row["mass_kg"], row["Zw"], row["stable"]) == ("7.5", "0.05", "-1.5", "no")
     assert row["eigenvalues_1_s"] == "-1+2j -1-2j 0.5+0j" and row["critical_cg"] == "-0.021"
+    assert row["critical_cg_measure"] == "cg_x m"
     assert table_row("none", tmp_path / "missing", "failed: x")["velocity_m_s"] == ""
 
 
@@ -110,6 +111,9 @@ def test_an_entry_of_an_array_of_tables_is_set_by_its_index():
     assert [c["structure"]["rods"][1]["section"]["diameter"] for _, c in cases] == [0.0015, 0.002]
     assert all(c["structure"]["rods"][0]["section"]["diameter"] == 0.001 and "batch" not in c for _, c in cases)
     assert data["structure"]["rods"][1]["section"] == {}  # the file's own data untouched
+    # written as the case's messages write it, rods[1] (a user's trial): the same cases
+    bracketed = dict(data, batch={"vary": {"structure.rods[1].section.diameter": [0.0015, 0.002]}})
+    assert expand(bracketed, "rods.toml") == cases
 
 
 def test_the_jobs_of_several_cases_are_pooled_on_the_workers(tmp_path, capsys, monkeypatch):

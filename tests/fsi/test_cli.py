@@ -126,3 +126,27 @@ def test_stages_naming_no_stage_is_refused(tmp_path, capsys):
     assert main(["run", str(path), "--stages", ",,,", "--out", str(tmp_path / "out")]) == 2
     assert "--stages ',,,' names no stage" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_run_of_some_stages_brings_an_existing_report_up_to_date(tmp_path, capsys):
+    """fsi run --stages rewrites the case's report where it has one (a user's trial: after `--stages stability` with
+    a changed pitch inertia the report still showed the eigenvalues from before, without a word); without a report
+    it writes none, as before."""
+    import tomllib
+
+    data = tomllib.loads((CASES / "given-derivatives.toml").read_text())
+    path = tmp_path / "given.toml"
+    path.write_text(tomli_w.dumps(data))
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--stages", "stability"]) == 0
+    assert "report " not in capsys.readouterr().out  # none made: the pipeline was not run whole
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    report = out / data["case"]["name"] / "report" / "report.md"
+    before = report.read_text()
+    assert "m = 279 g, Iy = 0.001 kg m^2" in before  # the condition the eigen-analysis took, beside its eigenvalues
+    capsys.readouterr()
+    data["vehicle"]["pitch_inertia"] = 2.0 * data["vehicle"]["pitch_inertia"]
+    path.write_text(tomli_w.dumps(data))
+    assert main(["run", str(path), "--out", str(out), "--stages", "stability"]) == 0
+    assert "report       written" in capsys.readouterr().out
+    assert report.read_text() != before

@@ -470,10 +470,10 @@ def test_a_case_that_will_take_long_says_so_and_the_quick_start_does_not(tmp_pat
     path = tmp_path / "long.toml"
     path.write_text(tomli_w.dumps(data))
     assert main(["check", str(path)]) == 0
-    out = capsys.readouterr().out
-    assert "# note: this case may take long" in out and "aero.steps_per_cycle" in out
+    err = capsys.readouterr().err
+    assert "fsi: note: this case may take long" in err and "aero.steps_per_cycle" in err
     assert main(["check", str(CASES / "bird-wing.toml")]) == 0
-    assert "# note" not in capsys.readouterr().out
+    assert "note" not in capsys.readouterr().err
     quick, slow = load_case(CASES / "bird-wing.toml"), load_case(path)
     assert run_seconds(quick) < 5.0 < 60.0 < run_seconds(slow)
 

@@ -276,6 +276,26 @@ def test_a_failed_strong_step_is_logged_with_its_iterations():
     assert "max_iterations" in str(error.value)
 
 
+def test_a_failed_plain_fixed_point_says_it_takes_no_relaxation():
+    """acceleration = "none" is the plain fixed point: its failure message no longer suggests a smaller relaxation,
+    which it does not use (a user's trial lowered it to no effect), and with the air's apparent mass left out of the
+    structure's steps it names that too; the relaxed scheme's message keeps suggesting the relaxation."""
+    data = spar_wing_case(acceleration="none", max_iterations=2, density=1600.0)
+    data["coupling"]["added_mass"] = "none"
+    case = parse_case(data)
+    lattice = wing_lattice(case)
+    with pytest.raises(CouplingFailed, match="at step 1") as error:
+        run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+    message = str(error.value)
+    assert "takes no coupling.relaxation" in message and "smaller coupling.relaxation" not in message
+    assert 'coupling.added_mass = "apparent"' in message
+    data["coupling"].update(acceleration="constant", relaxation=0.5)
+    case = parse_case(data)
+    with pytest.raises(CouplingFailed, match="at step 1") as error:
+        run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+    assert "smaller coupling.relaxation" in str(error.value) and "takes no" not in str(error.value)
+
+
 def test_a_rod_not_joined_to_the_root_is_refused():
     """A rod that no chain of elements joins to the clamped root floats free: refused (exit 2) naming it."""
     data = spar_wing_case()
@@ -295,8 +315,9 @@ def test_lattice_points_beyond_the_rbf_support_are_refused():
     data["coupling"].update(rbf_kernel="wendland-c2", rbf_radius=0.005)
     case = parse_case(data)
     lattice = wing_lattice(case)
-    with pytest.raises(UserError, match="coupling.rbf_radius = 0.005 m: .* lattice points"):
+    with pytest.raises(UserError, match="coupling.rbf_radius = 0.005 m: .* lattice points") as error:
         run_fsi(case, case_skeleton(case, lattice), lattice=lattice)
+    assert "largest such distance, 0.00625 m here" in str(error.value)  # the radius that would do (a user's trial)
 
 
 def test_gravity_on_the_wing_follows_the_attitude_not_the_incidence(monkeypatch):

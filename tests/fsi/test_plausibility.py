@@ -58,6 +58,36 @@ def test_a_mass_in_the_wrong_unit_is_noted_where_the_stages_use_it():
     assert len(notes) == 1 and "vehicle.mass = 30 kg" in notes[0] and "wing loading" in notes[0]
     assert case_notes(_case("dove-rigid.toml", given(0.3))) == []
     assert case_notes(_case("dove-rigid.toml", lambda data: data["vehicle"].update(mass=30.0))) == []  # from-lift
+    # where the non-dimensional derivatives' m+ replaces the mass it is not used either (a user's trial was told of a
+    # wing loading from a [vehicle] mass the analysis did not use)
+    def nondimensional(data):
+        data["vehicle"]["mass"] = 175.0
+        data["derivatives"].update(given_form="nondimensional", mass_nondim=669.0)
+
+    assert case_notes(_case("given-derivatives.toml", nondimensional)) == []
+    assert "wing loading" in case_notes(_case("given-derivatives.toml",
+                                              lambda data: data["vehicle"].update(mass=175.0)))[0]
+    # a pitch inertia of a radius of gyration beyond the span (a user's trial: 40 kg m^2 on 30 g, 36 m)
+    def inertia(data):
+        given(0.3)(data)
+        data["vehicle"].pop("pitch_radius_of_gyration", None)
+        data["vehicle"]["pitch_inertia"] = 40.0
+
+    notes = case_notes(_case("dove-rigid.toml", inertia))
+    assert len(notes) == 1 and "vehicle.pitch_inertia = 40 kg m^2 is a radius of gyration of 11.5 m" in notes[0]
+
+
+def test_a_relaxation_the_plain_fixed_point_does_not_use_is_noted():
+    def edit(data):
+        data["coupling"].update(acceleration="none", relaxation=0.3)
+
+    notes = case_notes(_case("flexible-bird-wing.toml", edit))
+    assert len(notes) == 1 and "coupling.relaxation = 0.3 not used" in notes[0]
+    def without(data):
+        data["coupling"].update(acceleration="none")
+        data["coupling"].pop("relaxation", None)
+
+    assert case_notes(_case("flexible-bird-wing.toml", without)) == []
 
 
 def test_a_tail_over_the_wing_is_noted():
@@ -100,7 +130,8 @@ def test_check_prints_the_notes_and_passes(tmp_path, capsys):
     path = tmp_path / "gpa.toml"
     path.write_text(tomli_w.dumps(data))
     assert main(["check", str(path)]) == 0
-    assert "# note: " in capsys.readouterr().out
+    captured = capsys.readouterr()  # on the error stream, seen when the resolved case goes to a file
+    assert "fsi: note: " in captured.err and "material.E = 120 Pa" in captured.err and "fsi: note" not in captured.out
 
 
 @pytest.mark.parametrize("edit, expected", [
@@ -119,10 +150,13 @@ def test_implausible_aero_and_kinematics_values_are_noted(edit, expected):
 def test_a_results_folder_outside_the_working_folder_is_noted(folder, noted):
     """A hostile-file trial: a shared case file's [run] output_directory wrote results to an absolute path, through
     '../..' and into the home folder without a word; `fsi check` and `fsi run` now say so (--out overrides it)."""
-    notes = case_notes(_case("bird-wing.toml", lambda data: data.setdefault("run", {}).update(output_directory=folder)))
+    case = _case("bird-wing.toml", lambda data: data.setdefault("run", {}).update(output_directory=folder))
+    notes = case_notes(case)
     assert bool(notes) is noted
     if noted:
         assert len(notes) == 1 and f"run.output_directory = {folder!r} lies outside the working folder" in notes[0]
+        assert case_notes(case, out=folder) == notes  # where the run writes to it
+        assert case_notes(case, out="elsewhere") == []  # --out chose another: it is not used (a user's trial)
 
 
 def test_a_lumped_mass_far_from_the_rods_is_noted():
