@@ -16,6 +16,9 @@ MODULUS_RANGE = (1e8, 2e12)
 diamond (1.2e12); outside it a value is more likely in another unit (GPa, MPa) than a real material's."""
 DENSITY_RANGE = (100.0, 25000.0)
 """Densities of rod materials [kg/m^3]: from foams and balsa (100-200) to tungsten (19,300) and osmium (22,600)."""
+SECTION_CHORDS = 0.25
+"""A rod section's diameter or thickness beyond this share of the root chord is noted: a flapping wing's spars are a
+few per cent of its chord deep (the cases' 2-4 mm on chords of 0.1-0.3 m)."""
 CG_SPANS = 1.0
 """A vehicle CG farther than this many wing spans from the wing-root leading edge is noted."""
 CORE_CHORDS = 0.5
@@ -105,6 +108,13 @@ def _rod_notes(case) -> list[str]:
                 notes.append(f"structure.rods[{k}].material.{name} = {value:g} {unit} is outside the moduli of "
                              f"real rod materials ({MODULUS_RANGE[0]:g} to {MODULUS_RANGE[1]:g} Pa; carbon fibre "
                              "about 1e11): given in GPa or MPa? (SI units: Pa)")
+        section = rod.section
+        for name in ("diameter", "height"):  # a section thicker than the wing is deep: mm typed as m (a user's trial:
+            value = getattr(section, name, None)  # a 2 m spar passed the check, and the geometry gave a 2011 kg wing)
+            if value is not None and value > SECTION_CHORDS * case.wing.root_chord:
+                notes.append(f"structure.rods[{k}].section.{name} = {value:g} m is more than "
+                             f"{SECTION_CHORDS:g} of the wing's root chord ({case.wing.root_chord:g} m): given in mm? "
+                             "(SI units: m)")
         if not DENSITY_RANGE[0] <= material.density <= DENSITY_RANGE[1]:
             notes.append(f"structure.rods[{k}].material.density = {material.density:g} kg/m^3 is outside the densities "
                          f"of rod materials ({DENSITY_RANGE[0]:g} to {DENSITY_RANGE[1]:g}; carbon fibre about 1600): "

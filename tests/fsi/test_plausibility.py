@@ -39,6 +39,14 @@ def test_a_rod_material_in_the_wrong_unit_is_noted(key, value, expected):
     assert len(notes) == 1 and expected in notes[0] and "flexible-bird-wing.toml" in notes[0]
 
 
+def test_a_rod_section_in_the_wrong_unit_is_noted():
+    """A diameter of 2 (mm typed as m) on the flexible bird wing's spar: noted (a user's trial: it passed the check
+    and the geometry gave a wing of 2011 kg)."""
+    notes = case_notes(_case("flexible-bird-wing.toml",
+                             lambda data: data["structure"]["rods"][0]["section"].update(diameter=2.0)))
+    assert len(notes) == 1 and "structure.rods[0].section.diameter = 2 m is more than 0.25" in notes[0]
+
+
 def test_a_cg_far_from_the_wing_is_noted():
     notes = case_notes(_case("dove-rigid.toml", lambda data: data["vehicle"].update(cg=[-5.0, 0.0, 0.01])))
     assert len(notes) == 1 and "vehicle.cg = [-5.0, 0.0, 0.01]" in notes[0]
