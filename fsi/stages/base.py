@@ -157,7 +157,9 @@ class StageContext:
         store = JobStore(self.dir.parent / JOBS_FOLDER, self.stage_version)
         executor = Executor() if single and not self.pooled else self.executor
         results = store.map(executor, func, jobs, progress=progress, reuse=self.reuse_jobs)
-        if self.verbose and store.reused:
+        # a batch's reuse said at once (a user's trial resumed an interrupted trim and saw it only in the time taken);
+        # a search's single steps only with --verbose, one line a step otherwise
+        if store.reused and (self.verbose or not single):
             self.log(f"{store.reused} of {len(jobs)} runs reused from {store.folder}, {store.computed} computed")
         return results
 
