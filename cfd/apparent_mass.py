@@ -29,7 +29,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 
 from .biot_savart import lattice_ring_influence
-from .geometry import panel_area_vectors, panel_centroids
+from .geometry import collocation_normals, panel_area_vectors, panel_centroids
 from .panel_loads import panel_jump_rate
 from .uvlm import collocation, ring_lattice
 
@@ -47,10 +47,9 @@ def apparent_mass(vertices: list[np.ndarray], density: float, symmetry: bool, su
     with ``symmetry``; F = -M_a a for the vertex accelerations a (p, 3) flattened, in the same frame."""
     vertices = [np.ascontiguousarray(v, dtype=float) for v in vertices]
     points, normals, columns = [], [], []
-    for v in vertices:
-        area = panel_area_vectors(v)
+    for v in vertices:  # the solver's boundary condition: its collocation points and normals (cfd.uvlm)
         points.append(collocation(v).reshape(-1, 3))
-        normals.append((area / np.linalg.norm(area, axis=-1, keepdims=True)).reshape(-1, 3))
+        normals.append(collocation_normals(v).reshape(-1, 3))
     pts, nrm = np.concatenate(points), np.concatenate(normals)
     for v in vertices:
         r = ring_lattice(v)

@@ -205,28 +205,51 @@ def read_surface(path):
     return mesh
 
 
+MESH_EDGE_TOLERANCE = 0.01
+"""The largest distance, as a share of the lattice's size (the diagonal of its extent in x and y), from a lattice
+vertex outside a mesh surface to the surface's nearest point: a surface that ends on the outline's edge misses its
+edge vertices by round-off, or by its triangles' chords on a curved edge."""
+MESH_SCALE_LIMIT = 10.0
+"""A mesh surface more than this many times the lattice's size across is refused: a surface in mm (1000 times)."""
+_WING_FRAME = ("wing frame, metres: x forward from the root leading edge, the trailing edge at x = -root_chord, y from "
+               "the root to the tip, z down")
+
+
 def project_onto_mesh(vertices: np.ndarray, mesh_path: str) -> np.ndarray:
     """Project lattice vertices along the z axis onto a triangulated surface.
 
     The surface (:func:`read_surface`: STL, OBJ or PLY) is given in the wing
     frame in metres. Each vertex keeps its (x, y) and takes the z of the surface
     point straight above or below it; a vertex whose vertical line misses the
-    surface (outside its outline) takes the z of the closest surface point.
+    surface (outside its outline, within MESH_EDGE_TOLERANCE of the lattice's size) takes the z of the closest surface
+    point. ValueError where the surface misses the lattice by more (a surface beside the planform, or covering part of
+    it, gave a flat or a silently extended wing: a user's trial), or spans many times the wing (a surface in mm).
     """
     import trimesh  # local import: only the mesh planform needs it
 
     mesh = read_surface(mesh_path)
     points = vertices.reshape(-1, 3).copy()
+    size = float(np.hypot(*np.ptp(points[:, :2], axis=0)))
+    mesh_size = float(np.hypot(*np.ptp(mesh.vertices[:, :2], axis=0)))
+    if mesh_size > MESH_SCALE_LIMIT * size:
+        raise ValueError(f"the surface spans {mesh_size:.4g} across in x and y, {mesh_size / size:.3g} times the "
+                         f"wing's {size:.4g} m: give it in metres ({_WING_FRAME})")
     z_span = float(np.ptp(mesh.vertices[:, 2])) + float(np.ptp(points[:, :2])) + 1.0
     origins = points.copy()
     origins[:, 2] = mesh.vertices[:, 2].min() - z_span
     directions = np.tile([0.0, 0.0, 1.0], (len(points), 1))
     locations, index_ray, _ = mesh.ray.intersects_location(origins, directions, multiple_hits=False)
     hit = np.zeros(len(points), dtype=bool)
-    points[index_ray, 2] = locations[:, 2]
-    hit[index_ray] = True
+    if len(index_ray):  # (no hit at all: trimesh's locations come back one-dimensional)
+        points[index_ray, 2] = np.asarray(locations).reshape(-1, 3)[:, 2]
+        hit[index_ray] = True
     if not hit.all():
         closest, _, _ = trimesh.proximity.closest_point(mesh, points[~hit])
+        off = np.hypot(*(closest[:, :2] - points[~hit, :2]).T)
+        if off.max() > MESH_EDGE_TOLERANCE * size:
+            raise ValueError(f"{int(np.sum(off > MESH_EDGE_TOLERANCE * size))} of {len(points)} lattice vertices lie "
+                             f"outside the surface seen along z (the farthest {off.max():.3g} m from it): the surface "
+                             f"must cover the [wing] planform ({_WING_FRAME})")
         points[~hit, 2] = closest[:, 2]
     return points.reshape(vertices.shape)
 
@@ -266,6 +289,32 @@ def panel_area_vectors(vertices: np.ndarray) -> np.ndarray:
     """
     a, b, c, d = panel_corners(vertices)
     return 0.5 * cross(c - a, b - d)
+
+
+def collocation_normals(vertices: np.ndarray) -> np.ndarray:
+    """Unit normals (nc, ns, 3) of the surface at the collocation points (three-quarter chord, mid-span of each
+    panel), oriented as panel_area_vectors. The chordwise tangent there is interpolated between the panels' mid-span
+    chord directions, each the surface's direction at its panel's mid-chord to second order, so the normal is the
+    camber line's at the three-quarter point (the 1/4-3/4 rule's boundary condition, exact lift for a parabolic camber
+    line on any panels: James 1972; the panel's own diagonals give its mid-chord slope, a lift error of 1/N of the
+    camber's on N uniform panels); extrapolated on the trailing-edge panel."""
+    mid = 0.5 * (vertices[:, :-1] + vertices[:, 1:])  # mid-span points of the chordwise lines (nc + 1, ns, 3)
+    chord = mid[1:] - mid[:-1]  # (nc, ns, 3)
+    length = np.linalg.norm(chord, axis=-1)
+    unit = chord / length[..., None]
+    tangent = unit.copy()
+    if vertices.shape[0] > 2:
+        # the 3/4 point lies a quarter panel behind panel i's mid-chord, whose next one lies half of each further
+        w = 0.25 * length[:-1] / (0.5 * (length[:-1] + length[1:]))
+        tangent[:-1] = unit[:-1] + w[..., None] * (unit[1:] - unit[:-1])
+        w_last = 0.25 * length[-1] / (0.5 * (length[-2] + length[-1]))
+        tangent[-1] = unit[-1] + w_last[..., None] * (unit[-1] - unit[-2])
+    q = vertices[:-1] + 0.75 * (vertices[1:] - vertices[:-1])
+    span = q[:, 1:] - q[:, :-1]
+    n = cross(span, tangent)
+    area = panel_area_vectors(vertices)
+    n *= np.sign(np.einsum("...k,...k->...", n, area))[..., None]
+    return n / np.linalg.norm(n, axis=-1)[..., None]
 
 
 def panel_areas(vertices: np.ndarray) -> np.ndarray:

@@ -73,7 +73,7 @@ from numba import parallel_chunksize
 from .biot_savart import (aged_regularisation, lattice_regularisation, lattice_ring_influence, lattice_strengths,
                           lattice_velocity_exact, regularised_ring_influence, regularised_velocity,
                           regularised_velocity_serial)
-from .geometry import panel_area_vectors, panel_centroids
+from .geometry import collocation_normals, panel_area_vectors, panel_centroids
 from .leading_edge import compact_sheet, ring_weights, shed_strengths, strip_geometry, strip_lesp
 from .linalg import solve as dense_solve
 from .linalg import solve_columns as dense_solve_columns
@@ -500,8 +500,9 @@ class UVLMSolver:
                 lat.tied_core_chord = lattice_strengths((tied - offset)[None, :], lat.n_cols)[1][:lat.n_cols]
 
         pts = np.concatenate([c.reshape(-1, 3) for c in colloc])
-        nrm = np.concatenate([a.reshape(-1, 3) for a in areas])
-        nrm = nrm / np.linalg.norm(nrm, axis=1)[:, None]
+        # the surface's normals at the collocation points (the camber line's at the three-quarter chord: exact lift
+        # for parabolic camber on any panels), not the panels' mean ones (cfd.geometry.collocation_normals)
+        nrm = np.concatenate([collocation_normals(x).reshape(-1, 3) for x in vertices])
         vbody = np.concatenate([c.reshape(-1, 3) for c in colloc_vel])
         # the bound segments' midpoints, where the loads take the velocity
         targets, n_targets = [], []

@@ -27,7 +27,10 @@ class Wing(Section):
         [0.0, 0.0, 0.0],
         description="right-wing root leading edge (the hinge) in body axes [m]; [vehicle] cg is measured from its x and z, so only y (the roots' offset from the symmetry plane) changes the loads",
     )
-    mesh_file: Optional[PathText] = Field(None, description="surface file (STL/OBJ/PLY, wing frame, metres) for planform 'mesh'; relative to the case file")
+    mesh_file: Optional[PathText] = Field(None, description=(
+        "surface file (STL/OBJ/PLY) for planform 'mesh', relative to the case file: in the wing frame, in metres "
+        "(x forward from the root leading edge, the trailing edge at x = -root_chord; y from the root to the tip; z "
+        "down), covering the planform of `mesh_outline`; the lattice takes its z"))
     mesh_outline: Literal["rectangle", "ellipse", "quarter-ellipse"] = Field(
         "quarter-ellipse", description="outline whose lattice is projected onto the mesh surface"
     )

@@ -138,3 +138,30 @@ def test_the_sharpest_crease_is_the_angle_between_neighbouring_panels():
     broken = folded(flat, 60.0, 0)
     broken[0, 0, 2] = np.nan
     assert np.isnan(sharpest_crease(broken)[0])
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda X, Y, Z: (X + 0.105, Y, Z), "lattice vertices lie outside the surface"),  # CAD's x = 0..c, aft positive
+    (lambda X, Y, Z: (X, 0.75 * Y, Z), "lattice vertices lie outside the surface"),  # 75 % of the semi-span
+    (lambda X, Y, Z: (1e3 * X, 1e3 * Y, 1e3 * Z), "give it in metres"),  # in mm
+])
+def test_a_surface_that_misses_the_planform_is_refused(tmp_path, edit, message):
+    """A user's trial: a surface beside the planform gave a flat wing (lift 1e-16 N), one over 75 % of the span was
+    carried on to the tip, one in mm gave a tilted plate, each without a word. Refused now, naming the wing frame."""
+    trimesh = pytest.importorskip("trimesh")
+    c, s = 0.1, 0.2
+    X, Y = np.meshgrid(np.linspace(-c, 0.0, 21), np.linspace(0.0, s, 21), indexing="ij")
+    X, Y, Z = edit(X, Y, -0.5 * X * (X + c))
+    idx = np.arange(X.size).reshape(X.shape)
+    faces = np.vstack([np.column_stack([idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()]),
+                       np.column_stack([idx[:-1, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()])])
+    path = tmp_path / "wing.stl"
+    trimesh.Trimesh(np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]), faces).export(path)
+    with pytest.raises(ValueError, match=message) as error:
+        build_wing_lattice("mesh", s, c, 4, 6, mesh_path=str(path), mesh_planform="rectangle")
+    assert "x forward from the root leading edge" in str(error.value)
+    same = np.meshgrid(np.linspace(-c, 0.0, 21), np.linspace(0.0, s, 21), indexing="ij")  # the surface itself: kept
+    exact = tmp_path / "exact.stl"
+    trimesh.Trimesh(np.column_stack([same[0].ravel(), same[1].ravel(), (-0.5 * same[0] * (same[0] + c)).ravel()]),
+                    faces).export(exact)
+    assert np.all(np.isfinite(build_wing_lattice("mesh", s, c, 4, 6, mesh_path=str(exact), mesh_planform="rectangle")))
