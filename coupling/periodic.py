@@ -351,6 +351,7 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
     previous_signals = None
     first = None
     change = deformation = np.inf
+    history = []  # the deformation changes, for the message of a run that does not converge
     for iteration in range(1, max_iterations + 1):
         loads = np.empty((n, m, 3))
         signals = []
@@ -372,6 +373,7 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
         r = float(np.linalg.norm(D_tilde - D))
         scale = float(np.linalg.norm(D_tilde))
         deformation = r / scale if scale > 0.0 else (0.0 if r == 0.0 else np.inf)  # as the strong scheme's
+        history.append(deformation)
         if log is not None:
             log.add(iteration, 1, deformation, change, structure_cycles_run)
         if not np.isfinite(r):
@@ -389,6 +391,29 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
         D = acceleration.update(D.ravel(), D_tilde.ravel()).reshape(D.shape)
     raise CouplingError(f"the periodic coupling did not converge in {max_iterations} cycle iterations: deformation "
                         f"change {deformation:.3g} (tolerance {tolerance:g}), load change {change:.3g} (tolerance "
-                        f"{load_test.tolerance:g}); a light wing needs coupling.scheme = \"strong\" (the periodic "
-                        "scheme's structure sees no aerodynamic damping or added mass), or raise coupling.max_iterations",
-                        max_iterations, deformation)
+                        f"{load_test.tolerance:g}); {_unconverged_remedy(history, tolerance)}", max_iterations,
+                        deformation)
+
+
+def _unconverged_remedy(history: list, tolerance: float) -> str:
+    """What the periodic scheme's last deformation changes say to do, by their trend over the last few iterations:
+    falling (more iterations, about how many), stalled (a floor of the loads' own cycle-to-cycle scatter, which no
+    iteration removes: a user's trial's stiff wing sat at 7e-4 for 13 iterations with a free wake, told a light wing
+    needed the strong scheme), or growing (a light wing, whose structure here sees no aerodynamic damping or added
+    mass)."""
+    last = np.asarray(history[-4:], dtype=float)
+    shown = ", ".join(f"{v:.2g}" for v in last)
+    if last.size < 2 or not np.all(np.isfinite(last)) or np.any(last <= 0.0):
+        return "raise coupling.max_iterations, or use coupling.scheme = \"strong\""
+    rate = float(np.exp(np.mean(np.diff(np.log(last)))))  # the change's factor per iteration
+    if rate < 0.8:
+        more = max(1, int(np.ceil(np.log(tolerance / last[-1]) / np.log(rate) - 1e-9)))
+        return (f"its last changes {shown} fall by {rate:.2g} per iteration: raise coupling.max_iterations (about "
+                f"{more} more)")
+    if rate <= 1.25:
+        return (f"its last changes {shown} no longer fall: the loads' own cycle-to-cycle scatter (a free wake's) sets "
+                "a floor no iteration removes: loosen coupling.tolerance above it, fly a prescribed wake, or use "
+                "coupling.scheme = \"strong\" (each cycle iteration also flies another cycle: the wake grows unless "
+                "aero.wake_length_cycles ends it)")
+    return (f"its last changes {shown} grow: a light wing needs coupling.scheme = \"strong\" (the periodic scheme's "
+            "structure sees no aerodynamic damping or added mass)")

@@ -276,6 +276,21 @@ def test_a_failed_strong_step_is_logged_with_its_iterations():
     assert "max_iterations" in str(error.value)
 
 
+def test_an_unconverged_periodic_scheme_says_what_its_trend_asks_for():
+    """The periodic scheme that runs out of cycle iterations reads the trend of its last deformation changes: falling
+    (more iterations, about how many), stalled (the loads' own scatter: a user's trial's stiff wing sat at 7e-4 for
+    13 iterations with a free wake and was told a light wing needed the strong scheme) or growing (a light wing)."""
+    from coupling.periodic import _unconverged_remedy
+
+    with pytest.raises(CouplingFailed, match="did not converge in 3 cycle iterations") as error:
+        _fsi(scheme="periodic", tolerance=1e-5, max_iterations=3)
+    assert "per iteration: raise coupling.max_iterations (about" in str(error.value)
+    assert "more)" in _unconverged_remedy([1e-2, 1e-3, 1e-4], 1e-6)  # a factor 0.1: about 2 more
+    assert "about 2 more" in _unconverged_remedy([1e-2, 1e-3, 1e-4], 1e-6)
+    assert "no longer fall" in _unconverged_remedy([7.2e-4, 6.9e-4, 7.4e-4, 7.0e-4], 1e-4)
+    assert "grow: a light wing" in _unconverged_remedy([1e-3, 3e-3, 9e-3], 1e-4)
+
+
 def test_a_failed_plain_fixed_point_says_it_takes_no_relaxation():
     """acceleration = "none" is the plain fixed point: its failure message no longer suggests a smaller relaxation,
     which it does not use (a user's trial lowered it to no effect), and with the air's apparent mass left out of the
