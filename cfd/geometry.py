@@ -291,13 +291,14 @@ def panel_area_vectors(vertices: np.ndarray) -> np.ndarray:
     return 0.5 * cross(c - a, b - d)
 
 
-def collocation_normals(vertices: np.ndarray) -> np.ndarray:
+def collocation_normals(vertices: np.ndarray, area: np.ndarray | None = None) -> np.ndarray:
     """Unit normals (nc, ns, 3) of the surface at the collocation points (three-quarter chord, mid-span of each
     panel), oriented as panel_area_vectors. The chordwise tangent there is interpolated between the panels' mid-span
     chord directions, each the surface's direction at its panel's mid-chord to second order, so the normal is the
     camber line's at the three-quarter point (the 1/4-3/4 rule's boundary condition, exact lift for a parabolic camber
     line on any panels: James 1972; the panel's own diagonals give its mid-chord slope, a lift error of 1/N of the
-    camber's on N uniform panels); extrapolated on the trailing-edge panel."""
+    camber's on N uniform panels); extrapolated on the trailing-edge panel. ``area``: the panels' area vectors
+    (panel_area_vectors), where the caller has them."""
     mid = 0.5 * (vertices[:, :-1] + vertices[:, 1:])  # mid-span points of the chordwise lines (nc + 1, ns, 3)
     chord = mid[1:] - mid[:-1]  # (nc, ns, 3)
     length = np.linalg.norm(chord, axis=-1)
@@ -312,7 +313,7 @@ def collocation_normals(vertices: np.ndarray) -> np.ndarray:
     q = vertices[:-1] + 0.75 * (vertices[1:] - vertices[:-1])
     span = q[:, 1:] - q[:, :-1]
     n = cross(span, tangent)
-    area = panel_area_vectors(vertices)
+    area = panel_area_vectors(vertices) if area is None else area
     n *= np.sign(np.einsum("...k,...k->...", n, area))[..., None]
     return n / np.linalg.norm(n, axis=-1)[..., None]
 

@@ -448,12 +448,8 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
 
     if scan_residuals is None and abs(r(x0)) <= s.force_tolerance:
         return point(x0)
-    grid = np.unique(np.append(np.linspace(lo, hi, max(int(s.scan_points), 2)), x0))
-    f.many([point(x) for x in grid], tolerate=True)
-    failed = [f.key(point(x)) for x in grid if f.key(point(x)) in f.failed]
-    if failed:  # left out (module docstring); the bracket is sought among the others
-        f.left_out.extend(k for k in failed if k not in f.left_out)
-        grid = np.array([x for x in grid if f.key(point(x)) not in f.failed])
+    grid, failed = _scan(f, point, lo, hi, x0, s)
+    if failed:  # the bracket is sought among the others
         if grid.size < 2:
             raise TrimError("trim: " + f.failure(failed) + ": fewer than two of the scan's runs are left to "
                             "bracket the equilibrium; narrow the [trim] bounds away from the failing runs\n"
@@ -521,6 +517,17 @@ def _solve_1d(f: _Cached, residuals, start: tuple, unknown: str, eq: str, s: Tri
     return point(float(x))
 
 
+def _scan(f: _Cached, point, lo: float, hi: float, x0: float, s: TrimSettings) -> tuple[np.ndarray, list]:
+    """(the values of one unknown whose runs flew, the keys of those that failed) of a scan of ``scan_points`` values
+    across [lo, hi] and the start x0, flown in one batch (``point(x)``: the flight point at x); a failed run is left
+    out and named in the result (``left_out``: module docstring)."""
+    grid = np.unique(np.append(np.linspace(lo, hi, max(int(s.scan_points), 2)), x0))
+    f.many([point(x) for x in grid], tolerate=True)
+    failed = [f.key(point(x)) for x in grid if f.key(point(x)) in f.failed]
+    f.left_out.extend(k for k in failed if k not in f.left_out)
+    return np.array([x for x in grid if f.key(point(x)) not in f.failed]), failed
+
+
 def _newton_start(f: _Cached, residuals, start: tuple, s: TrimSettings) -> tuple:
     """Where Newton on the velocity and the angle of attack starts again when its first step from the start reaches
     beyond its trust region (_solve_newton's far_start): the speed at which thrust = drag at the starting
@@ -530,16 +537,13 @@ def _newton_start(f: _Cached, residuals, start: tuple, s: TrimSettings) -> tuple
     slow, steep flight, away from the trim at 18 m/s, and spent its runs (a user's trial); at the thrust = drag speed
     the lift is what is left to balance, nearly linear in the incidence. A scan's failed run is left out, as the
     one-unknown scan's (module docstring)."""
-    grid = np.unique(np.append(np.linspace(*s.velocity_bounds, max(int(s.scan_points), 2)), start[0]))
-    points = [(float(x),) + tuple(start[1:]) for x in grid]
-    f.many(points, tolerate=True)
-    failed = [f.key(p) for p in points if f.key(p) in f.failed]
-    f.left_out.extend(k for k in failed if k not in f.left_out)
-    flown = [(x, p) for x, p in zip(grid, points) if f.key(p) not in f.failed]
-    if len(flown) < 2:
+    def point(x: float) -> tuple:
+        return (float(x),) + tuple(start[1:])
+
+    speeds, _ = _scan(f, point, *s.velocity_bounds, start[0], s)
+    if speeds.size < 2:
         return start
-    speeds = np.array([x for x, _ in flown])
-    thrust = np.array([float(residuals(p)[0]) for _, p in flown])
+    thrust = np.array([float(residuals(point(x))[0]) for x in speeds])
     brackets = np.flatnonzero(np.sign(thrust[:-1]) * np.sign(thrust[1:]) < 0)
     if brackets.size == 0:
         return start
