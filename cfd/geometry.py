@@ -27,6 +27,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from .vectors import cross
 
@@ -291,31 +292,64 @@ def panel_area_vectors(vertices: np.ndarray) -> np.ndarray:
     return 0.5 * cross(c - a, b - d)
 
 
-def collocation_normals(vertices: np.ndarray, area: np.ndarray | None = None) -> np.ndarray:
+def collocation_normals(vertices: np.ndarray) -> np.ndarray:
     """Unit normals (nc, ns, 3) of the surface at the collocation points (three-quarter chord, mid-span of each
     panel), oriented as panel_area_vectors. The chordwise tangent there is interpolated between the panels' mid-span
     chord directions, each the surface's direction at its panel's mid-chord to second order, so the normal is the
     camber line's at the three-quarter point (the 1/4-3/4 rule's boundary condition, exact lift for a parabolic camber
     line on any panels: James 1972; the panel's own diagonals give its mid-chord slope, a lift error of 1/N of the
-    camber's on N uniform panels); extrapolated on the trailing-edge panel. ``area``: the panels' area vectors
-    (panel_area_vectors), where the caller has them."""
-    mid = 0.5 * (vertices[:, :-1] + vertices[:, 1:])  # mid-span points of the chordwise lines (nc + 1, ns, 3)
-    chord = mid[1:] - mid[:-1]  # (nc, ns, 3)
-    length = np.linalg.norm(chord, axis=-1)
-    unit = chord / length[..., None]
-    tangent = unit.copy()
-    if vertices.shape[0] > 2:
-        # the 3/4 point lies a quarter panel behind panel i's mid-chord, whose next one lies half of each further
-        w = 0.25 * length[:-1] / (0.5 * (length[:-1] + length[1:]))
-        tangent[:-1] = unit[:-1] + w[..., None] * (unit[1:] - unit[:-1])
-        w_last = 0.25 * length[-1] / (0.5 * (length[-2] + length[-1]))
-        tangent[-1] = unit[-1] + w_last[..., None] * (unit[-1] - unit[-2])
-    q = vertices[:-1] + 0.75 * (vertices[1:] - vertices[:-1])
-    span = q[:, 1:] - q[:, :-1]
-    n = cross(span, tangent)
-    area = panel_area_vectors(vertices) if area is None else area
-    n *= np.sign(np.einsum("...k,...k->...", n, area))[..., None]
-    return n / np.linalg.norm(n, axis=-1)[..., None]
+    camber's on N uniform panels); extrapolated on the trailing-edge panel. A loop kernel: every solve of a step asks
+    for it (numpy's small-array calls took 88 us on a 6 x 12 wing)."""
+    return _collocation_normals(np.ascontiguousarray(vertices, dtype=np.float64))
+
+
+@njit(cache=True, error_model="numpy")
+def _collocation_normals(v):
+    nc, ns = v.shape[0] - 1, v.shape[1] - 1
+    out = np.empty((nc, ns, 3))
+    unit = np.empty((nc, 3))
+    length = np.empty(nc)
+    for j in range(ns):
+        for i in range(nc):  # the mid-span chord directions of the strip's panels
+            sq = 0.0
+            for k in range(3):
+                d = 0.5 * (v[i + 1, j, k] + v[i + 1, j + 1, k]) - 0.5 * (v[i, j, k] + v[i, j + 1, k])
+                unit[i, k] = d
+                sq += d * d
+            length[i] = np.sqrt(sq)
+            for k in range(3):
+                unit[i, k] /= length[i]
+        for i in range(nc):
+            t = np.empty(3)
+            if nc == 1:
+                for k in range(3):
+                    t[k] = unit[i, k]
+            elif i < nc - 1:  # the 3/4 point: a quarter panel behind the mid-chord, the next one half of each further
+                w = 0.25 * length[i] / (0.5 * (length[i] + length[i + 1]))
+                for k in range(3):
+                    t[k] = unit[i, k] + w * (unit[i + 1, k] - unit[i, k])
+            else:
+                w = 0.25 * length[i] / (0.5 * (length[i - 1] + length[i]))
+                for k in range(3):
+                    t[k] = unit[i, k] + w * (unit[i, k] - unit[i - 1, k])
+            s = np.empty(3)  # the three-quarter chord line, inboard to outboard
+            for k in range(3):
+                s[k] = (v[i, j + 1, k] + 0.75 * (v[i + 1, j + 1, k] - v[i, j + 1, k])) - (
+                    v[i, j, k] + 0.75 * (v[i + 1, j, k] - v[i, j, k]))
+            n0 = s[1] * t[2] - s[2] * t[1]
+            n1 = s[2] * t[0] - s[0] * t[2]
+            n2 = s[0] * t[1] - s[1] * t[0]
+            # oriented as the panel's area vector (c - a) x (b - d)
+            ca = v[i + 1, j + 1] - v[i, j]
+            bd = v[i, j + 1] - v[i + 1, j]
+            a0, a1, a2 = ca[1] * bd[2] - ca[2] * bd[1], ca[2] * bd[0] - ca[0] * bd[2], ca[0] * bd[1] - ca[1] * bd[0]
+            scale = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+            if n0 * a0 + n1 * a1 + n2 * a2 < 0.0:
+                scale = -scale
+            out[i, j, 0] = n0 / scale
+            out[i, j, 1] = n1 / scale
+            out[i, j, 2] = n2 / scale
+    return out
 
 
 def panel_areas(vertices: np.ndarray) -> np.ndarray:

@@ -502,7 +502,7 @@ class UVLMSolver:
         pts = np.concatenate([c.reshape(-1, 3) for c in colloc])
         # the surface's normals at the collocation points (the camber line's at the three-quarter chord: exact lift
         # for parabolic camber on any panels), not the panels' mean ones (cfd.geometry.collocation_normals)
-        nrm = np.concatenate([collocation_normals(x, a).reshape(-1, 3) for x, a in zip(vertices, areas)])
+        nrm = np.concatenate([collocation_normals(x).reshape(-1, 3) for x in vertices])
         vbody = np.concatenate([c.reshape(-1, 3) for c in colloc_vel])
         # the bound segments' midpoints, where the loads take the velocity
         targets, n_targets = [], []

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -97,13 +98,15 @@ def _init_worker(threads: int) -> None:
     # worker of its own would print a KeyboardInterrupt traceback, idle or not
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     single_blas_thread()  # as in the pipeline (fsi.pipeline)
-    os.environ["NUMBA_NUM_THREADS"] = str(threads)
-    try:
-        import numba
+    if "numba" not in sys.modules:
+        os.environ["NUMBA_NUM_THREADS"] = str(threads)  # read when numba is imported: its thread pool's size
+        return
+    # The pool's forkserver imported numba (with the job function's module) under the parent's environment: numba's
+    # pool has that size, and the variable must keep it (every compilation re-reads it, and a changed value once the
+    # threads run is an error: a first run with a cold cache failed so); the threads used are set instead.
+    import numba
 
-        numba.set_num_threads(threads)
-    except Exception:  # numba not imported yet or threads fixed: the env var applies
-        pass
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
 
 
 class Executor:

@@ -8,6 +8,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numba  # imported when the module is (a process pool's forkserver preloads the job function's module)
+
 
 @dataclass(frozen=True)
 class CountedJob:
@@ -45,3 +47,17 @@ def executions(log) -> list[float]:
     """The values of every execution logged, in order."""
     path = Path(log)
     return [float(line.split()[0]) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def compiled_sum(n: int) -> tuple[float, int]:
+    """Compiles a kernel in the worker (a first run with a cold numba cache compiles there: numba then re-reads its
+    environment) and runs it; returns its result and the worker's numba thread count."""
+
+    @numba.njit
+    def total(m):
+        s = 0.0
+        for k in range(m):
+            s += k
+        return s
+
+    return total(n), numba.get_num_threads()

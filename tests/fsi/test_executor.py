@@ -45,6 +45,31 @@ def test_workers_run_one_blas_thread_in_every_blas_library(backend):
         assert set(report["blas"].values()) == {1}, report
 
 
+def test_a_worker_compiles_kernels_after_its_pool_preloaded_numba(tmp_path):
+    """A process pool's forkserver imports the job function's module, and numba with it, before a worker sets its
+    thread count: numba has read NUMBA_NUM_THREADS then, and the worker must not change the variable (numba's next
+    compilation, a first run with a cold cache, refused to run: 'Cannot set NUMBA_NUM_THREADS to a different value
+    once the threads have been launched'). In a process of its own: a process has one forkserver, whose preload the
+    first pool of the process sets."""
+    import subprocess
+    import sys
+
+    script = ("from fsi.executor import LocalExecutor\n"
+              "from jobsamples import compiled_sum\n"
+              "executor = LocalExecutor(2)\n"
+              "try:\n"
+              "    print(executor.map(compiled_sum, [10, 20, 30]))\n"
+              "finally:\n"
+              "    executor.close()\n")
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_NUM_THREADS"}
+    env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(__file__), *sys.path])
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=tmp_path,
+                          timeout=300)
+    threads = max(1, (os.cpu_count() or 1) // 2)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.strip() == str([(45.0, threads), (190.0, threads), (435.0, threads)])
+
+
 def test_single_blas_thread_reaches_every_library_and_is_undone():
     import scipy.linalg  # noqa: F401
 
