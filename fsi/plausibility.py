@@ -144,7 +144,7 @@ def _vehicle_notes(case) -> list[str]:
     # not a weight from the lift, nor one the non-dimensional derivatives' m+ replaces (a user's trial was told of it)
     mass_used = (case.trim is None or case.trim.given or case.trim.mass == "given") and not (nondim and
                                                                                          nondim.mass_nondim)
-    if area > 0.0 and mass_used:
+    if area > 0.0 and mass_used and case.flight.gravity > 0.0:  # g = 0 (a vacuum or free-fall study) weighs nothing
         loading = case.vehicle.mass * case.flight.gravity / area
         low, high = WING_LOADING_RANGE
         if not low <= loading <= high:

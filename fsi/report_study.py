@@ -79,36 +79,61 @@ def _figures(found: list[CaseResults], stage: str, filename: str, caption: str) 
             for f in _with(found, stage) if f.results[stage].path(filename).is_file()]
 
 
+UVLM_STAGES = ("aero", "fsi", "trim", "derivatives")
+"""The stages that fly the UVLM: the case table shows its settings for a case that runs one of them."""
+
+
+def _planned_span(case) -> float:
+    """The wing pair's span [m] from the case (the geometry stage's: tip to tip through the hinges)."""
+    return 2.0 * (case.wing.semi_span + abs(case.wing.root_position[1]))
+
+
+def _planned_area(case) -> float:
+    """The wing pair's planform area [m^2] from the case (the planform's exact area, cfd.geometry)."""
+    from cfd.geometry import exact_planform_area
+
+    w = case.wing
+    return 2.0 * exact_planform_area(w.mesh_outline if w.planform == "mesh" else w.planform, w.semi_span, w.root_chord)
+
+
 def case_table(found: list[CaseResults]) -> Table:
     """The vehicle, its motion and the models, one column per case."""
     def row(label, get):
         return (label, *(get(f) for f in found))
 
-    def geo(key, scale=1.0):
-        return lambda f: num(_get(f.results["geometry"].summary, key) if "geometry" in f.results else None,
-                             scale=scale)
+    def geo(key, scale=1.0, planned=None):
+        """The geometry stage's value; without that stage the case's own where it gives it (``planned``)."""
+        def get(f):
+            if "geometry" in f.results:
+                return num(_get(f.results["geometry"].summary, key), scale=scale)
+            return num(planned(f.case), scale=scale) if planned else DASH
+        return get
+
+    def flown(get):  # the UVLM's settings, for a case whose stages fly it (a dynamics-only case listed them unused)
+        return lambda f: get(f) if any(s in f.results or s in f.missing for s in UVLM_STAGES) else DASH
 
     rows = [
         row("description", lambda f: f.case.case.description or DASH),
         row("planform", lambda f: f.case.wing.planform),
-        row("span [m]", geo("span")),
+        row("span [m]", geo("span", planned=_planned_span)),
         row("root chord [m]", lambda f: num(f.case.wing.root_chord)),
-        row("wing pair area [m^2]", geo("wing_area")),
-        row("aspect ratio", geo("aspect_ratio")),
+        row("wing pair area [m^2]", geo("wing_area", planned=_planned_area)),
+        row("aspect ratio", geo("aspect_ratio", planned=lambda c: _planned_span(c) ** 2 / _planned_area(c))),
         row("mean aerodynamic chord [m]", geo("mean_aerodynamic_chord")),
-        row("wing pair mass [g]", geo("wing_mass", 1e3)),
+        row("wing pair mass [g]", geo("wing_mass", 1e3, planned=lambda c: 2.0 * c.dynamics.wing_mass if c.dynamics
+                                      else None)),
         row("flapping frequency [Hz]", lambda f: num(f.case.kinematics.frequency_hz)),
         row("stroke, peak to peak [deg]", lambda f: num(2.0 * f.case.kinematics.flap_amplitude_deg)),
-        row("incidence of the aero/fsi runs [deg]", lambda f: num(f.case.flight.angle_of_attack_deg)),
-        row("speed of the aero/fsi runs [m/s]", lambda f: num(f.case.flight.velocity)),
+        row("incidence of the aero/fsi runs [deg]", flown(lambda f: num(f.case.flight.angle_of_attack_deg))),
+        row("speed of the aero/fsi runs [m/s]", flown(lambda f: num(f.case.flight.velocity))),
         row("wing structure", lambda f: "rigid" if f.case.structure.model == "rigid"
             else f"{len(f.case.structure.rods)} Timoshenko rods ({f.case.coupling.scheme} coupling)"),
-        row("leading edge", lambda f: {"attached": "attached (full suction)",
-                                       "lesp": f"shedding above LESP {num(f.case.aero.critical_lesp)}"}.get(
-            f.case.aero.leading_edge, f"suction efficiency eta_s = {num(f.case.aero.kept_suction)}")),
-        row("lattice panels per wing", lambda f: f"{f.case.wing.chordwise_panels} x {f.case.wing.spanwise_panels}"),
-        row("steps per cycle", lambda f: str(f.case.aero.steps_per_cycle)),
-        row("wake", lambda f: f.case.aero.wake),
+        row("leading edge", flown(lambda f: {"attached": "attached (full suction)",
+                                             "lesp": f"shedding above LESP {num(f.case.aero.critical_lesp)}"}.get(
+            f.case.aero.leading_edge, f"suction efficiency eta_s = {num(f.case.aero.kept_suction)}"))),
+        row("lattice panels per wing", flown(lambda f: f"{f.case.wing.chordwise_panels} x {f.case.wing.spanwise_panels}")),
+        row("steps per cycle", flown(lambda f: str(f.case.aero.steps_per_cycle))),
+        row("wake", flown(lambda f: f.case.aero.wake)),
         row("tail", _tail_model),
         row("results folder", lambda f: str(f.folder)),
     ]
@@ -407,6 +432,44 @@ def _loads(found: list[CaseResults], where: Path) -> list:
     return blocks
 
 
+def dynamics_table(found: list[CaseResults]) -> Table:
+    """The flight simulations' end states and last-cycle means, one column per case and model (multi-body, single
+    body), and the largest differences between the two."""
+    columns, cols = ["quantity"], []
+    for f in _with(found, "dynamics"):
+        s = f.results["dynamics"].summary
+        for model in s.get("models", []):
+            columns.append(f"{f.case.case.name} ({model.replace('multibody', 'multi-body').replace('single', 'one body')})")
+            cols.append((s, model))
+
+    def end(*keys, scale=1.0):
+        return tuple(num(_get(s, "final_state", model, *keys), scale=scale) for s, model in cols)
+
+    def mean(*keys):
+        return tuple(num(_get(s, "cycle_means", model, *keys)) for s, model in cols)
+
+    def difference(key):
+        return tuple(num(_get(s, "differences", key)) if model == "multibody" else DASH for s, model in cols)
+
+    rows = [
+        ("duration [s]", *end("t")),
+        ("final x (inertial) [m]", *end("position", 0)),
+        ("final altitude [m]", *end("altitude")),
+        ("final pitch angle [deg]", *end("euler_deg", 1)),
+        ("final u, body [m/s]", *end("velocity", 0)),
+        ("final w, body [m/s]", *end("velocity", 2)),
+        ("final q [deg/s]", *end("rates_deg", 1)),
+        ("last cycle's mean u [m/s]", *mean("velocity", 0)),
+        ("last cycle's mean w [m/s]", *mean("velocity", 2)),
+        ("last cycle's mean q [deg/s]", *mean("rates_deg", 1)),
+        ("last cycle's q amplitude [deg/s]", *mean("rates_amplitude_deg", 1)),
+        ("multi-body - one body: largest |position| difference [m]", *difference("max_position")),
+        ("multi-body - one body: largest |rate| difference [deg/s]", *difference("max_rates_deg")),
+    ]
+    return Table(tuple(columns), tuple(rows), "the flight simulation: the end state and the last complete flap "
+                                              "cycle's means, each model from the same start")
+
+
 def study_document(found: list[CaseResults], where: Path) -> Document:
     """The report of ``found`` (one or several cases); ``where`` is the folder the report is written to (its own
     figure goes there)."""
@@ -462,14 +525,17 @@ def study_document(found: list[CaseResults], where: Path) -> Document:
                                                               "region near the imaginary axis zoomed"))
 
     if _with(found, "dynamics"):
-        doc.add(Heading("Multi-body flight simulation"))
+        doc.add(Heading("Multi-body flight simulation"), dynamics_table(found))
+        doc.add(*_warnings(found, "dynamics"))
         for name, caption in (("velocity.png", "body velocities"), ("rates.png", "body angular rates"),
                               ("attitude.png", "attitude"), ("position.png", "trajectory")):
             doc.add(*_figures(found, "dynamics", name, caption))
     return doc
 
 
-REPORT_VERSION = "2"  # 2: report.md escapes a case's markup; the three-run fits' verdict
+REPORT_VERSION = "3"  # 2: report.md escapes a case's markup; the three-run fits' verdict; 3: the flight
+# simulation's table and warnings, the case's span and area without the geometry stage, the UVLM's settings only where
+# a stage flies it
 """Bumped when the report's content changes: a report written by another version is written again."""
 
 

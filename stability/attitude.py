@@ -56,6 +56,9 @@ def quat_to_euler(q: np.ndarray) -> np.ndarray:
     roll = np.arctan2(2.0 * (q2 * q3 + q0 * q1), 1.0 - 2.0 * (q1 * q1 + q2 * q2))
     pitch = np.arcsin(np.clip(-2.0 * (q1 * q3 - q0 * q2), -1.0, 1.0))
     yaw = np.arctan2(2.0 * (q1 * q2 + q0 * q3), 1.0 - 2.0 * (q2 * q2 + q3 * q3))
+    # in (-pi, pi]: arctan2 gives -pi for a zero of negative sign over a negative cosine (a trial started at a pitch
+    # of exactly 90 deg read roll = yaw = -180 deg where a loop reads +180)
+    roll, yaw = (np.where(a == -np.pi, np.pi, a) for a in (roll, yaw))
     return np.stack([roll, pitch, yaw], axis=-1)
 
 

@@ -141,17 +141,23 @@ class Mode:
             if time is not None and self.period_s is not None:
                 out[key] = float(time / self.period_s)
         out["eigenvector"] = {
-            name: [float(abs(c)), float(np.degrees(np.angle(c)))]
-            for name, c in zip(("u", "w", "q", "theta"), self.eigenvector)
+            name: [float(abs(c)), phase_deg(c)] for name, c in zip(("u", "w", "q", "theta"), self.eigenvector)
         }
         out["eigenvector_normalised_to"] = self.normalised_to
         out["neutral"] = bool(self.neutral)
         if self.eigenvector_nondim is not None:
             out["eigenvector_nondim"] = {
-                name: [float(abs(c)), float(np.degrees(np.angle(c)))]
-                for name, c in zip(("u", "w", "q", "theta"), self.eigenvector_nondim)
+                name: [float(abs(c)), phase_deg(c)] for name, c in zip(("u", "w", "q", "theta"), self.eigenvector_nondim)
             }
         return out
+
+
+def phase_deg(c: complex) -> float:
+    """The phase of an eigenvector component [deg] in (-180, 180]: a negative real one is 180 whatever the sign of its
+    zero imaginary part (np.angle gives -180 for -0.0j: a user's trial read 180 and -180 for the same component of
+    the same mode in its two scalings), and a positive real one 0, not -0."""
+    c = complex(c)
+    return float(np.degrees(np.angle(complex(c.real + 0.0, c.imag + 0.0))))
 
 
 @dataclass

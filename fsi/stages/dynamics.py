@@ -254,7 +254,10 @@ def run(ctx: StageContext) -> dict:
     means = {}
     if hinge is not None and d.duration >= period:
         hinge["mean_power_last_cycle"] = float(arrays["multibody_hinge_power"][last].mean())
-    if d.duration >= period:
+    if d.duration < period:  # a user's trial found cycle_means {} without a word
+        ctx.warn(f"dynamics.duration = {d.duration:g} s is shorter than a flap cycle ({period:g} s at "
+                 f"{f:g} Hz): no cycle means (cycle_means is empty)")
+    else:
         for name, tr in runs.items():
             means[name] = {"velocity": list(map(float, tr.velocity[last].mean(axis=0))),
                            "rates_deg": list(map(float, np.degrees(tr.omega[last].mean(axis=0)))),
@@ -293,7 +296,10 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="dynamics",
-    reads=("dynamics", "flight", "vehicle.mass", "kinematics", "wing", "drag"),
+    # the keys it takes, no more: [flight] angle_of_attack_deg is the aero runs' (the body starts at pitch_deg with
+    # the flight speed along the horizontal, or at [dynamics] initial_velocity), and editing it re-ran this stage
+    reads=("dynamics", "flight.velocity", "flight.air_density", "flight.gravity", "vehicle.mass", "kinematics", "wing",
+           "drag.enabled", "drag.body_drag_area"),
     needs=(),
     # 2: sweep_deg > 0 now takes the tips aft, as documented (it took them forward); 3: attitude; 4: a swept wing
     # feathering about an axis behind its leading edge turns about its hinge (build_model), Euler differences wrapped

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stability.longitudinal import analyse, system_matrix
+from stability.longitudinal import analyse, phase_deg, system_matrix
 from stability.sweep import neutral_point_shift, neutral_point_slope
 
 from ..store import pyplot, save_figure, write_npz
@@ -55,7 +55,7 @@ def eigenvector_table(modes) -> dict:
     for i, m in enumerate(modes, 1):
         row = [i, m.kind, float(m.eigenvalue.real), float(m.eigenvalue.imag)]
         for c in m.eigenvector_nondim:
-            row += [float(abs(c)), float(np.degrees(np.angle(c)))]
+            row += [float(abs(c)), phase_deg(c)]
         rows.append(row)
     return {"columns": columns, "rows": rows}
 
@@ -96,8 +96,10 @@ def run(ctx: StageContext) -> dict:
         if ratio > AVERAGING_RATIO:
             ctx.warn(f"mode {i} ({res.modes[i - 1].kind}, |lambda| = {ratio * flapping:.3g} 1/s) is {ratio:.2g} times "
                      f"the flapping's 2 pi f = {flapping:.3g} rad/s: the cycle-averaged equations assume body motions "
-                     "slow against the wingbeat, which this mode is not; a time-resolved flight simulation "
-                     "([dynamics]) would check it")
+                     "slow against the wingbeat, which this mode is not; a time-resolved flight simulation whose "
+                     "loads follow the body's motion would check it ([dynamics] loads = \"quasi-steady\" is one, with "
+                     "strip aerodynamics cruder than the UVLM's; a load table repeats the flapping loads whatever the "
+                     "body does, and no UVLM-coupled flight simulation is part of this version)")
     verdict = "stable" if res.stable else "unstable"
     ctx.log(f"{verdict}: " + ", ".join(f"{m.kind}{f' ({m.name})' if m.name else ''} "
                                        f"{m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))

@@ -169,6 +169,9 @@ def run(ctx: StageContext) -> dict:
     if result.tail_incidence is not None:
         ctx.log(f"tail incidence {math.degrees(result.tail_incidence):.4f} deg")
     pitch_inertia = case.vehicle.pitch_inertia_at(result.mass)
+    held = held_inertia_note(case.vehicle, result.mass) if case.trim.mass == "from-lift" else None
+    if held:
+        ctx.warn(held)
     ctx.log(f"U = {result.velocity:.4f} m/s, alpha = {math.degrees(result.angle_of_attack):.3f} deg, "
             f"mass = {result.mass * 1e3:.2f} g, tail moment = {result.tail_moment:.3e} N m "
             f"({len(result.evaluations)} runs); pitch inertia {pitch_inertia:.4g} kg m^2 "
@@ -219,6 +222,24 @@ def unbalanced_trim(summary: dict) -> list[str]:
     if summary.get("moment_trimmed") is False:
         out.append(f"the pitching moment is not trimmed (M = {summary['residual']['M']:.3g} N m)")
     return out
+
+
+HELD_INERTIA_MASS_RATIO = 2.0
+"""A trimmed mass from the lift this many times the case's (or its inverse) is warned of where the pitch inertia is
+held: the inertia then belongs to another vehicle (a user's trial: 131.9 g trimmed against 20 g, the inertia of
+the 20 g vehicle kept, a radius of gyration of 12 mm instead of 32 mm)."""
+
+
+def held_inertia_note(vehicle, mass: float) -> str | None:
+    """The warning for a trimmed ``mass`` [kg] far from [vehicle] mass with a held pitch inertia, or None."""
+    ratio = mass / vehicle.mass
+    if vehicle.pitch_inertia_source != "pitch_inertia" or 1.0 / HELD_INERTIA_MASS_RATIO <= ratio <= HELD_INERTIA_MASS_RATIO:
+        return None
+    radius = lambda m: math.sqrt(vehicle.pitch_inertia / m) * 1e3  # noqa: E731  [mm]
+    return (f"the trimmed mass ({mass * 1e3:.4g} g, from the lift) is {ratio:.3g} times [vehicle] mass "
+            f"({vehicle.mass * 1e3:.4g} g), and the pitch inertia is held at {vehicle.pitch_inertia:.4g} kg m^2: a "
+            f"radius of gyration of {radius(mass):.3g} mm against {radius(vehicle.mass):.3g} mm at the case's mass; "
+            "[vehicle] pitch_radius_of_gyration scales the inertia with the trimmed mass")
 
 
 def _inertia_origin(vehicle) -> str:

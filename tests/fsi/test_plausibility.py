@@ -65,6 +65,11 @@ def test_a_mass_in_the_wrong_unit_is_noted_where_the_stages_use_it():
     notes = case_notes(_case("dove-rigid.toml", given(30.0)))
     assert len(notes) == 1 and "vehicle.mass = 30 kg" in notes[0] and "wing loading" in notes[0]
     assert case_notes(_case("dove-rigid.toml", given(0.3))) == []
+    def weightless(data):  # g = 0 weighs nothing: no unit to blame (a user's trial was told the mass was in kg)
+        given(0.3)(data)
+        data["flight"]["gravity"] = 0.0
+
+    assert not any("wing loading" in note for note in case_notes(_case("dove-rigid.toml", weightless)))
     assert case_notes(_case("dove-rigid.toml", lambda data: data["vehicle"].update(mass=30.0))) == []  # from-lift
     # where the non-dimensional derivatives' m+ replaces the mass it is not used either (a user's trial was told of a
     # wing loading from a [vehicle] mass the analysis did not use)

@@ -227,3 +227,30 @@ def test_a_comparison_reports_folder_name_stays_short_and_no_case_takes_it(tmp_p
     data["case"]["name"] = "report--a--b"
     with pytest.raises(CaseError, match="case.name.*comparison report"):
         parse_case(data)
+
+
+def test_a_flight_simulation_is_reported_with_its_end_state_and_the_cases_own_geometry(tmp_path):
+    """A dynamics-only case (the bundled multi-body case, 0.3 s): the report tables the simulation's end state and
+    last-cycle means of both models (a user's trial found its figures alone), gives the span, area and wing mass
+    from the case where no geometry stage ran (it showed dashes), and leaves the UVLM's settings, which no stage of
+    this case uses, blank (it listed them)."""
+    import shutil
+    import tomllib
+
+    from casedata import CASES
+    from fsi.cli import main
+
+    data = tomllib.loads((CASES / "multibody-forward-flight.toml").read_text())
+    data["dynamics"]["duration"] = 0.3
+    shutil.copytree(CASES / "data", tmp_path / "data")
+    path = _case_file(tmp_path, data)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "-q"]) == 0
+    summary = json.loads((out / data["case"]["name"] / "dynamics" / "summary.json").read_text())
+    md = (out / data["case"]["name"] / "report" / "report.md").read_text()
+    rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ")[1:] for line in md.splitlines() if line.startswith("| ")}
+    altitude = [num(summary["final_state"][model]["altitude"]) for model in ("multibody", "single")]
+    assert [cell.rstrip(" |") for cell in rows["final altitude \\[m\\]"]] == altitude
+    assert rows["span \\[m\\]"][0].rstrip(" |") == "0.5" and rows["wing pair mass \\[g\\]"][0].rstrip(" |") == "12"
+    assert rows["wing pair area \\[m^2\\]"][0].rstrip(" |") == num(2 * 0.25 * 3.141592653589793 * 0.25 * 0.12)
+    assert rows["lattice panels per wing"][0].rstrip(" |") == "–" and rows["wake"][0].rstrip(" |") == "–"

@@ -25,6 +25,16 @@ def test_bundled_cases_validate(name):
     case = load_case(CASES / name)
     assert case.dynamics is not None
     assert case.dynamics.body_mass + 2 * case.dynamics.wing_mass == pytest.approx(case.vehicle.mass, rel=1e-12)
+    # [vehicle] describes the same vehicle as [dynamics]' tensors, lumped (a user's trial found the "composite Iyy"
+    # 12 % above the tensors' 4.11e-4 kg m^2): the pitch inertia to its 3 digits, the CG to 0.1 mm
+    from fsi.stages.dynamics import build_model
+    from stability.multibody import composite_body
+
+    model, _ = build_model(case)
+    lumped = composite_body(model)
+    assert case.vehicle.pitch_inertia == pytest.approx(lumped.inertia[1, 1], rel=1e-3)
+    body_cg = -np.asarray(case.dynamics.hinge) * [1.0, 0.0, 1.0]  # from the wing-root leading edge (the hinge)
+    np.testing.assert_allclose(case.vehicle.cg, body_cg + lumped.cg, atol=1e-4)
 
 
 def test_stage_writes_trajectories_plots_and_summary(tmp_path):
@@ -199,3 +209,29 @@ def test_the_blade_element_strips_have_the_planforms_area_and_quarter_chord(plan
     le, te = planform_edges(planform, eta, c)
     first = np.trapezoid((le - te) * (le - 0.25 * (le - te)), eta) * s  # int c x_quarter dy
     assert (area * strips.x_quarter).sum() == pytest.approx(first, rel=1e-6)
+
+
+def test_the_stage_hash_follows_the_flight_keys_it_reads_and_no_other():
+    """The body starts at [dynamics] pitch_deg with the flight speed along the horizontal: [flight]
+    angle_of_attack_deg is the aero runs' and does not re-run the stage (a user's trial), the speed and the air do."""
+    from fsi.pipeline import stage_hash
+    from fsi.stages.dynamics import STAGE
+
+    data = tomllib.loads((CASES / "multibody-forward-flight-quasi-steady.toml").read_text())
+
+    def digest(**flight):
+        changed = {**data, "flight": {**data["flight"], **flight}}
+        return stage_hash(STAGE, parse_case(changed, CASES / "case.toml"), {})
+
+    base = digest()
+    assert digest(angle_of_attack_deg=data["flight"].get("angle_of_attack_deg", 0.0) + 3.0) == base
+    for key, value in (("velocity", 7.5), ("air_density", 1.0), ("gravity", 9.0)):
+        assert digest(**{key: value}) != base, key
+
+
+def test_a_flight_shorter_than_a_flap_cycle_says_it_has_no_cycle_means(tmp_path):
+    """Half a cycle (0.05 s at 10 Hz): cycle_means is empty, and a warning says why (a user's trial found {} alone)."""
+    (outcome,) = run_pipeline(_short_case(tmp_path, duration=0.05), tmp_path / "out", stages=["dynamics"], quiet=True)
+    s = outcome.result.summary
+    assert s["cycle_means"] == {}
+    assert any("shorter than a flap cycle (0.1 s at 10 Hz)" in w for w in s["warnings"])

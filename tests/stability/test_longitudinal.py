@@ -274,3 +274,15 @@ def test_a_root_at_zero_within_round_off_is_neutral_and_not_stable():
         assert mode.neutral == neutral and mode.summary()["neutral"] == neutral
         assert (mode.time_to_half_s is None and mode.time_to_double_s is None) == neutral
         assert res.stable == (not neutral)
+
+
+def test_an_eigenvector_components_phase_lies_in_the_half_open_interval():
+    """(-180, 180] degrees: a negative real component reads 180 whatever the sign of its zero imaginary part (a
+    user's trial read 180 in one scaling and -180 in the other for the same component), a positive real one 0, not
+    -0; a complex one as np.angle gives it."""
+    from stability.longitudinal import phase_deg
+
+    assert phase_deg(complex(-2.0, -0.0)) == 180.0 and phase_deg(complex(-2.0, 0.0)) == 180.0
+    zero = phase_deg(complex(3.0, -0.0))
+    assert zero == 0.0 and np.copysign(1.0, zero) == 1.0
+    assert phase_deg(-1j) == -90.0 and phase_deg(complex(-1.0, -1e-9)) == pytest.approx(-180.0)

@@ -82,6 +82,8 @@ def test_euler_quaternion_round_trip():
     q = euler_to_quat(*e)
     np.testing.assert_allclose(quat_to_euler(q), e, atol=1e-14)
     np.testing.assert_allclose(quat_to_dcm(q), rot_z(e[2]) @ rot_y(e[1]) @ rot_x(e[0]), atol=1e-15)
+    # pitched up by 180 deg with zeros of negative sign: roll and yaw in (-180, 180] read +180, as in a loop
+    np.testing.assert_array_equal(quat_to_euler(np.array([-0.0, 0.0, 1.0, -0.0])), [np.pi, 0.0, np.pi])
 
 
 def test_load_table_interpolates_periodically_with_shift():
