@@ -58,8 +58,16 @@ def read_cases(paths: list[str]) -> list[tuple[str, dict, Path]]:
             raise CaseError(path, ["file not found"]) from None
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError) as error:
             raise CaseError(path, [f"cannot read the case file: {error}"]) from None
+        swept = "batch" in data
         for name, raw in expand(data, path):
-            case = parse_case(raw, path)  # names the key (e.g. a misspelt key path of the sweep) and the file
+            try:
+                case = parse_case(raw, path)  # names the key (e.g. a misspelt key path of the sweep) and the file
+            except CaseError as error:
+                if not swept:
+                    raise
+                # the value came from [batch] vary, not from the key the message names (a user's trial read its
+                # file's own velocity = 5 against "flight.velocity: ... (got -6)")
+                raise CaseError(path, [f"batch.vary, case {name}: {problem}" for problem in error.problems]) from None
             cases.append((case.case.name, raw, path))
     names = [name for name, _, _ in cases]
     duplicates = sorted({n for n in names if names.count(n) > 1})
@@ -185,7 +193,6 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
     (a scheduler not reached leaves nothing behind)."""
     from .case import parse_case
     from .executor import make_executor
-    from .report import load_results
 
     csv_path, md_path = table_dir / "batch.csv", table_dir / "batch.md"
     # paths absolute before the jobs leave this process: a worker (a cluster node) resolves them in its own folder
@@ -212,25 +219,19 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
         def run_case(k: int) -> str:
             return _run_case(parsed[k], out, stages, force, runs[k], interrupted)
 
-        if not executor.remote:  # the jobs run in this process: the cases one after another, here
-            for k in range(len(parsed)):
-                states[k] = run_case(k)
-                progress.case_done(names[k], states[k])
-        else:
-            _run_threads(run_case, len(parsed), states, progress, executor, names)
-        rows = []
-        for name, case, state in zip(names, parsed, states):
-            found = load_results(case, out or case.run.output_directory)
-            rows.append(table_row(name, found.folder, state, found.fresh))
-            print(f"{name}: {state}")
-        table_dir.mkdir(parents=True, exist_ok=True)
-        digests = {}
-        for path, text in ((csv_path, _csv(rows)), (md_path, _markdown(rows))):
-            if text_or_none(path) != text:  # an up-to-date batch writes nothing: it also reads a read-only folder
-                write_text(path, text)
-            digests[path.name] = hashlib.sha256(text.encode()).hexdigest()
-        if _written_digests(table_dir) != digests:
-            write_text(table_dir / TABLE_DIGESTS, json.dumps(digests) + "\n")
+        try:
+            if not executor.remote:  # the jobs run in this process: the cases one after another, here
+                for k in range(len(parsed)):
+                    states[k] = run_case(k)
+                    progress.case_done(names[k], states[k])
+            else:
+                _run_threads(run_case, len(parsed), states, progress, executor, names)
+        except KeyboardInterrupt:  # the table of what is there (a user's trial found none after Ctrl-C)
+            states[:] = [INTERRUPTED if state is None else state for state in states]
+            executor.stop()
+            _write_tables(names, parsed, states, out, table_dir, say=False)
+            raise
+        _write_tables(names, parsed, states, out, table_dir, say=True)
     finally:
         executor.close()
         blas.restore_original_limits()
@@ -241,6 +242,31 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
     return 1 if any(state != "done" for state in states) else 0
 
 
+INTERRUPTED = "interrupted (Ctrl-C): rerun fsi batch to finish it"
+"""The state of a case that a Ctrl-C stopped or kept from starting."""
+
+
+def _write_tables(names, parsed, states, out: Optional[str], table_dir: Path, say: bool) -> None:
+    """batch.csv and batch.md of the cases' states and stored results (each written only where it changes); ``say``:
+    print each case's state."""
+    from .report import load_results
+
+    rows = []
+    for name, case, state in zip(names, parsed, states):
+        found = load_results(case, out or case.run.output_directory)
+        rows.append(table_row(name, found.folder, state, found.fresh))
+        if say:
+            print(f"{name}: {state}")
+    table_dir.mkdir(parents=True, exist_ok=True)
+    digests = {}
+    for path, text in ((table_dir / "batch.csv", _csv(rows)), (table_dir / "batch.md", _markdown(rows))):
+        if text_or_none(path) != text:  # an up-to-date batch writes nothing: it also reads a read-only folder
+            write_text(path, text)
+        digests[path.name] = hashlib.sha256(text.encode()).hexdigest()
+    if _written_digests(table_dir) != digests:
+        write_text(table_dir / TABLE_DIGESTS, json.dumps(digests) + "\n")
+
+
 def _summary(folder: Path, stage: str) -> dict:
     try:
         return read_json(folder / stage / "summary.json")
@@ -249,7 +275,26 @@ def _summary(folder: Path, stage: str) -> dict:
 
 
 def _number(value) -> str:
-    return "" if value is None else f"{value:.6g}" if isinstance(value, float) else str(value)
+    """A number of the table as Python writes it back exactly (batch.csv is read by scripts: 6 digits lost the
+    summaries' precision, a user's trial); batch.md shortens it (_short)."""
+    return "" if value is None else repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def _complex(re: float, im: float) -> str:
+    return f"{float(re)!r}{'+' if im >= 0 or im != im else ''}{float(im)!r}j"
+
+
+def _short(cell: str) -> str:
+    """A cell of batch.md: its numbers (and the complex eigenvalues' parts) to 6 significant digits."""
+    def one(token: str) -> str:
+        try:
+            if token.endswith("j"):
+                value = complex(token)
+                return f"{value.real:.6g}{value.imag:+.6g}j"
+            return f"{float(token):.6g}"
+        except ValueError:
+            return token
+    return " ".join(one(token) for token in cell.split(" ")) if cell else cell
 
 
 def table_row(name: str, folder: Path, state: str, fresh: Optional[dict] = None) -> dict:
@@ -269,7 +314,7 @@ def table_row(name: str, folder: Path, state: str, fresh: Optional[dict] = None)
            "angle_of_attack_deg": _number(trim.get("angle_of_attack_deg")), "mass_kg": _number(trim.get("mass")),
            "tail_moment_N_m": _number(trim.get("tail_moment"))}
     row.update({k: _number(deriv.get(k)) for k in ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw")})
-    row["eigenvalues_1_s"] = " ".join(f"{re:.4g}{im:+.4g}j" for re, im in eig)
+    row["eigenvalues_1_s"] = " ".join(_complex(re, im) for re, im in eig)
     row["stable"] = "" if "stable" not in stab else ("yes" if stab["stable"] else "no")
     row["critical_cg"] = " ".join(_number(float(v)) for v in sweep.get("critical", []) or [])
     # in the sweep's own measure, which the values alone do not say (a user's trial read chord fractions as metres)
@@ -293,5 +338,6 @@ def _csv(rows: list[dict]) -> str:
 def _markdown(rows: list[dict]) -> str:
     lines = [MD_TITLE, "", "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     for row in rows:
-        lines.append("| " + " | ".join(str(row[c]).replace("|", "/").replace("\n", " ") for c in COLUMNS) + " |")
+        cells = (str(row[c]) if c in ("case", "state", "critical_cg_measure") else _short(str(row[c])) for c in COLUMNS)
+        lines.append("| " + " | ".join(cell.replace("|", "/").replace("\n", " ") for cell in cells) + " |")
     return "\n".join(lines) + "\n"

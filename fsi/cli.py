@@ -125,7 +125,8 @@ def _check(args) -> int:
         if len(cases) > 1:
             print(f"# {path}")
         print(case_to_toml(case))
-        print(f"# fsi run {path} runs the stages: {', '.join(plan)}")
+        runner = "fsi batch" if case.batch is not None else "fsi run"  # fsi run refuses a sweep (a user's trial)
+        print(f"# {runner} {path} runs the stages{' of each case' if case.batch is not None else ''}: {', '.join(plan)}")
         # on the error stream, as fsi run's: the resolved case on the output (a file, or 250 lines on a terminal)
         # hid them (a user's trial: "fsi check case.toml > /dev/null" showed nothing of a modulus typed in GPa)
         note = time_warning(case, plan, case.run.workers)

@@ -71,7 +71,7 @@ class FlightJob:
         from .case import sections_hash
 
         sections = RUN_SECTIONS + (FLEXIBLE_SECTIONS if self.flexible else ())
-        out = {"case": sections_hash(self.case, sections), "velocity": self.velocity.hex(),
+        out = {"case": sections_hash(self.case, sections, outputs=False), "velocity": self.velocity.hex(),
                "angle_of_attack": self.angle_of_attack.hex(), "pitch_rate": self.pitch_rate.hex(),
                "lattice": _array_digest(self.lattice),
                "skeleton": None if self.skeleton is None else {k: _array_digest(v) for k, v in sorted(self.skeleton.items())}}

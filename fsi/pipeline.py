@@ -26,10 +26,10 @@ from .plausibility import case_notes
 from .resources import WARN_SECONDS, memory_problem, modes_memory_problem, stage_seconds
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
 from .stages.derivatives import hover_reference_error
-from .store import (RESULTS_MARKER, SELF_DIGEST, FolderLocked, cannot_write, claim_results_folder, record_digest,
-                    discard_stage_folders, file_digest, folder_lock, fresh_stage_folder, install_stage_folder,
-                    recover_stage_folder, result_digests, result_files, staging_folder, text_or_none, write_json,
-                    write_text)
+from .store import (FAILURE_RECORD, RESULTS_MARKER, SELF_DIGEST, STAGE_MARKER, FolderLocked, cannot_write,
+                    claim_results_folder, discard_stage_folders, file_digest, folder_lock, fresh_stage_folder,
+                    install_stage_folder, record_digest, recover_stage_folder, result_digests, result_files,
+                    read_json, staging_folder, text_or_none, write_json, write_stage_marker, write_text)
 
 
 @dataclass
@@ -188,7 +188,8 @@ def stage_hash(stage: Stage, case: Case, inputs: dict[str, StageResult]) -> str:
             upstream[name] = {f: content_digest(result.path(f)) if result.path(f).is_file() else "" for f in files}
         else:
             upstream[name] = result.summary.get("inputs_hash", "")
-    return sections_hash(case, reads, extra={"stage": stage.name, "version": stage.version, "needs": upstream})
+    return sections_hash(case, reads, extra={"stage": stage.name, "version": stage.version, "needs": upstream},
+                         outputs=stage.writes_outputs)
 
 
 def _locked(folder: Path, wait: bool, quiet: bool):
@@ -300,6 +301,8 @@ def run_pipeline(
                     print(f"[{name}] {stage_dir / damaged} is missing or changed since the stage wrote it: computed "
                           "again", file=sys.stderr, flush=True)
                 if cached is not None and cached.summary.get("inputs_hash") == digest and not (force and name in requested):
+                    if read_only is None and not (stage_dir / STAGE_MARKER).is_file():
+                        write_stage_marker(stage_dir)
                     results[name] = cached
                     outcomes.append(StageOutcome(name, cached, computed=False))
                     observer.stage_ended(name, computed=False)
@@ -334,13 +337,78 @@ def run_pipeline(
             raise
         finally:
             if lock is not None:
-                lock.__exit__(None, None, None)
+                try:
+                    if folder.is_dir() and (folder / "case.toml").is_file():
+                        _write_stage_states(case, folder, quiet)
+                finally:
+                    lock.__exit__(None, None, None)
     finally:
         if own_executor:
             executor.close()
         if blas is not None:
             blas.restore_original_limits()
     return outcomes
+
+
+STAGE_STATES = "stages.json"
+"""Beside case.toml in a case's results folder: each stage folder's state against that case (stage_states), written
+by every run: a stage a partial run left alone may hold a result of an earlier case (a user's script paired the new
+case.toml with an older aero summary; a rigid case kept a beam case's modes and fsi folders)."""
+
+
+def _write_stage_states(case: Case, folder: Path, quiet: bool) -> None:
+    """stages.json, where it is fsi's or absent (a file of the user's of that name is left as it is, and said so)."""
+    path = folder / STAGE_STATES
+    try:
+        ours = not path.exists() or (isinstance(old := read_json(path), dict) and old.get("case") == "case.toml"
+                                     and isinstance(old.get("stages"), dict))
+    except (OSError, ValueError):
+        ours = False
+    if ours:
+        write_json(path, stage_states(case, folder))
+    elif not quiet:
+        print(f"fsi: note: {path} is not fsi's stage list: left as it is, not updated", file=sys.stderr)
+
+
+def stage_states(case: Case, folder: Path) -> dict:
+    """``{"case": "case.toml", "stages": {name: {"state": ..., "inputs_hash": ...}}}`` (read_stages' states)."""
+    return {"case": "case.toml", "stages": read_stages(case, folder)[2]}
+
+
+def read_stages(case: Case, folder: Path) -> tuple[dict[str, StageResult], dict[str, bool], dict[str, dict]]:
+    """The stored results in ``folder`` of the stages that apply to ``case``, whether each is up to date, and the
+    state of every stage that applies or has a folder there: "up to date" (its result's inputs hash is the case's,
+    and the stages it needs are up to date), "stale" (computed for other inputs), "failed" (its last computation's
+    ``error`` and ``inputs_hash``, fsi.store.FAILURE_RECORD), "not computed", or "not applicable" (a folder left by an
+    earlier case to which the stage applied)."""
+    results: dict[str, StageResult] = {}
+    fresh: dict[str, bool] = {}
+    states: dict[str, dict] = {}
+    for name in ORDER:
+        if name not in REGISTRY:
+            continue
+        stage, stage_dir = REGISTRY[name], folder / name
+        if not stage.applies(case):
+            if stage_dir.is_dir():
+                states[name] = {"state": "not applicable"}
+            continue
+        result = StageResult.load(name, stage_dir)
+        if result is None:
+            try:
+                record = read_json(stage_dir / FAILURE_RECORD)
+            except (OSError, ValueError):
+                record = None
+            states[name] = ({"state": "failed", "error": str(record.get("error", "")),
+                             "inputs_hash": record.get("inputs_hash")} if isinstance(record, dict)
+                            else {"state": "not computed"})
+            continue
+        inputs = {n: results[n] for n in stage.needs if n in results}
+        fresh[name] = (len(inputs) == len(stage.needs) and all(fresh[n] for n in inputs)
+                       and result.summary.get("inputs_hash") == stage_hash(stage, case, inputs))
+        results[name] = result
+        states[name] = {"state": "up to date" if fresh[name] else "stale",
+                        "inputs_hash": result.summary.get("inputs_hash")}
+    return results, fresh, states
 
 
 def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, quiet, verbose,
@@ -372,8 +440,10 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
         if not interrupted():
             discard_stage_folders(work, stage_dir)
         raise
-    except StageError:
+    except StageError as error:
         if not interrupted():
+            write_json(work / FAILURE_RECORD, {"error": str(error), "inputs_hash": digest,
+                                               "version": f"{__version__}/{stage.version}"})
             _kept(stage_dir, install_stage_folder(work, stage_dir))
         raise
     summary = dict(summary)

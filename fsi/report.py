@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .pipeline import case_folder, default_stages, resolve_order, stage_hash
+from .pipeline import case_folder, default_stages, read_stages, resolve_order, stage_hash
 from .stages import ORDER, REGISTRY, StageResult
 
 _KEYS = {
@@ -67,27 +67,31 @@ class CaseResults:
     fresh: dict[str, bool] = field(default_factory=dict)
     missing: list[str] = field(default_factory=list)
     not_run: list[str] = field(default_factory=list)
+    failed: dict[str, str] = field(default_factory=dict)
+    """Stages without a result whose last computation failed: why (fsi.store.FAILURE_RECORD), with "(with earlier
+    inputs)" where the case changed since."""
 
 
 def load_results(case, out: str | Path) -> CaseResults:
     """The stored results of the stages that apply to ``case`` under the results folder ``out``."""
     found = CaseResults(case, case_folder(case, out).resolve())
     planned = set(resolve_order(default_stages(case)))
-    for name in ORDER:
-        if name not in REGISTRY:
-            continue
-        stage = REGISTRY[name]
-        if not stage.applies(case):
-            continue
-        result = StageResult.load(name, found.folder / name)
-        if result is None:
+    found.results, found.fresh, states = read_stages(case, found.folder)
+    for name, state in states.items():
+        if state["state"] in ("failed", "not computed"):
             (found.missing if name in planned else found.not_run).append(name)
-            continue
-        inputs = {n: found.results[n] for n in stage.needs if n in found.results}
-        found.fresh[name] = (len(inputs) == len(stage.needs) and all(found.fresh[n] for n in inputs)
-                             and result.summary.get("inputs_hash") == stage_hash(stage, case, inputs))
-        found.results[name] = result
+        if state["state"] == "failed":
+            found.failed[name] = state["error"] + ("" if state.get("inputs_hash") == _hash_now(name, case, found)
+                                                   else " (with earlier inputs: the case or an upstream result changed "
+                                                        "since)")
     return found
+
+
+def _hash_now(name: str, case, found: CaseResults) -> str | None:
+    """The inputs hash stage ``name`` has now, where every stage it needs is stored (None otherwise)."""
+    stage = REGISTRY[name]
+    inputs = {n: found.results[n] for n in stage.needs if n in found.results}
+    return stage_hash(stage, case, inputs) if len(inputs) == len(stage.needs) else None
 
 
 def report(case, out: str | Path) -> str:
@@ -99,7 +103,9 @@ def report_text(found: CaseResults) -> str:
     """The plain-text report of results already loaded (:func:`load_results`)."""
     lines = [f"case {found.case.case.name}: results in {found.folder}"]
     for name in ORDER:
-        if name in found.missing:
+        if name in found.failed:
+            lines.append(f"\n{name}: FAILED in its last run: {found.failed[name]}")
+        elif name in found.missing:
             lines.append(f"\n{name}: not computed")
         elif name in found.not_run:
             lines.append(f"\n{name}: not among the stages fsi run runs for this case ([run] stages)")

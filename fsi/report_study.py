@@ -50,7 +50,9 @@ def _state_note(found: list[CaseResults], stage: str) -> Paragraph | None:
     """A line naming the cases whose ``stage`` is stale or missing (None when all are up to date)."""
     notes = []
     for f in found:
-        if stage in f.missing:
+        if stage in f.failed:
+            notes.append(f"{f.case.case.name}: FAILED in its last run: {f.failed[stage]}")
+        elif stage in f.missing:
             notes.append(f"{f.case.case.name}: not computed (fsi run computes it)")
         elif stage in f.not_run:
             notes.append(f"{f.case.case.name}: not among the stages fsi run runs for this case ([run] stages)")

@@ -422,9 +422,21 @@ def fresh_stage_folder(folder: str | Path) -> Path:
     staging = staging_folder(folder)
     _remove_stage_folder(staging)
     staging.mkdir(parents=True)
-    write_text(staging / STAGE_MARKER, "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")
+    write_stage_marker(staging)
     return staging
 
+
+def write_stage_marker(folder: str | Path) -> None:
+    """Mark ``folder`` as a stage folder fsi made (STAGE_MARKER): a stage's result taken as up to date (its summary's
+    own digest holds, its files are as written) gets it back where it was deleted (a user's trial: such a result was
+    taken, and its next recomputation refused the folder as not fsi's)."""
+    write_text(Path(folder) / STAGE_MARKER, "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")
+
+
+FAILURE_RECORD = "failure.json"
+"""In a stage folder without a summary: why the stage's last computation failed (``error``, the ``inputs_hash`` and
+``version`` it ran with), beside what it wrote (a diverged coupling's iterations.csv): `fsi report` names the failure
+instead of "not computed" (a user's trial)."""
 
 KEPT_LIST = ".fsi-kept"
 """In a stage folder: the files moved into it that fsi did not write (:func:`install_stage_folder`), so that they are

@@ -346,12 +346,24 @@ def _lookup(dump: dict, dotted: str) -> Any:
     return value
 
 
-def sections_hash(case: Case, sections: tuple[str, ...] | list[str], extra: dict | None = None) -> str:
+OUTPUT_KEYS = (("aero", "vtk"),)
+"""Keys that choose what a stage writes beside its results, not the results: a hash of the stages and runs that
+never write it (``outputs=False``) takes their defaults (``vtk = true`` re-flew every trim and derivative run: a
+user's trial)."""
+
+
+def sections_hash(case: Case, sections: tuple[str, ...] | list[str], extra: dict | None = None,
+                  outputs: bool = True) -> str:
     """SHA-256 of exactly the named case sections (and the data files they name) plus `extra`.
 
-    A name may be a section ("wing") or a key inside one ("structure.rods").
+    A name may be a section ("wing") or a key inside one ("structure.rods"). ``outputs=False``: the OUTPUT_KEYS at
+    their defaults (the same hash as a case that leaves them so).
     """
     dump = case.model_dump(mode="json")
+    if not outputs:
+        for section, key in OUTPUT_KEYS:
+            if isinstance(dump.get(section), dict) and key in dump[section]:
+                dump[section][key] = type(getattr(case, section)).model_fields[key].default
     # a data file by its content alone: the case file's relative name and a results folder's case.toml's absolute one
     # (case_to_toml) are one input (a review: running the case.toml recomputed the stages that read the file)
     for section, key in FILE_KEYS:

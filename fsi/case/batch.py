@@ -8,8 +8,9 @@ A key path names a case-file key as ``fsi check`` prints it: sections and keys j
 dots, an integer for an entry of an array of tables (``structure.rods.0`` is the first rod).
 Every expanded case is validated like a case file of its own, so a misspelt key path is
 refused (exit 2) naming it. The cases are named after their values,
-``<name>--velocity-4--diameter-0.0015`` (the last part of each key path), which is also the
-name of each one's results folder. ``fsi run`` refuses a case with a sweep: it is many cases.
+``<name>--velocity-4--diameter-0.0015`` (the last part of each key path, with the one before it for an
+entry's index, ``cg.0-m0.03`` for vehicle.cg.0 = -0.03: a minus sign reads ``m``), which is also the name of each
+one's results folder. ``fsi run`` refuses a case with a sweep: it is many cases.
 """
 
 from __future__ import annotations
@@ -24,7 +25,9 @@ from pydantic import Field, field_validator, model_validator
 from ..errors import CaseError
 from .base import Section
 
-Value = Union[bool, int, float, str]
+Scalar = Union[bool, int, float, str]
+Value = Union[Scalar, list[Scalar]]
+"""A value of a swept key: a scalar, or a list for a key that takes one (vehicle.cg = [x, y, z])."""
 MAX_CASES = 1000
 """The most cases one sweep may expand into (a typo such as a 1000-value list times another is refused)."""
 
@@ -101,9 +104,22 @@ def _set(data: dict, path: str, value: Any) -> None:
 
 
 def _label(path: str, value: Any) -> str:
-    text = f"{value:g}" if isinstance(value, float) else str(value).lower() if isinstance(value, bool) else str(value)
-    safe = "".join(c if (c.isascii() and c.isalnum()) or c in "_.-" else "_" for c in text)  # case names are ASCII
-    return f"{path.split('.')[-1]}-{safe}"
+    """``key-value`` for a case's name: the last part of the key path (with the one before it where that is an entry's
+    index: ``cg.0``, as two of them read "0" alike), the value with its minus sign as ``m`` (``-0.03`` made
+    ``--0.03``, read as the separator of the name's parts: a user's trial), a list's entries joined by ``_``."""
+    parts = path.split(".")
+    key = ".".join(parts[-2:]) if parts[-1].isdigit() and len(parts) > 1 else parts[-1]
+
+    def text(v):
+        if isinstance(v, bool):
+            return str(v).lower()
+        if isinstance(v, list):
+            return "_".join(text(x) for x in v)
+        out = f"{v:g}" if isinstance(v, float) else str(v)
+        return "m" + out[1:] if isinstance(v, (int, float)) and out.startswith("-") else out
+
+    safe = "".join(c if (c.isascii() and c.isalnum()) or c in "_.-" else "_" for c in text(value))  # ASCII names
+    return f"{key}-{safe}"
 
 
 def expand(data: dict, source) -> list[tuple[str, dict]]:

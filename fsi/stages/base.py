@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Optional
 
-from ..store import file_digest, read_json, self_digest_holds
+from ..store import FAILURE_RECORD, STAGE_MARKER, file_digest, read_json, self_digest_holds
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..case import Case
@@ -52,6 +52,9 @@ class Stage:
     stage's runs are then coupled fluid-structure runs."""
     flexible_uses: dict[str, tuple[str, ...]] = field(default_factory=dict)
     """``uses`` for a flexible wing (replaces ``uses`` when not empty)."""
+    writes_outputs: bool = True
+    """Whether the case's output-only keys (fsi.case.OUTPUT_KEYS: [aero] vtk) choose some of its files; a stage
+    that writes none of them is not recomputed for them."""
 
     def inputs_of(self, case: "Case") -> tuple[tuple[str, ...], dict[str, tuple[str, ...]]]:
         """(case sections, files of needed stages) that enter this stage for ``case``."""
@@ -84,12 +87,15 @@ class StageResult:
         a file the stage wrote that is gone or changed size since (None, its name,
         :meth:`damaged`). Such a stage is not up to date."""
         summary_path = folder / "summary.json"
+        # a stage folder fsi made (its marker) always holds a summary (results are put in place whole): one gone or
+        # unreadable is named as an edited one is (a user's trial: truncated or deleted, it was recomputed silently)
+        made = (folder / STAGE_MARKER).is_file() and not (folder / FAILURE_RECORD).is_file()  # not a failed one's
         if not summary_path.is_file():
-            return None, None
+            return None, "summary.json" if made else None
         try:
             summary = read_json(summary_path)
         except (OSError, ValueError):
-            return None, None
+            return None, "summary.json" if made else None
         if not isinstance(summary, dict):
             return None, "summary.json"
         if not self_digest_holds(summary):  # edited since it was written

@@ -312,6 +312,7 @@ STAGE = Stage(
     flexible_reads=FLEXIBLE_SECTIONS,
     flexible_uses=FLEXIBLE_FILES,
     parallel=True,
+    writes_outputs=False,  # its runs write no ParaView series
     # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin;
     # 3: the perturbed runs fly the geometry stage's lattice (before: one rebuilt from [wing])
     # 4: a refinement that did not bring the scatter down with the tolerance is the last; 5: as aero 4;

@@ -303,8 +303,9 @@ STAGE = Stage(
     needs=(),
     # 2: sweep_deg > 0 now takes the tips aft, as documented (it took them forward); 3: attitude; 4: a swept wing
     # feathering about an axis behind its leading edge turns about its hinge (build_model), Euler differences wrapped
-    version="6",  # 5: a table's loads integrated between its spline knots (stability.multibody.simulate); the hinge
-    # moment about the case's hinge, not the model's wing origin; 6: the strips' exact mean chords and quarter chords
+    version="7",  # 5: a table's loads integrated between its spline knots (stability.multibody.simulate); the hinge
+    # moment about the case's hinge, not the model's wing origin; 6: the strips' exact mean chords and quarter chords;
+    # 7: a flight shorter than a flap cycle warned of
     func=run,
     applies=lambda case: case.dynamics is not None,
     requirement="a [dynamics] section",

@@ -103,8 +103,11 @@ def run(ctx: StageContext) -> dict:
     verdict = "stable" if res.stable else "unstable"
     ctx.log(f"{verdict}: " + ", ".join(f"{m.kind}{f' ({m.name})' if m.name else ''} "
                                        f"{m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))
-    write_npz(ctx.dir / "eigen.npz", system_matrix=A, eigenvalues=res.eigenvalues, eigenvectors=res.eigenvectors,
-              eigenvectors_nondim=res.eigenvectors_nondim)
+    # complex whatever the roots (numpy's eig gives real arrays where every root is real: a user's script met float64
+    # in one case and complex128 in the next)
+    write_npz(ctx.dir / "eigen.npz", system_matrix=A, eigenvalues=np.asarray(res.eigenvalues, dtype=complex),
+              eigenvectors=np.asarray(res.eigenvectors, dtype=complex),
+              eigenvectors_nondim=np.asarray(res.eigenvectors_nondim, dtype=complex))
     _plot(ctx, res)
     return {
         "eigenvalues": [[float(l.real), float(l.imag)] for l in res.eigenvalues],
@@ -149,10 +152,11 @@ STAGE = Stage(
     name="stability",
     reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz"),
     needs=("derivatives",),
-    version="9",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
+    version="10",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
     # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL);
     # 6: the neutral point, the static margin, the modes against the flapping (averaging); 7: the modes' classic names;
-    # 8: an oscillation's cycles to half or double amplitude; 9: a trim state out of equilibrium warned of
+    # 8: an oscillation's cycles to half or double amplitude; 9: a trim state out of equilibrium warned of; 10:
+    # eigen.npz complex whatever the roots, phases in (-180, 180]
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

@@ -278,15 +278,17 @@ STAGE = Stage(
     flexible_reads=FLEXIBLE_SECTIONS,
     flexible_uses=FLEXIBLE_FILES,
     parallel=True,
+    writes_outputs=False,  # its runs write no ParaView series
     # 2: [vehicle] cg measured from the wing-root leading edge (DESIGN.md §4), not the frame origin; 3: the tail
     # incidence balances M at every flight point (stability/trim.py _TailBalance); 4: as aero 4; 5: as fsi 4
     # 6: the flexible wing's skin moved with the lattice (structure.skin_mass), the sections' rotary inertia in the
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 8: as aero 5
-    version="16",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
+    version="17",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
     # moment_trimmed; 14: as aero 9 and fsi 14; 15: a scan's failed runs left out (failed_scan); 16: force_trimmed and
-    # unbalanced_forces (a force equation left unsolved)
+    # unbalanced_forces (a force equation left unsolved); 17: a trimmed mass far from the case's with its inertia held
+    # warned of
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

@@ -45,12 +45,28 @@ def test_zip_pairs_the_values_and_list_entries_are_reached_by_index(tmp_path, ca
     swept = _write(tmp_path, "z", batch={"vary": {"flight.velocity": [4.0, 5.0], "wing.spanwise_panels": [4, 6]},
                                          "zip": True})
     assert main(["check", str(swept)]) == 0
+    out = capsys.readouterr().out
     assert "declares a sweep of 2 cases (fsi batch): z--velocity-4--spanwise_panels-4, z--velocity-5--spanwise_panels-6" \
-        in capsys.readouterr().out
+        in out
+    assert f"# fsi batch {swept} runs the stages of each case: " in out  # fsi run refuses it (a user's trial was told)
+    # an entry's index keeps its list's name, a minus sign reads m (two keys named "0", and "0--0.03" read as the
+    # name's separator: a user's trial), and a key that takes a list takes a list
+    placed = {"vehicle": {**MINIMAL_CASE["vehicle"], "cg": [-0.02, 0.0, 0.0]},
+              "wing": {**MINIMAL_CASE["wing"], "root_position": [0.0, 0.0, 0.0]}}
+    indexed = _write(tmp_path, "i", batch={"vary": {"vehicle.cg.0": [-0.03, -0.02], "wing.root_position.0": [0.0, 0.01]}},
+                     **placed)
+    assert main(["check", str(indexed)]) == 0
+    assert ("i--cg.0-m0.03--root_position.0-0, i--cg.0-m0.03--root_position.0-0.01, i--cg.0-m0.02--root_position.0-0, "
+            "i--cg.0-m0.02--root_position.0-0.01") in capsys.readouterr().out
+    listed = _write(tmp_path, "l", batch={"vary": {"vehicle.cg": [[-0.01, 0.0, 0.002], [-0.02, 0.0, 0.0]]}})
+    assert main(["check", str(listed)]) == 0
+    assert "l--cg-m0.01_0_0.002, l--cg-m0.02_0_0" in capsys.readouterr().out
 
 
 def test_a_bad_key_path_of_a_sweep_is_refused_naming_it(tmp_path, capsys):
-    for vary, expected in (({"flight.velocty": [4.0]}, "flight.velocty: unknown key"),
+    for vary, expected in (({"flight.velocty": [4.0]}, "batch.vary, case bad--velocty-4: flight.velocty: unknown key"),
+                           ({"flight.velocity": [4.0, -6.0]}, "batch.vary, case bad--velocity-m6: flight.velocity: "
+                                                              "Input should be greater than or equal to 0"),
                            ({"structure.rods.2.section.diameter": [0.002]}, "'structure.rods.2.section.diameter': the case has no structure.rods"),
                            ({"flight.velocity": []}, "give at least one value"),
                            ({"run.workers": [2]}, "outside [case], [run] and [batch]")):
@@ -96,8 +112,18 @@ def test_the_table_row_reads_every_stage_summary(tmp_path):
     row = table_row("c", folder, "done")
     assert set(row) == set(COLUMNS)
     assert (row["velocity_m_s"], row["mass_kg"], row["Zw"], row["stable"]) == ("7.5", "0.05", "-1.5", "no")
-    assert row["eigenvalues_1_s"] == "-1+2j -1-2j 0.5+0j" and row["critical_cg"] == "-0.021"
+    assert row["eigenvalues_1_s"] == "-1.0+2.0j -1.0-2.0j 0.5+0.0j" and row["critical_cg"] == "-0.021"
     assert row["critical_cg_measure"] == "cg_x m"
+    # batch.csv keeps every digit of the summaries (read back exactly: a user's trial lost them to 6 digits, and the
+    # eigenvalues to 4), batch.md shows 6
+    (folder / "stability" / "summary.json").write_text(json.dumps({"eigenvalues": [[-0.123456789012345, 1 / 3]]}))
+    (folder / "trim" / "summary.json").write_text(json.dumps({"velocity": 9.194123456789012}))
+    row = table_row("c", folder, "done")
+    assert float(row["velocity_m_s"]) == 9.194123456789012
+    assert complex(row["eigenvalues_1_s"]) == complex(-0.123456789012345, 1 / 3)
+    from fsi.batch import _markdown
+
+    assert "| 9.19412 |" in _markdown([row]) and "-0.123457+0.333333j" in _markdown([row])
     assert table_row("none", tmp_path / "missing", "failed: x")["velocity_m_s"] == ""
 
 

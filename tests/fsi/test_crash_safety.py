@@ -201,3 +201,6 @@ def test_an_interruption_stops_a_pooled_batch_and_its_workers(tmp_path, signum, 
         raise AssertionError("processes of the batch's group are still running")
     assert not (out / "c1" / "aero" / "summary.json").exists() and not (out / "c2" / "aero" / "summary.json").exists()
     all_files_complete(out)
+    # the table of what is there, each case interrupted (a user's trial found no table after a Ctrl-C)
+    states = [line.rsplit(",", 1)[-1] for line in (out / "batch.csv").read_text().splitlines()[1:]]
+    assert states == ["interrupted (Ctrl-C): rerun fsi batch to finish it"] * 2, states

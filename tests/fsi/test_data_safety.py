@@ -135,6 +135,19 @@ def test_a_result_file_gone_or_changed_makes_its_stage_run_again(tmp_path, capsy
     assert main(["aero", str(case)]) == 0
     assert f"{summary_path} is missing or changed since the stage wrote it: computed again" in capsys.readouterr().err
     assert json.loads(summary_path.read_text())["lift"] == lift
+    # cut short or deleted, the summary is named too (a user's trial: recomputed without a word)
+    summary_path.write_text(summary_path.read_text()[:100])
+    assert main(["aero", str(case)]) == 0
+    assert f"{summary_path} is missing or changed since the stage wrote it: computed again" in capsys.readouterr().err
+    summary_path.unlink()
+    assert main(["aero", str(case)]) == 0
+    assert f"{summary_path} is missing or changed since the stage wrote it: computed again" in capsys.readouterr().err
+    # the folder's marker deleted: the result, intact, is taken and marked again, so that its next recomputation may
+    # replace the folder (a user's trial: taken as up to date, then refused as "not made by fsi")
+    (summary_path.parent / ".fsi-stage").unlink()
+    assert main(["aero", str(case), "-v"]) == 0
+    assert "[aero] up to date" in capsys.readouterr().out and (summary_path.parent / ".fsi-stage").is_file()
+    assert main(["aero", str(case), "-q", "--force"]) == 0
 
 
 def test_paths_no_file_system_takes_are_refused_naming_the_key(tmp_path, capsys):

@@ -67,7 +67,7 @@ RIGID = {**MINIMAL_CASE, "trim": {"unknowns": ["velocity"]}, "derivatives": {}}
 
 @pytest.mark.parametrize("path, value", [("derivatives.r2_min", 0.5), ("trim.force_tolerance", 1e-6),
                                          ("vehicle.mass", 0.5), ("flight.velocity", 9.0), ("case.name", "other"),
-                                         ("structure.modes", 3), ("coupling.tolerance", 1e-6)])
+                                         ("structure.modes", 3), ("coupling.tolerance", 1e-6), ("aero.vtk", True)])
 def test_a_key_no_rigid_run_reads_leaves_its_jobs_key(path, value):
     assert _fingerprint(_changed(RIGID, path, value)) == _fingerprint(RIGID)
 
@@ -118,3 +118,16 @@ def test_a_new_r2_min_refits_the_derivatives_from_the_stored_runs(tmp_path):
     assert jobs and jobs_again == jobs
     for name in ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw"):
         assert again[name] == first[name]
+
+
+def test_the_paraview_series_recomputes_the_stages_that_write_it_and_no_other():
+    """[aero] vtk chooses files of the aero and fsi stages, not results: the trim and the derivatives, whose runs
+    write none, keep their hashes (a user's trial: vtk = true re-flew every trim and derivative run)."""
+    from fsi.pipeline import stage_hash
+    from fsi.stages import REGISTRY
+
+    data = quick_trim_case("vtk")
+    on = _changed(data, "aero.vtk", True)
+    for name, written in (("aero", True), ("trim", False), ("derivatives", False)):
+        stage = REGISTRY[name]
+        assert (stage_hash(stage, parse_case(on), {}) != stage_hash(stage, parse_case(data), {})) == written, name

@@ -249,3 +249,26 @@ def test_the_modes_follow_the_skeleton_not_the_geometry_stages_other_inputs(tmp_
     section, key = dotted.split(".")
     data[section][key] = value
     assert computed(run_pipeline(parse_case(data), tmp_path, stages=["modes"], quiet=True)) == recomputed
+
+
+def test_stages_json_says_which_results_belong_to_the_case_in_case_toml(tmp_path):
+    """A run that computes some stages leaves the others' folders as they were: stages.json beside case.toml says
+    which results are of that case (a user's script paired a new case.toml with an older aero summary), which are
+    not, and which folders a case that no longer has the stage left (a rigid case kept a beam case's modes)."""
+    def states():
+        data = json.loads((tmp_path / "cache" / "stages.json").read_text())
+        assert data["case"] == "case.toml"
+        return {name: entry["state"] for name, entry in data["stages"].items()}
+
+    run_pipeline(parse_case(GEOMETRY_CASE), tmp_path, quiet=True)
+    assert states() == {"geometry": "up to date", "aero": "up to date"}
+    faster = json.loads(json.dumps(GEOMETRY_CASE))
+    faster["flight"]["velocity"] = 6.0
+    run_pipeline(parse_case(faster), tmp_path, stages=["geometry"], quiet=True)
+    assert states() == {"geometry": "up to date", "aero": "stale"}
+    beam = json.loads(json.dumps(faster))
+    beam["structure"]["model"] = "beam"
+    run_pipeline(parse_case(beam), tmp_path, stages=["modes"], quiet=True)
+    assert states()["modes"] == "up to date" and states()["fsi"] == "not computed"
+    run_pipeline(parse_case(faster), tmp_path, stages=["geometry"], quiet=True)
+    assert states() == {"geometry": "up to date", "aero": "stale", "modes": "not applicable"}

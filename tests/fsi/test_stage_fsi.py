@@ -75,6 +75,15 @@ def test_a_failed_coupling_keeps_its_iterations_and_no_summary(tmp_path):
     assert rows[0] == "step,iterations,residual"
     assert all(row.endswith(",1,nan") for row in rows[1:])  # one solve a step, no residual: loose does not iterate
     assert f"at step {rows[-1].split(',')[0]} " in str(error.value)  # the failing step is the file's last row
+    # the report names the failure, not "not computed" (a user's trial), and a rerun says nothing of a damaged result
+    from fsi.report import load_results, report_text
+
+    found = load_results(case, tmp_path)
+    assert found.failed["fsi"] == str(error.value)
+    assert f"fsi: FAILED in its last run: {error.value}" in report_text(found)
+    from fsi.stages import StageResult
+
+    assert StageResult.inspect("fsi", folder) == (None, None)
 
 
 @pytest.mark.slow

@@ -144,6 +144,9 @@ def test_real_chain_trim_derivatives_stability_sweep(tmp_path):
     s = _summary(tmp_path, "tiny-trim", "stability")
     A = np.array(s["system_matrix"])
     assert A[0, 0] == pytest.approx(der["Xu"] / t["mass"]) and A[1, 2] == pytest.approx(t["velocity"])
+    with np.load(tmp_path / "tiny-trim" / "stability" / "eigen.npz") as eigen:  # complex, real roots or not
+        assert all(eigen[k].dtype == complex for k in ("eigenvalues", "eigenvectors", "eigenvectors_nondim"))
+        np.testing.assert_array_equal(eigen["eigenvalues"], [complex(*pair) for pair in s["eigenvalues"]])
     w = _summary(tmp_path, "tiny-trim", "sweep")
     assert len(w["values"]) == 200
 
