@@ -25,7 +25,7 @@ from cfd.kinematics import FourierMotion, WingKinematics
 from structure.model import BeamModel, ElementProperties, attached_masses, build_model
 from structure.sections import Material, circular, general, rectangle
 
-from .errors import UserError
+from .errors import CaseError, UserError
 
 
 def wing_kinematics(case) -> WingKinematics:
@@ -137,8 +137,8 @@ def case_skeleton(case, lattice: np.ndarray) -> dict:
 
     rods = case.structure.rods
     problems = rods_off_the_planform(case, lattice)
-    if problems:
-        raise UserError(f"{case.source or 'case'}: " + "; ".join(problems))
+    if problems:  # one line each, as the case's own problems (a user's trial met them joined by "; ")
+        raise CaseError(case.source or "case", problems)
     points, areas = panel_quadrature(lattice)
     sk = build_skeleton([np.asarray(r.points, dtype=float) for r in rods], [r.elements for r in rods],
                         panel_centroids(lattice), panel_areas(lattice), case.structure.skin_areal_density,
@@ -170,7 +170,7 @@ def rods_off_the_planform(case, lattice: np.ndarray) -> list[str]:
 
     problems = []
     for k, rod in enumerate(case.structure.rods):
-        for j, (x, y, _) in enumerate(np.asarray(rod.points, dtype=float)):
+        for j, (x, y, z) in enumerate(np.asarray(rod.points, dtype=float)):
             le, te = np.interp(y, y_le, x_le), np.interp(y, y_te, x_te)
             margin = PLANFORM_MARGIN * abs(le - te) + slack
             if x > le + margin + sag(y, y_le, x_le) or x < te - margin - sag(y, y_te, x_te):
@@ -178,7 +178,27 @@ def rods_off_the_planform(case, lattice: np.ndarray) -> list[str]:
                 problems.append(f"structure.rods[{k}].points[{j}]: x = {x:g} m lies {edge} (x = {at:.4g} m at y = "
                                 f"{y:g} m): rods lie within the wing's planform (wing frame, x forward from the root "
                                 "leading edge)")
+                continue
+            surface = _surface_z(lattice, x, y)
+            if abs(z - surface) > SURFACE_DISTANCE * case.wing.root_chord + slack:
+                problems.append(f"structure.rods[{k}].points[{j}]: z = {z:g} m lies {abs(z - surface):.3g} m off the "
+                                f"wing's surface (z = {surface:.3g} m there, wing frame, z down), more than "
+                                f"{SURFACE_DISTANCE:g} of the root chord: rods lie in the wing (a user's trial's batten "
+                                "ended 0.3 m off an 8 cm chord)")
     return problems
+
+
+SURFACE_DISTANCE = 0.25
+"""How far from the wing's surface a rod point may lie, in root chords: a spar under the skin by its radius or a
+cambered wing's rods pass; one far off would carry no skin and move the lattice by extrapolation."""
+
+
+def _surface_z(lattice: np.ndarray, x: float, y: float) -> float:
+    """The lattice surface's z [m] at (x, y) of the wing frame: each chordwise line interpolated to the station y, then
+    along its x (the leading edge first: x falls along the chord)."""
+    xs = np.array([np.interp(y, lattice[i, :, 1], lattice[i, :, 0]) for i in range(lattice.shape[0])])
+    zs = np.array([np.interp(y, lattice[i, :, 1], lattice[i, :, 2]) for i in range(lattice.shape[0])])
+    return float(np.interp(x, xs[::-1], zs[::-1]))
 
 
 def load_skeleton(path) -> dict:

@@ -55,7 +55,8 @@ from coupling.schemes import CoupledMarch
 from structure.energy import periodic_work_balance
 from structure.frame import PrescribedFrame
 from structure.modal import solve_modes
-from structure.model import BeamModel, rayleigh_coefficients, rayleigh_damping
+from structure.model import (REPEATED_FREQUENCY_GAP, BeamModel, rayleigh_coefficients, rayleigh_damping,
+                             rayleigh_ratios, rayleigh_repeated)
 from structure.newmark import Newmark
 
 from .aero_runs import AeroRun, AeroSetup, Recorder, fly
@@ -113,12 +114,35 @@ def tip_node(model: BeamModel) -> int:
     return int(candidates[np.argmax(model.nodes[candidates, 0])])
 
 
-def rayleigh_of(model: BeamModel, ratio: float) -> tuple[float, float]:
-    """Rayleigh coefficients (a, b) of the damping ratio on the first two natural modes (0, 0 without damping)."""
+def rayleigh_of(model: BeamModel, ratio: float, modes: tuple[int, int] = (1, 2)) -> tuple[float, float]:
+    """Rayleigh coefficients (a, b) of the damping ratio at the natural modes ``modes`` (1-based, [structure]
+    damping_modes; 0, 0 without damping)."""
     if ratio <= 0.0:
         return 0.0, 0.0
-    omega = solve_modes(model.K_free, model.M_free, 2).omega
-    return rayleigh_coefficients(ratio, omega[0], omega[1])
+    omega = solve_modes(model.K_free, model.M_free, max(modes)).omega
+    return rayleigh_coefficients(ratio, omega[modes[0] - 1], omega[modes[1] - 1])
+
+
+def rayleigh_warning(model: BeamModel, structure) -> Optional[str]:
+    """The warning for Rayleigh damping set at two modes of one frequency ([structure] damping_modes: a round spar's
+    two bending planes), naming the mode it damps most and the next distinct frequency's mode; None otherwise."""
+    ratio, pair = structure.damping, tuple(structure.damping_modes)
+    if ratio <= 0.0:
+        return None
+    count = min(max(pair) + 6, model.K_free.shape[0] - 1)
+    omega = solve_modes(model.K_free, model.M_free, count).omega
+    fitted = omega[[pair[0] - 1, pair[1] - 1]]
+    if not rayleigh_repeated(*fitted):
+        return None
+    ratios = rayleigh_ratios(*rayleigh_coefficients(ratio, *fitted), omega)
+    worst = int(np.argmax(ratios))
+    beyond = np.nonzero(omega > (1.0 + REPEATED_FREQUENCY_GAP) * fitted.max())[0]
+    hint = (f"; structure.damping_modes = [{pair[0]}, {int(beyond[0]) + 1}] sets it at the next distinct frequency"
+            if beyond.size else "")
+    return (f"Rayleigh damping is set at modes {pair[0]} and {pair[1]}, which share a frequency "
+            f"({fitted[0] / (2 * np.pi):.4g} and {fitted[1] / (2 * np.pi):.4g} Hz): it damps the higher modes far "
+            f"more than structure.damping = {ratio:g} (mode {worst + 1} of the first {count}: {ratios[worst]:.3g})"
+            + hint)
 
 
 def _friction_vertex_loads(friction: np.ndarray) -> np.ndarray:
@@ -162,7 +186,7 @@ def run_fsi(case, skeleton: dict, *, velocity: Optional[float] = None, angle_of_
                                 pitch_rate=pitch_rate, lattice=lattice)
     model = model if model is not None else build_beam_model(case, skeleton)
     cfg = case.coupling
-    a_r, b_r = rayleigh_of(model, case.structure.damping)
+    a_r, b_r = rayleigh_of(model, case.structure.damping, tuple(case.structure.damping_modes))
     damping = rayleigh_damping(model, a_r, b_r) if (a_r or b_r) else None
     g = case.flight.gravity
     theta = setup.angle_of_attack if attitude is None else float(attitude)

@@ -24,7 +24,7 @@ motion and the solver's options. Not the flight point (a job's own velocity and 
 mass and inertia, nor the fits and searches of the stages that fly the runs ([trim], [derivatives]): a job flown for a
 changed r2_min or trim tolerance is taken from the job store."""
 FLEXIBLE_SECTIONS = ("structure.rods", "structure.skin_areal_density", "structure.skin_mass", "structure.damping",
-                     "structure.lumped_masses", "coupling")
+                     "structure.damping_modes", "structure.lumped_masses", "coupling")
 """What a coupled run reads besides (fsi.fsi_runs builds the structure and the coupling from it): not
 structure.modes, the modes stage's count, which a coupled run never uses."""
 

@@ -27,9 +27,10 @@ from .resources import WARN_SECONDS, memory_problem, modes_memory_problem, stage
 from .stages import ORDER, REGISTRY, Stage, StageContext, StageResult
 from .stages.derivatives import hover_reference_error
 from .store import (FAILURE_RECORD, RESULTS_MARKER, SELF_DIGEST, STAGE_MARKER, FolderLocked, cannot_write,
-                    claim_results_folder, discard_stage_folders, file_digest, folder_lock, fresh_stage_folder,
-                    install_stage_folder, record_digest, recover_stage_folder, result_digests, result_files,
-                    read_json, staging_folder, text_or_none, write_json, write_stage_marker, write_text)
+                    claim_results_folder, discard_stage_folders, discard_staging, file_digest, folder_lock,
+                    fresh_stage_folder, install_stage_folder, read_json, record_digest, recover_stage_folder,
+                    result_digests, result_files, staging_folder, text_or_none, write_json, write_stage_marker,
+                    write_text)
 
 
 @dataclass
@@ -445,6 +446,11 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
             write_json(work / FAILURE_RECORD, {"error": str(error), "inputs_hash": digest,
                                                "version": f"{__version__}/{stage.version}"})
             _kept(stage_dir, install_stage_folder(work, stage_dir))
+        else:
+            discard_staging(work)
+        raise
+    except KeyboardInterrupt:  # the stage's own process stopped: its partial files go (a user's trial found them)
+        discard_staging(work)
         raise
     summary = dict(summary)
     if ctx.notes:

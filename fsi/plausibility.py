@@ -108,6 +108,13 @@ def _rod_notes(case) -> list[str]:
                 notes.append(f"structure.rods[{k}].material.{name} = {value:g} {unit} is outside the moduli of "
                              f"real rod materials ({MODULUS_RANGE[0]:g} to {MODULUS_RANGE[1]:g} Pa; carbon fibre "
                              "about 1e11): given in GPa or MPa? (SI units: Pa)")
+        plausible = all(MODULUS_RANGE[0] <= getattr(material, name) <= MODULUS_RANGE[1] for name in ("E", "G"))
+        if plausible and material.G > 0.5 * material.E:  # nu = E / (2 G) - 1 < 0: E and G swapped (a user's trial)
+            notes.append(f"structure.rods[{k}].material.G = {material.G:g} Pa exceeds E / 2 = {0.5 * material.E:g} Pa: "
+                         f"an isotropic material's Poisson ratio of {material.E / (2.0 * material.G) - 1.0:.3g}, which "
+                         "no rod material has (carbon fibre: G about 5e9 against E 1.2e11); E and G swapped?"
+                         + ("" if material.poisson is not None else " (the shear coefficient takes that ratio: "
+                                                                    "material.poisson sets it)"))
         section = rod.section
         for name in ("diameter", "height"):  # a section thicker than the wing is deep: mm typed as m (a user's trial:
             value = getattr(section, name, None)  # a 2 m spar passed the check, and the geometry gave a 2011 kg wing)

@@ -502,6 +502,11 @@ def install_stage_folder(staging: str | Path, folder: str | Path) -> list[str]:
     return kept
 
 
+def discard_staging(staging: str | Path) -> None:
+    """Delete a stage's staging folder (an interrupted computation's partial files; the old result stays)."""
+    _remove_stage_folder(Path(staging))
+
+
 def discard_stage_folders(staging: str | Path, folder: str | Path) -> None:
     """Delete a stage's staging folder and its old result (a stage that failed on a problem of the case leaves
     nothing), but an old result holding files it did not write (:func:`foreign_files`) is left as it is: it is not

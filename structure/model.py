@@ -496,6 +496,17 @@ def rayleigh_coefficients(zeta: float, omega_1: float, omega_2: float) -> tuple[
     return 2.0 * zeta * omega_1 * omega_2 / (omega_1 + omega_2), 2.0 * zeta / (omega_1 + omega_2)
 
 
+REPEATED_FREQUENCY_GAP = 0.05
+"""Relative gap below which the two frequencies of a Rayleigh fit count as one (rayleigh_repeated)."""
+
+
+def rayleigh_repeated(omega_1: float, omega_2: float) -> bool:
+    """Whether two frequencies [rad/s] lie within REPEATED_FREQUENCY_GAP of each other: a Rayleigh fit on them is a =
+    zeta w1, b = zeta / w1, which damps every higher mode far more than zeta (a round spar's flapwise and chordwise
+    bending pair: 3.2 zeta at its second bending, 16 zeta at its eighth mode)."""
+    return abs(omega_2 - omega_1) <= REPEATED_FREQUENCY_GAP * min(omega_1, omega_2)
+
+
 def rayleigh_ratios(a: float, b: float, omega) -> np.ndarray:
     """Damping ratio zeta_i = a / (2 omega_i) + b omega_i / 2 of Rayleigh damping C = a M + b K at each natural
     frequency omega_i [rad/s] (Clough & Penzien 1993). Between the two frequencies it was set at the ratio is below

@@ -26,6 +26,9 @@ class Material(Section):
 
 GENERAL_REQUIRED = ("EA", "EIy", "EIz", "GJ", "mass_per_length", "torsional_inertia")
 GEOMETRIC_KEYS = ("diameter", "inner_diameter", "width", "height")
+SHAPE_KEYS = {"circular": ("diameter",), "hollow": ("diameter", "inner_diameter"), "rectangle": ("width", "height")}
+"""The dimensions each geometric shape takes: another one given is refused (a user's trial gave a tube's
+inner_diameter without shape = 'hollow' and got the default solid rod, 2.3 times the mass, without a word)."""
 
 
 class RodSection(Section):
@@ -73,6 +76,14 @@ class RodSection(Section):
         if extra or self.cg_offset != [0.0, 0.0]:
             raise ValueError(f"{', '.join(extra + (['cg_offset'] if self.cg_offset != [0.0, 0.0] else []))}: "
                              f"only for shape = 'general'")
+        foreign = [k for k in GEOMETRIC_KEYS if getattr(self, k) is not None and k not in SHAPE_KEYS[self.shape]]
+        if foreign:
+            hint = {"inner_diameter": "a tube is shape = 'hollow'", "width": "a strip is shape = 'rectangle'",
+                    "height": "a strip is shape = 'rectangle'", "diameter": "a round rod is shape = 'circular' or "
+                                                                            "'hollow'"}[foreign[0]]
+            raise ValueError(f"{', '.join('`' + k + '`' for k in foreign)}: not a dimension of shape = "
+                             f"'{self.shape}'{' (the default)' if 'shape' not in self.model_fields_set else ''}, which "
+                             f"takes {', '.join('`' + k + '`' for k in SHAPE_KEYS[self.shape])}; {hint}")
         if self.shape in ("circular", "hollow") and self.diameter is None:
             raise ValueError(f"a {self.shape} section needs `diameter`")
         if self.shape == "hollow":
@@ -151,7 +162,10 @@ class Structure(Section):
     skin_areal_density: float = Field(0.0, ge=0.0, le=100.0, description="skin mass per unit area [kg/m^2]")
     skin_mass: Literal["interpolated", "nodes"] = Field(
         "interpolated", description="how the skin's mass moves: 'interpolated', the film's mass at four quadrature points per panel moved with the lattice by the [coupling] transfer of the nodes' displacements and rotations (its mass, first moment and inertia exact on planar panels), or 'nodes', each panel's mass on its nearest node (cruder)")
-    damping: float = Field(0.0, ge=0.0, lt=1.0, description="structural damping ratio (Rayleigh, on the first two modes; the modes stage gives the ratio at every mode)")
+    damping: float = Field(0.0, ge=0.0, lt=1.0, description="structural damping ratio (Rayleigh, at the natural modes damping_modes; the modes stage gives the ratio at every mode)")
+    damping_modes: list[Annotated[int, Field(ge=1, le=100)]] = Field(
+        [1, 2], min_length=2, max_length=2,
+        description="the two natural modes (1-based, in vacuo, not flapping) whose damping ratio Rayleigh damping sets to `damping`: between their frequencies the ratio is below it, beyond them above; a round spar's modes 1 and 2 share a frequency (its two bending planes), and [1, 3] then spans its first bending to the next frequency (the modes stage warns)")
     lumped_masses: list[LumpedMass] = Field([], description="point masses on the skeleton (model 'beam')")
     modes: int = Field(10, ge=1, le=500, description="natural modes computed by the `modes` stage (model 'beam')")
 
@@ -159,6 +173,8 @@ class Structure(Section):
     def _beam_needs_rods(self):
         if self.model == "beam" and not self.rods:
             raise ValueError("model 'beam' needs at least one entry in `rods`")
+        if self.damping_modes[0] == self.damping_modes[1]:
+            raise ValueError("damping_modes: two different modes (Rayleigh damping is set at two frequencies)")
         return self
 
 

@@ -28,8 +28,9 @@ import math
 
 import numpy as np
 
-from ..builders import load_skeleton
-from ..fsi_runs import SMALL_ROTATION_DEG, CouplingFailed, FsiRun, largest_crease, largest_rotation, run_fsi
+from ..builders import build_beam_model, load_skeleton
+from ..fsi_runs import (SMALL_ROTATION_DEG, CouplingFailed, FsiRun, largest_crease, largest_rotation, rayleigh_warning,
+                        run_fsi)
 from ..jobs import FLEXIBLE_SECTIONS
 from ..plots import downstroke_spans, shade_downstroke
 from ..store import pyplot, save_figure, write_h5, write_pvd, write_text, write_vtu, write_wing_pair_vtu
@@ -55,8 +56,13 @@ def run(ctx: StageContext) -> dict:
         bar.set_postfix_str(f"{log.kind} {log.windows[-1]}: {log.iterations[-1]} it, residual {log.residuals[-1]:.1e}",
                             refresh=False)
 
+    model = build_beam_model(case, skeleton)
+    damping = rayleigh_warning(model, case.structure)
+    if damping:
+        ctx.warn(damping)
     try:
-        result = run_fsi(case, skeleton, lattice=lattice, progress=progress, frames=case.aero.vtk, monitor=monitor)
+        result = run_fsi(case, skeleton, lattice=lattice, progress=progress, frames=case.aero.vtk, monitor=monitor,
+                         model=model)
     except CouplingFailed as error:
         _write_iterations(ctx, error.iterations)
         raise

@@ -17,12 +17,13 @@ Writes
   (one wing: rods + skin + lumped, kg),
   skin_mass (kg) and lumped_mass (on the nodes: [structure] lumped_masses, and the skin with "nodes"), dof
   (free DOFs), effective-mass fractions of the flapping (z) direction, and the
-  Rayleigh coefficients of the damping ratio on the first two modes;
+  Rayleigh coefficients of the damping ratio at [structure] damping_modes;
 - modes.h5: frequencies, mass-normalised mode shapes (mode, node, 6) in the
   wing frame [m/sqrt(kg), rad/sqrt(kg)], nodes, elements, participation;
 - vtk/mode_<k>.vtu (first modes, right wing, body axes at zero flapping, a
-  `displacement` field scaled to 10 % of the semi-span: Warp By Vector in
-  ParaView) and vtk/modes.pvd (the modes as a sequence);
+  `displacement` field scaled so that the largest motion of a node, or of a
+  point half a root chord from it, is 10 % of the semi-span: Warp By Vector in
+  ParaView; `rotation` unscaled) and vtk/modes.pvd (the modes as a sequence);
 - modes.png: the first mode shapes.
 """
 
@@ -34,10 +35,11 @@ import numpy as np
 
 from structure.frame import FrameState, frame_operators
 from structure.modal import Modes, degenerate_groups, paired_modes, participation, solve_modes, split_degenerate
-from structure.model import BeamModel, rayleigh_coefficients, rayleigh_ratios
+from structure.model import BeamModel, rayleigh_ratios
 
 from ..builders import build_beam_model, load_skeleton, wing_kinematics
 from ..errors import StageError
+from ..fsi_runs import rayleigh_of, rayleigh_warning
 from ..store import pyplot, save_figure, write_h5, write_pvd, write_vtu
 from .base import Stage, StageContext
 
@@ -99,7 +101,11 @@ def run(ctx: StageContext) -> dict:
     damping = case.structure.damping
     a, b = (0.0, 0.0)
     if damping > 0 and omega.size >= 2:
-        a, b = rayleigh_coefficients(damping, omega[0], omega[1])
+        pair = tuple(case.structure.damping_modes)
+        a, b = rayleigh_of(model, damping, pair)  # the coupled runs' own, whatever structure.modes counts
+        warning = rayleigh_warning(model, case.structure)  # a user's trial: 16 times the ratio at mode 8, silent
+        if warning:
+            ctx.warn(warning)
 
     write_h5(
         ctx.dir / "modes.h5",
@@ -147,11 +153,18 @@ def run(ctx: StageContext) -> dict:
     }
 
 
-def _scaled(shape: np.ndarray, semi_span: float) -> np.ndarray:
-    """Translations of a mode scaled so the largest is 10 % of the semi-span."""
-    u = shape[:, :3]
-    peak = np.abs(u).max()
-    return u * (0.1 * semi_span / peak) if peak > 0 else u
+def _scale(shape: np.ndarray, semi_span: float, arm: float) -> float:
+    """The factor that draws a mode's largest motion at 10 % of the semi-span: that of its nodes (translations) or of
+    points ``arm`` [m] from them (rotations: half the root chord, where the skin is). By the translations alone a
+    straight spar's torsion mode (translations of 2e-13) was drawn as its round-off, a wavy bending (a user's
+    trial)."""
+    peak = max(float(np.abs(shape[:, :3]).max()), arm * float(np.abs(shape[:, 3:6]).max()))
+    return 0.1 * semi_span / peak if peak > 0 else 1.0
+
+
+def _scaled(shape: np.ndarray, case) -> np.ndarray:
+    """Translations of a mode at the drawing's scale (:func:`_scale`)."""
+    return shape[:, :3] * _scale(shape, case.wing.semi_span, 0.5 * case.wing.root_chord)
 
 
 def _write_vtk(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.ndarray) -> None:
@@ -165,7 +178,7 @@ def _write_vtk(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: n
             points,
             [("line", model.elements)],
             point_data={
-                "displacement": _scaled(shapes[k], ctx.case.wing.semi_span),
+                "displacement": _scaled(shapes[k], ctx.case),
                 "rotation": shapes[k][:, 3:],
                 "shape_magnitude": np.linalg.norm(shapes[k][:, :3], axis=1),
             },
@@ -207,10 +220,21 @@ def _plot(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.nda
         if k >= count:
             ax.axis("off")
             continue
-        x1 = x0 + _scaled(shapes[k], ctx.case.wing.semi_span)
+        scale = _scale(shapes[k], ctx.case.wing.semi_span, 0.5 * ctx.case.wing.root_chord)
+        x1 = x0 + scale * shapes[k][:, :3]
         for x, style in ((x0, dict(color="0.7", lw=0.8)), (x1, dict(color="C3", lw=1.4))):
             seg = _oblique(_segments(x, model.elements))  # one polyline with breaks: fast to draw
             ax.plot(seg[:, 0], seg[:, 1], **style)
+        half = 0.5 * ctx.case.wing.root_chord
+        if half * np.abs(shapes[k][:, 3:6]).max() > np.abs(shapes[k][:, :3]).max():
+            # a mode of the rotations more than of the translations (a torsion): chordwise ticks at the nodes, turned
+            # with them, show what the rod's line does not
+            arm = np.array([0.25 * ctx.case.wing.root_chord, 0.0, 0.0])
+            ends = [x1 + sign * (arm + scale * np.cross(shapes[k][:, 3:6], arm)) for sign in (-1.0, 1.0)]
+            ticks = np.full((len(x0), 3, 3), np.nan)
+            ticks[:, 0], ticks[:, 1] = ends
+            tick = _oblique(ticks.reshape(-1, 3))
+            ax.plot(tick[:, 0], tick[:, 1], color="C0", lw=0.6)
         root = _oblique(x0[model.clamped])
         ax.plot(root[:, 0], root[:, 1], "k.", ms=4)
         ax.set_aspect("equal", adjustable="datalim")
@@ -219,8 +243,9 @@ def _plot(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.nda
         # oblique: the chord recedes to the right and down, so the axes are not the span and the height alone
         ax.set_xlabel(f"y - {OBLIQUE[0]:.2f} x (span, chord receding) [m]", fontsize=7)
         ax.set_ylabel(f"-z + {OBLIQUE[1]:.2f} x (up) [m]", fontsize=7)
-    fig.suptitle(f"{ctx.case.case.name}: natural modes of the wing skeleton (root clamped; grey: undeformed; largest "
-                 "translation drawn at 10 % of the semi-span)", fontsize=10)
+    fig.suptitle(f"{ctx.case.case.name}: natural modes of the wing skeleton (root clamped; grey: undeformed; the "
+                 "largest motion of a node or of a point half a root chord from it drawn at 10 % of the semi-span; "
+                 "blue, where rotations lead: chordwise ticks turned with the nodes)", fontsize=9)
     fig.tight_layout()
     save_figure(fig, ctx.dir / "modes.png")
 
@@ -233,13 +258,14 @@ STAGE = Stage(
     # the skeleton alone: a change of the geometry stage's other inputs ([vehicle] mass, the tail) leaves the modes as
     # they are (a contract audit: a new vehicle mass recomputed them)
     uses={"geometry": ("skeleton.npz",)},
-    version="6",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
+    version="7",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
     # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
     # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz); 4: participation over every DOF
     # (base excitation through the root), effective_mass_fraction_z of the whole mass; the skin's mapped masses
     # through the RBF measured in the skeleton's span (coupling.rbf); 5: damping_ratios, the Rayleigh damping's ratio
     # at every mode; 6: frequencies_flapping_hz paired with the modes by MAC (not sorted apart, flapping_pair_mac),
-    # degenerate_modes given in the basis the spin splits
+    # degenerate_modes given in the basis the spin splits; 7: Rayleigh damping at structure.damping_modes (a repeated
+    # pair warned of), the drawings scaled by the rotations too
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

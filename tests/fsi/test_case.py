@@ -125,6 +125,16 @@ def test_the_resolved_case_names_its_data_files_from_any_folder(tmp_path):
             "structure.rods[0].points[1]",
             "behind the trailing edge",
         ),
+        # a batten far off the surface (a user's trial: its end 0.3 m below an 8 cm chord ran, the planform alone
+        # checked in x and y)
+        (
+            lambda d: d.update(structure={"model": "beam", "rods": [
+                {"name": "a", "points": [[0, 0, 0], [-0.5 * d["wing"]["root_chord"], 0.5 * d["wing"]["semi_span"],
+                                                     0.3]],
+                 "section": {"diameter": 1e-3}, "material": {"E": 1e9, "G": 1e8, "density": 1e3}}]}),
+            "structure.rods[0].points[1]",
+            "off the wing's surface",
+        ),
     ],
 )
 def test_bad_input_exits_2_naming_the_key_and_writes_nothing(tmp_path, capsys, minimal_case, mutate, key_path, expected):
@@ -358,3 +368,23 @@ def test_messages_for_a_quoted_dotted_key_a_key_in_another_case_and_a_non_ascii_
     with pytest.raises(CaseError, match=r"derivatives.XU: .*did you mean 'Xu'"):
         parse_case(data)
     assert _label("wing.mesh_file", "plätte.stl") == "mesh_file-pl_tte.stl"
+
+
+@pytest.mark.parametrize("section, expected", [
+    ({"diameter": 0.004, "inner_diameter": 0.003}, "`inner_diameter`: not a dimension of shape = 'circular' (the "
+                                                   "default), which takes `diameter`; a tube is shape = 'hollow'"),
+    ({"shape": "rectangle", "width": 0.01, "height": 0.001, "diameter": 0.002}, "`diameter`: not a dimension of shape "
+                                                                              "= 'rectangle', which takes `width`, "
+                                                                              "`height`"),
+    ({"shape": "hollow", "diameter": 0.004, "inner_diameter": 0.003, "height": 0.001}, "`height`: not a dimension"),
+])
+def test_a_dimension_the_sections_shape_does_not_take_is_refused(minimal_case, section, expected):
+    """A tube's inner diameter without shape = 'hollow' ran as the default solid rod (2.3 times the mass, the first
+    frequency 20 % low) without a word (a user's trial): a dimension of another shape is refused, naming it."""
+    minimal_case["structure"] = {"model": "beam", "rods": [{"name": "spar", "points": [[0, 0, 0], [0, 0.15, 0]],
+                                                            "section": section,
+                                                            "material": {"E": 1.2e11, "G": 5e9, "density": 1600}}]}
+    with pytest.raises(CaseError) as info:
+        parse_case(minimal_case, "x.toml")
+    assert any(p.startswith("structure.rods[0].section:") and expected in p for p in info.value.problems), \
+        info.value.problems

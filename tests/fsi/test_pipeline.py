@@ -190,6 +190,8 @@ def test_a_failed_or_interrupted_recompute_keeps_or_replaces_the_old_result(tmp_
     with pytest.raises((SystemError, StageError)):
         run_pipeline(case, tmp_path, stages=["geometry"], quiet=True, force=True, interrupted=lambda: interrupted)
     after = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+    # an interruption's partial files go (a user's trial found .geometry.new after a Ctrl-C)
+    assert (tmp_path / "cache" / ".geometry.new").exists() == (failure == "SystemError")
     if kept:
         assert after == before
     else:

@@ -30,6 +30,7 @@ def test_the_bundled_cases_have_no_notes(name):
     ("E", 120.0, "structure.rods[1].material.E = 120 Pa"),  # 120 GPa given as 120
     ("G", 5.0e3, "structure.rods[1].material.G = 5000 Pa"),  # 5 GPa in MPa
     ("density", 1.6, "structure.rods[1].material.density = 1.6 kg/m^3"),  # 1.6 g/cm^3
+    ("G", 2.0e11, "structure.rods[1].material.G = 2e+11 Pa exceeds E / 2"),  # a trial's: Poisson's ratio -0.7
 ])
 def test_a_rod_material_in_the_wrong_unit_is_noted(key, value, expected):
     def edit(data):

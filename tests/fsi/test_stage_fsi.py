@@ -48,8 +48,11 @@ def test_fsi_stage_outputs_and_cache(tmp_path):
     for name in ("deflection.png", "forces.png", "snapshots.png", "vtk/fsi.pvd", "vtk/skeleton.pvd"):
         assert (folder / name).is_file(), name
     assert summary["rigid"]["lift"] != summary["lift"]
-    # the spar bends by millimetres: its rotations stay in the linear beam's range, without a warning
-    assert 0.0 < summary["max_rotation_deg"] < 5.0 and not summary.get("warnings")
+    # the spar bends by millimetres: its rotations stay in the linear beam's range, without a warning; its damping
+    # (Rayleigh at modes 1 and 2, its two bending planes of one frequency) is warned of, as the modes stage does
+    warnings = summary.get("warnings", [])
+    assert 0.0 < summary["max_rotation_deg"] < 5.0 and not [w for w in warnings if not w.startswith("Rayleigh")]
+    assert len(warnings) == 1 and "structure.damping_modes = [1, 3]" in warnings[0]
     assert 0.0 < summary["max_crease_deg"] < 10.0
     again = run_pipeline(case, tmp_path, stages=["fsi"], quiet=True)
     assert not any(o.computed for o in again)

@@ -127,18 +127,36 @@ def test_a_lumped_mass_off_the_rods_keeps_its_position():
 
 
 def test_the_summary_gives_the_rayleigh_damping_ratio_of_every_mode(tmp_path):
-    """[structure] damping 0.02: the ratio is 0.02 at the first two modes and zeta_i = a / (2 w_i) + b w_i / 2
-    at the others (Clough & Penzien); the spar's first two are its (equal) flapwise and chordwise bending, so its
-    second bending pair (6.27 w_1, Blevins) is damped 3.2 times as much, which the summary shows."""
-    outcomes = run_pipeline(_spar_case(damping=0.02), tmp_path, stages=["modes"], quiet=True)
-    summary = {o.name: o.result.summary for o in outcomes}["modes"]
-    omega = 2 * math.pi * np.array(summary["frequencies_hz"])
-    zeta = np.array(summary["damping_ratios"])
-    a, b = summary["rayleigh_alpha"], summary["rayleigh_beta"]
-    np.testing.assert_allclose(zeta, a / (2 * omega) + b * omega / 2, rtol=1e-12)
-    assert zeta[:2] == pytest.approx([0.02, 0.02], rel=1e-9)
-    second_bending = int(np.argmin(np.abs(omega / omega[0] - 6.27)))
-    assert zeta[second_bending] == pytest.approx(0.02 * (1 / 6.27 + 6.27) / 2, rel=0.01)
+    """[structure] damping 0.02: the ratio is 0.02 at damping_modes (default the first two) and zeta_i = a / (2 w_i) +
+    b w_i / 2 at the others (Clough & Penzien). The spar's first two are its (equal) flapwise and chordwise bending,
+    so its second bending pair (6.27 w_1, Blevins) is damped 3.2 times as much: the stage warns, naming the mode
+    damped most and damping_modes = [1, 3] (a user's trial found 16 times the ratio at the eighth mode without a
+    word); with them the ratio is 0.02 at the second bending and below it in between. The coupled runs take the
+    same coefficients (fsi.fsi_runs.rayleigh_of)."""
+    from fsi.builders import build_beam_model, case_skeleton, wing_lattice
+    from fsi.fsi_runs import rayleigh_of
+
+    for pair in ([1, 2], [1, 3]):
+        case = _spar_case(damping=0.02, damping_modes=pair)
+        outcomes = run_pipeline(case, tmp_path / str(pair[1]), stages=["modes"], quiet=True)
+        summary = {o.name: o.result.summary for o in outcomes}["modes"]
+        omega = 2 * math.pi * np.array(summary["frequencies_hz"])
+        zeta = np.array(summary["damping_ratios"])
+        a, b = summary["rayleigh_alpha"], summary["rayleigh_beta"]
+        np.testing.assert_allclose(zeta, a / (2 * omega) + b * omega / 2, rtol=1e-12)
+        model = build_beam_model(case, case_skeleton(case, wing_lattice(case)))
+        assert rayleigh_of(model, 0.02, tuple(pair)) == pytest.approx((a, b), rel=1e-12)
+        second_bending = int(np.argmin(np.abs(omega / omega[0] - 6.27)))
+        warned = [w for w in summary.get("warnings", []) if w.startswith("Rayleigh damping")]
+        if pair == [1, 2]:
+            assert zeta[:2] == pytest.approx([0.02, 0.02], rel=1e-9)
+            assert zeta[second_bending] == pytest.approx(0.02 * (1 / 6.27 + 6.27) / 2, rel=0.01)
+            assert len(warned) == 1 and "share a frequency" in warned[0]
+            assert "structure.damping_modes = [1, 3] sets it at the next distinct frequency" in warned[0]
+        else:
+            assert omega[2] / omega[0] == pytest.approx(6.27, rel=0.01)  # mode 3: the second bending
+            assert zeta[[0, 2]] == pytest.approx([0.02, 0.02], rel=1e-9)
+            assert zeta[:3].max() <= 0.02 * (1 + 1e-9) and not warned
 
 
 def test_a_wing_pair_heavier_than_the_vehicle_is_warned_of(tmp_path):
@@ -195,3 +213,21 @@ def test_a_rod_orientation_along_the_rod_is_refused(orientation, message):
            "section": {"shape": "circular", "diameter": D}, "material": {"E": E, "G": G, "density": RHO}}
     with pytest.raises(UserError, match=rf"structure.rods.0.*{message}"):
         _spar_case(rods=[rod])
+
+
+def test_a_torsion_mode_is_drawn_at_the_scale_of_its_rotation_not_of_its_round_off():
+    """The drawings' scale takes the rotations (at half a root chord from the node) beside the translations: a straight
+    spar's torsion mode, whose translations are round-off, is drawn still (its ticks turn), not as that round-off
+    blown up to 10 % of the semi-span (a user's trial saw a wavy "bending")."""
+    from fsi.stages.modes import _scale
+
+    shape = np.zeros((5, 6))
+    shape[:, 3:6] = np.outer(np.linspace(0.0, 1.0, 5), [0.0, 2.0, 0.0])  # twist about y, growing outboard
+    shape[:, :3] = 1e-13 * np.random.default_rng(0).standard_normal((5, 3))
+    scale = _scale(shape, semi_span=0.25, arm=0.04)
+    assert scale == pytest.approx(0.1 * 0.25 / (0.04 * 2.0))
+    assert np.abs(scale * shape[:, :3]).max() < 1e-12  # the round-off stays round-off
+    bending = np.zeros((5, 6))
+    bending[:, 2] = np.linspace(0.0, 3.0, 5)
+    bending[:, 3] = np.linspace(0.0, 1.0, 5)  # its slope
+    assert _scale(bending, semi_span=0.25, arm=0.04) == pytest.approx(0.1 * 0.25 / 3.0)
