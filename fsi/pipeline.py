@@ -341,6 +341,9 @@ def run_pipeline(
                 try:
                     if folder.is_dir() and (folder / "case.toml").is_file():
                         _write_stage_states(case, folder, quiet)
+                except OSError as error:  # a full disk, say: the run's own outcome (or error) goes on
+                    print(f"fsi: warning: {folder / STAGE_STATES} not written: {error.strerror or error}",
+                          file=sys.stderr)
                 finally:
                     lock.__exit__(None, None, None)
     finally:
