@@ -207,6 +207,21 @@ def _ignored(case) -> list[str]:
         if set_keys:
             notes.append(", ".join(f"dynamics.{name}" for name in set_keys)
                          + f" not used: dynamics.loads = {dyn.loads!r} (they are the quasi-steady loads')")
+    # sections whose stage needs others the case lacks (a newcomer's [stability] alone ran geometry and aero, without
+    # a word; `fsi stability` said why)
+    missing = [name for name in ("trim", "derivatives") if getattr(case, name) is None]
+    if case.stability is not None and missing:
+        notes.append(f"[stability] given, but the stability and sweep stages also need "
+                     f"{' and '.join(f'[{name}]' for name in missing)}: they do not run (an empty [trim] and "
+                     "[derivatives] take their defaults)")
+    if case.derivatives is not None and case.trim is None:
+        notes.append("[derivatives] given, but the derivatives stage flies about the trim state: without [trim] it "
+                     "does not run")
+    t = case.trim
+    if t is not None and not t.given and t.mass == "from-lift" and "mass" not in t.model_fields_set:
+        notes.append(f"vehicle.mass = {case.vehicle.mass:g} kg is not the trim's: with one flight unknown the trim "
+                     "takes the weight from the lift ([trim] mass = 'from-lift', the default; mass = 'given' flies "
+                     "this mass, with velocity and angle_of_attack as the unknowns)")
     c = case.coupling
     if case.structure.model == "beam" and c.acceleration == "none" and "relaxation" in c.model_fields_set \
             and c.scheme == "strong":  # a user's trial lowered it, as a divergence message had said, to no effect

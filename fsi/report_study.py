@@ -314,8 +314,10 @@ def _pitch_rate_use(summary: dict) -> str:
 
 def _mode_kind(mode: dict) -> str:
     """A mode's kind with its classic name where the eigen-analysis gives one (stability.longitudinal.mode_names)."""
-    kind = mode.get("kind", DASH)
-    return f"{kind} ({mode['name']})" if mode.get("name") else kind
+    kind, name = mode.get("kind", DASH), mode.get("name")
+    if not name:
+        return kind
+    return f"{kind} ({name.replace(' (', ', ').rstrip(')')})" if "(" in name else f"{kind} ({name})"  # no (a (b))
 
 
 def _static_margin(summary: dict) -> str:
@@ -376,6 +378,7 @@ def sweep_table(found: list[CaseResults]) -> Table | None:
         ("parameter", *(s.get("parameter", DASH) for s in sums)),
         ("unit", *(s.get("unit", DASH) for s in sums)),
         ("range", *(span(s) for s in sums)),
+        ("neutral point (Mw = 0, in the sweep's measure)", *(num(s.get("neutral_point"), 4) for s in sums)),
         ("stable share of the range", *(num(s.get("stable_fraction"), 3) for s in sums)),
         ("critical values (stability changes)", *(", ".join(num(c, 5) for c in s.get("critical", [])) or "none"
                                                   for s in sums)),

@@ -173,7 +173,9 @@ class StageContext:
         """A tqdm progress bar on stderr (silent with --quiet)."""
         from tqdm import tqdm
 
-        return tqdm(iterable, total=total, desc=desc or self.stage, disable=self.quiet, file=sys.stderr, leave=False, dynamic_ncols=True)
+        # disable=None: none on a file or a pipe either (its carriage returns filled a newcomer's log), only on a terminal
+        return tqdm(iterable, total=total, desc=desc or self.stage, disable=True if self.quiet else None,
+                    file=sys.stderr, leave=False, dynamic_ncols=True)
 
     def log(self, message: str) -> None:
         """A progress message on stderr (silent with --quiet)."""

@@ -101,7 +101,7 @@ def run(ctx: StageContext) -> dict:
                      "strip aerodynamics cruder than the UVLM's; a load table repeats the flapping loads whatever the "
                      "body does, and no UVLM-coupled flight simulation is part of this version)")
     verdict = "stable" if res.stable else "unstable"
-    ctx.log(f"{verdict}: " + ", ".join(f"{m.kind}{f' ({m.name})' if m.name else ''} "
+    ctx.log(f"{verdict}: " + ", ".join(f"{m.kind}{f': {m.name}' if m.name else ''} "
                                        f"{m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))
     # complex whatever the roots (numpy's eig gives real arrays where every root is real: a user's script met float64
     # in one case and complex128 in the next)
@@ -137,7 +137,7 @@ def _plot(ctx: StageContext, res) -> None:
     for i, m in enumerate(res.modes, 1):
         pts = [m.eigenvalue] + ([m.eigenvalue.conjugate()] if m.kind == "oscillatory" else [])
         ax.plot([p.real for p in pts], [p.imag for p in pts], markers[m.kind], ms=9, mew=2, color=f"C{i - 1}",
-                mfc="none", label=f"mode {i}: {m.kind}" + (f" ({m.name})" if m.name else ""))
+                mfc="none", label=f"mode {i}: {m.kind}" + (f", {m.name}" if m.name else ""))
         ax.annotate(f"{i}", (m.eigenvalue.real, m.eigenvalue.imag), textcoords="offset points", xytext=(6, 6))
     ax.axvline(0.0, color="0.4", lw=0.8)
     ax.axhline(0.0, color="0.8", lw=0.8)

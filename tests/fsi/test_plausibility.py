@@ -182,3 +182,25 @@ def test_a_lumped_mass_far_from_the_rods_is_noted():
 
     notes = case_notes(_case("flexible-wing-modes.toml", far))
     assert len(notes) == 1 and "structure.lumped_masses[1].position lies 1.73e+03 m from the nearest rod" in notes[0]
+
+
+def test_sections_whose_stage_will_not_run_and_an_unused_mass_are_noted():
+    """A newcomer's [stability] without [trim] and [derivatives] ran geometry and aero only, without a word; and the
+    default weight from the lift left the [vehicle] mass unused, also without a word: both noted (the bundled
+    cases, which say mass = 'from-lift' in so many words, are not)."""
+    def only_stability(data):
+        data.pop("trim", None)
+        data.pop("derivatives", None)
+        data["stability"] = {}
+
+    notes = case_notes(_case("dove-rigid.toml", only_stability))
+    assert any("[stability] given, but the stability and sweep stages also need [trim] and [derivatives]" in n
+               for n in notes), notes
+
+    def default_mass(data):
+        data["trim"].pop("mass", None)
+        data["trim"]["unknowns"] = ["velocity"]
+        data["trim"].pop("tail", None)
+
+    notes = case_notes(_case("dove-rigid.toml", default_mass))
+    assert any("vehicle.mass = 0.279 kg is not the trim's" in n for n in notes), notes

@@ -190,6 +190,8 @@ def test_a_sweep_with_a_critical_cg_is_reported_with_it(tmp_path, capsys):
     md = (out / "given-derivatives" / "report" / "report.md").read_text()
     assert num(sweep["critical"][0], 5) in md and "the roots at the critical CG marked" in md
     assert "not computed" not in md
+    # the sweep's neutral point in its table (a newcomer found it in the plot's title alone)
+    assert f"| neutral point (Mw = 0, in the sweep's measure) | {num(sweep['neutral_point'], 4)} |" in md
     # the eigenvalue table as the summary's roots say: times, periods and damping recomputed here
     import math
 
