@@ -297,7 +297,9 @@ class AeroSetup:
         """Refuse a diverged step (:meth:`diverged`): the free wake passed through the lattice."""
         if self.diverged(result):
             # a prescribed wake is no remedy with leading-edge shedding, which refuses one (fsi.case.aero)
-            prescribed = "" if self.options.lesp_critical is not None else " or set aero.wake = \"prescribed\""
+            # nor in hover, where a prescribed wake would stay on the trailing edge (fsi.case refuses it)
+            prescribed = ("" if self.options.lesp_critical is not None or self.velocity == 0.0
+                          else " or set aero.wake = \"prescribed\"")
             raise StageError(
                 f"the UVLM diverged at t = {t:.4g} s (step {step}): the free wake came too close to the "
                 f"wing; increase aero.vortex_core_radius (now {self.options.core_radius:g} m, try a quarter "

@@ -32,6 +32,10 @@ FEW_STEPS = 20
 """Fewer steps per cycle than this are noted: on the bird wing 20 steps moved the lift by 36 % from 40 (and the
 run was not periodic in 10 cycles; a user's trial), 40 to 80 by 0.4 %."""
 
+ATTACHED_INCIDENCE_DEG = 20.0
+"""Flight incidences beyond which attached flow is noted: a thin wing's leading edge separates near 10-15 degrees at
+these Reynolds numbers, and the attached UVLM's lift grows on with the full suction."""
+
 WING_LOADING_RANGE = (0.5, 2000.0)
 """Weights per wing area [N/m^2] beyond which [vehicle] mass is noted, where the stages use it: from butterflies
 (about 1) to the heaviest flying birds (about 200, the mute swan's; a dove's is about 30) with a factor of 2 and 10 of
@@ -91,6 +95,12 @@ def _aero_notes(case) -> list[str]:
     if aero.steps_per_cycle < FEW_STEPS:
         notes.append(f"aero.steps_per_cycle = {aero.steps_per_cycle} is coarse: on the bird wing 20 steps moved the "
                      "lift by 36 % from 40, and 40 to 80 by 0.4 %")
+    alpha = case.flight.angle_of_attack_deg
+    if aero.leading_edge == "attached" and abs(alpha) > ATTACHED_INCIDENCE_DEG:
+        notes.append(f"flight.angle_of_attack_deg = {alpha:g} with aero.leading_edge = 'attached': the flow stays "
+                     "attached at any incidence, with the full leading-edge suction (a user's trial: C_L 2.3 at 30 "
+                     "deg, 4.8 at 90 deg on a flat rectangle, where a separated plate has about none); "
+                     "leading_edge = 'lesp' or a suction efficiency models the separation")
     return notes
 
 

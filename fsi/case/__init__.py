@@ -65,6 +65,15 @@ class Case(Section):
         return data
 
     @model_validator(mode="after")
+    def _hover_wake(self):
+        # a prescribed wake moves with the flight speed alone: in hover its rows stay on the trailing edge, and a run
+        # gave "periodic" loads of no meaning without a word (a user's trial, told so by a divergence message)
+        if self.flight.velocity == 0.0 and self.aero.wake == "prescribed":
+            raise ValueError("aero.wake: a prescribed wake is carried by the flight speed alone, and in hover "
+                             "(flight.velocity = 0) it would stay on the trailing edge; hover needs wake = 'free'")
+        return self
+
+    @model_validator(mode="after")
     def _one_tail(self):
         if self.trim is not None and "tail_incidence" in self.trim.unknowns and self.tail is None:
             raise ValueError("trim.unknowns: 'tail_incidence' needs a [tail] section")

@@ -388,3 +388,16 @@ def test_a_dimension_the_sections_shape_does_not_take_is_refused(minimal_case, s
         parse_case(minimal_case, "x.toml")
     assert any(p.startswith("structure.rods[0].section:") and expected in p for p in info.value.problems), \
         info.value.problems
+
+
+def test_a_prescribed_wake_in_hover_is_refused(minimal_case):
+    """A prescribed wake moves with the flight speed alone: at velocity 0 its rows would stay on the trailing edge (a
+    user's trial, told by a divergence message to prescribe it, got "periodic" loads of no meaning)."""
+    minimal_case["flight"]["velocity"] = 0.0
+    minimal_case["aero"] = {"wake": "prescribed"}
+    with pytest.raises(CaseError) as info:
+        parse_case(minimal_case, "x.toml")
+    assert any(p.startswith("aero.wake: a prescribed wake is carried by the flight speed alone") for p in
+               info.value.problems), info.value.problems
+    minimal_case["aero"] = {"wake": "free"}
+    assert parse_case(minimal_case).aero.wake == "free"

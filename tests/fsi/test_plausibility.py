@@ -204,3 +204,18 @@ def test_sections_whose_stage_will_not_run_and_an_unused_mass_are_noted():
 
     notes = case_notes(_case("dove-rigid.toml", default_mass))
     assert any("vehicle.mass = 0.279 kg is not the trim's" in n for n in notes), notes
+
+
+def test_a_high_incidence_in_attached_flow_is_noted():
+    """30 degrees with the attached flow's full leading-edge suction (a user's trial: C_L 2.3, and 4.8 at 90 degrees)
+    is noted; with leading-edge shedding it is not."""
+    def steep(leading_edge):
+        def edit(data):
+            data["flight"]["angle_of_attack_deg"] = 30.0
+            data["aero"]["leading_edge"] = leading_edge
+            if leading_edge == "lesp":
+                data["aero"]["vortex_core_radius"] = 0.01
+        return edit
+
+    assert any("with aero.leading_edge = 'attached'" in n for n in case_notes(_case("bird-wing.toml", steep("attached"))))
+    assert not any("leading_edge" in n for n in case_notes(_case("bird-wing.toml", steep("lesp"))))
