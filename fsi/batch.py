@@ -25,6 +25,8 @@ import csv
 import hashlib
 import io
 import json
+import math
+import re
 import tomllib
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
@@ -58,22 +60,35 @@ def read_cases(paths: list[str]) -> list[tuple[str, dict, Path]]:
             raise CaseError(path, ["file not found"]) from None
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError) as error:
             raise CaseError(path, [f"cannot read the case file: {error}"]) from None
-        swept = "batch" in data
+        swept = _swept_paths(data)
         for name, raw in expand(data, path):
             try:
                 case = parse_case(raw, path)  # names the key (e.g. a misspelt key path of the sweep) and the file
             except CaseError as error:
-                if not swept:
-                    raise
-                # the value came from [batch] vary, not from the key the message names (a user's trial read its
-                # file's own velocity = 5 against "flight.velocity: ... (got -6)")
-                raise CaseError(path, [f"batch.vary, case {name}: {problem}" for problem in error.problems]) from None
+                # a swept key's value came from [batch] vary, not from the key the message names (a user's trial
+                # read its file's own velocity = 5 against "flight.velocity: ... (got -6)"); the file's own keys'
+                # problems are said as they are
+                raise CaseError(path, [f"batch.vary, case {name}: {problem}" if _about(problem, swept) else problem
+                                       for problem in error.problems]) from None
             cases.append((case.case.name, raw, path))
     names = [name for name, _, _ in cases]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise UserError(f"several cases share the name(s) {', '.join(duplicates)}: their results folders would collide")
     return cases
+
+
+def _swept_paths(data: dict) -> list[str]:
+    """The key paths a raw case's [batch] vary sweeps, entries as ``rods.0`` ([] without a sweep)."""
+    vary = data.get("batch", {}).get("vary", {}) if isinstance(data.get("batch"), dict) else {}
+    return [re.sub(r"\[(\d+)\]", r".\1", str(path)) for path in vary] if isinstance(vary, dict) else []
+
+
+def _about(problem: str, paths: list[str]) -> bool:
+    """Whether a case problem ("key.path: ...") is about one of the swept ``paths`` (the key, a key inside it, or
+    the section holding it)."""
+    key = re.sub(r"\[(\d+)\]", r".\1", problem.split(":", 1)[0].strip())
+    return any(key == p or key.startswith(p + ".") or p.startswith(key + ".") for p in paths)
 
 
 def _run_case(case, out: Optional[str], stages, force: bool, runs, interrupted: Callable[[], bool]) -> str:
@@ -280,8 +295,10 @@ def _number(value) -> str:
     return "" if value is None else repr(float(value)) if isinstance(value, float) else str(value)
 
 
-def _complex(re: float, im: float) -> str:
-    return f"{float(re)!r}{'+' if im >= 0 or im != im else ''}{float(im)!r}j"
+def _complex(real: float, imag: float) -> str:
+    """``a+bj`` as Python reads it back exactly (-0.0 too: "-1.0+-0.0j" did not parse)."""
+    sign = "-" if math.copysign(1.0, imag) < 0 else "+"
+    return f"{float(real)!r}{sign}{abs(float(imag))!r}j"
 
 
 def _short(cell: str) -> str:
@@ -314,7 +331,7 @@ def table_row(name: str, folder: Path, state: str, fresh: Optional[dict] = None)
            "angle_of_attack_deg": _number(trim.get("angle_of_attack_deg")), "mass_kg": _number(trim.get("mass")),
            "tail_moment_N_m": _number(trim.get("tail_moment"))}
     row.update({k: _number(deriv.get(k)) for k in ("Xu", "Xw", "Zu", "Zw", "Mu", "Mw")})
-    row["eigenvalues_1_s"] = " ".join(_complex(re, im) for re, im in eig)
+    row["eigenvalues_1_s"] = " ".join(_complex(real, imag) for real, imag in eig)
     row["stable"] = "" if "stable" not in stab else ("yes" if stab["stable"] else "no")
     row["critical_cg"] = " ".join(_number(float(v)) for v in sweep.get("critical", []) or [])
     # in the sweep's own measure, which the values alone do not say (a user's trial read chord fractions as metres)

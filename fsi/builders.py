@@ -183,7 +183,8 @@ def rods_off_the_planform(case, lattice: np.ndarray) -> list[str]:
             if abs(z - surface) > SURFACE_DISTANCE * case.wing.root_chord + slack:
                 problems.append(f"structure.rods[{k}].points[{j}]: z = {z:g} m lies {abs(z - surface):.3g} m off the "
                                 f"wing's surface (z = {surface:.3g} m there, wing frame, z down), more than "
-                                f"{SURFACE_DISTANCE:g} of the root chord: rods lie in the wing (a user's trial's batten "
+                                f"{SURFACE_DISTANCE:g} of the root chord: rods lie in the wing (a user's trial's "
+                                "batten "
                                 "ended 0.3 m off an 8 cm chord)")
     return problems
 

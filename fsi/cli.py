@@ -126,7 +126,8 @@ def _check(args) -> int:
             print(f"# {path}")
         print(case_to_toml(case))
         runner = "fsi batch" if case.batch is not None else "fsi run"  # fsi run refuses a sweep (a user's trial)
-        print(f"# {runner} {path} runs the stages{' of each case' if case.batch is not None else ''}: {', '.join(plan)}")
+        each = " of each case" if case.batch is not None else ""
+        print(f"# {runner} {path} runs the stages{each}: {', '.join(plan)}")
         # on the error stream, as fsi run's: the resolved case on the output (a file, or 250 lines on a terminal)
         # hid them (a user's trial: "fsi check case.toml > /dev/null" showed nothing of a modulus typed in GPa)
         note = time_warning(case, plan, case.run.workers)

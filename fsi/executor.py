@@ -274,9 +274,18 @@ class LocalExecutor(Executor):
             self._pool.shutdown()
 
 
+def usable_cores() -> int:
+    """The cores this process may run on: its CPU affinity (a container's or a batch job's cpuset), as numba counts
+    them for its default thread count, else the machine's."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
 def threads_per_worker(workers: int) -> int:
-    """numba threads of each of ``workers`` processes on this machine: cores // workers (at least 1)."""
-    return max(1, (os.cpu_count() or 1) // max(1, workers))
+    """numba threads of each of ``workers`` processes on this machine: usable cores // workers (at least 1)."""
+    return max(1, usable_cores() // max(1, workers))
 
 
 def _dask():

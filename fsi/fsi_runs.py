@@ -61,7 +61,7 @@ from structure.newmark import Newmark
 
 from .aero_runs import AeroRun, AeroSetup, Recorder, fly
 from .builders import build_beam_model, build_transfer
-from .errors import StageError
+from .errors import StageError, UserError
 
 
 SMALL_ROTATION_DEG = 15.0
@@ -114,11 +114,21 @@ def tip_node(model: BeamModel) -> int:
     return int(candidates[np.argmax(model.nodes[candidates, 0])])
 
 
+def _damping_modes_fit(model: BeamModel, modes: tuple[int, int]) -> None:
+    """Refuse damping_modes beyond what the skeleton has (the eigen-solver finds fewer modes than its degrees of
+    freedom: a review's [1, 100] on 18 of them ended in an IndexError)."""
+    largest = model.K_free.shape[0] - 1
+    if max(modes) > largest:
+        raise UserError(f"structure.damping_modes = {list(modes)}: the skeleton's {largest + 1} free degrees of "
+                        f"freedom give modes 1 to {largest}; give modes among them (more rod elements give more)")
+
+
 def rayleigh_of(model: BeamModel, ratio: float, modes: tuple[int, int] = (1, 2)) -> tuple[float, float]:
     """Rayleigh coefficients (a, b) of the damping ratio at the natural modes ``modes`` (1-based, [structure]
     damping_modes; 0, 0 without damping)."""
     if ratio <= 0.0:
         return 0.0, 0.0
+    _damping_modes_fit(model, modes)
     omega = solve_modes(model.K_free, model.M_free, max(modes)).omega
     return rayleigh_coefficients(ratio, omega[modes[0] - 1], omega[modes[1] - 1])
 
@@ -129,6 +139,7 @@ def rayleigh_warning(model: BeamModel, structure) -> Optional[str]:
     ratio, pair = structure.damping, tuple(structure.damping_modes)
     if ratio <= 0.0:
         return None
+    _damping_modes_fit(model, pair)
     count = min(max(pair) + 6, model.K_free.shape[0] - 1)
     omega = solve_modes(model.K_free, model.M_free, count).omega
     fitted = omega[[pair[0] - 1, pair[1] - 1]]

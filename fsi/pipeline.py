@@ -10,6 +10,7 @@ next run recomputes; every other stage keeps its complete result.
 from __future__ import annotations
 
 import hashlib
+import json
 import sys
 import time
 from dataclasses import dataclass
@@ -303,7 +304,10 @@ def run_pipeline(
                           "again", file=sys.stderr, flush=True)
                 if cached is not None and cached.summary.get("inputs_hash") == digest and not (force and name in requested):
                     if read_only is None and not (stage_dir / STAGE_MARKER).is_file():
-                        write_stage_marker(stage_dir)
+                        try:
+                            write_stage_marker(stage_dir)
+                        except (OSError, UserError):  # a full disk: the result is still taken, only read
+                            pass
                     results[name] = cached
                     outcomes.append(StageOutcome(name, cached, computed=False))
                     observer.stage_ended(name, computed=False)
@@ -341,9 +345,10 @@ def run_pipeline(
                 try:
                     if folder.is_dir() and (folder / "case.toml").is_file():
                         _write_stage_states(case, folder, quiet)
-                except OSError as error:  # a full disk, say: the run's own outcome (or error) goes on
-                    print(f"fsi: warning: {folder / STAGE_STATES} not written: {error.strerror or error}",
-                          file=sys.stderr)
+                except (OSError, UserError) as error:  # a full disk (store.write_json says it as a UserError): the
+                    # run's own outcome, or its own error, goes on
+                    print(f"fsi: warning: {folder / STAGE_STATES} not written: "
+                          f"{getattr(error, 'strerror', None) or error}", file=sys.stderr)
                 finally:
                     lock.__exit__(None, None, None)
     finally:
@@ -369,7 +374,13 @@ def _write_stage_states(case: Case, folder: Path, quiet: bool) -> None:
     except (OSError, ValueError):
         ours = False
     if ours:
-        write_json(path, stage_states(case, folder))
+        states = stage_states(case, folder)
+        try:
+            unchanged = path.exists() and read_json(path) == json.loads(json.dumps(states))
+        except (OSError, ValueError):
+            unchanged = False
+        if not unchanged:  # as case.toml: written when it changes
+            write_json(path, states)
     elif not quiet:
         print(f"fsi: note: {path} is not fsi's stage list: left as it is, not updated", file=sys.stderr)
 
@@ -446,8 +457,11 @@ def _compute(stage, case, stage_dir: Path, inputs, digest, executor, workers, qu
         raise
     except StageError as error:
         if not interrupted():
-            write_json(work / FAILURE_RECORD, {"error": str(error), "inputs_hash": digest,
-                                               "version": f"{__version__}/{stage.version}"})
+            try:
+                write_json(work / FAILURE_RECORD, {"error": str(error), "inputs_hash": digest,
+                                                   "version": f"{__version__}/{stage.version}"})
+            except (OSError, UserError):  # a full disk: the stage's own error is the one to say
+                pass
             _kept(stage_dir, install_stage_folder(work, stage_dir))
         else:
             discard_staging(work)

@@ -96,7 +96,8 @@ def _aero_notes(case) -> list[str]:
         notes.append(f"aero.steps_per_cycle = {aero.steps_per_cycle} is coarse: on the bird wing 20 steps moved the "
                      "lift by 36 % from 40, and 40 to 80 by 0.4 %")
     alpha = case.flight.angle_of_attack_deg
-    if aero.leading_edge == "attached" and abs(alpha) > ATTACHED_INCIDENCE_DEG:
+    if aero.leading_edge == "attached" and abs(alpha) > ATTACHED_INCIDENCE_DEG and case.flight.velocity > 0.0:
+        # (in hover angle_of_attack_deg is the body's attitude, no incidence)
         notes.append(f"flight.angle_of_attack_deg = {alpha:g} with aero.leading_edge = 'attached': the flow stays "
                      "attached at any incidence, with the full leading-edge suction (a user's trial: C_L 2.3 at 30 "
                      "deg, 4.8 at 90 deg on a flat rectangle, where a separated plate has about none); "

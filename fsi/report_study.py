@@ -133,7 +133,8 @@ def case_table(found: list[CaseResults]) -> Table:
         row("leading edge", flown(lambda f: {"attached": "attached (full suction)",
                                              "lesp": f"shedding above LESP {num(f.case.aero.critical_lesp)}"}.get(
             f.case.aero.leading_edge, f"suction efficiency eta_s = {num(f.case.aero.kept_suction)}"))),
-        row("lattice panels per wing", flown(lambda f: f"{f.case.wing.chordwise_panels} x {f.case.wing.spanwise_panels}")),
+        row("lattice panels per wing",
+            flown(lambda f: f"{f.case.wing.chordwise_panels} x {f.case.wing.spanwise_panels}")),
         row("steps per cycle", flown(lambda f: str(f.case.aero.steps_per_cycle))),
         row("wake", flown(lambda f: f.case.aero.wake)),
         row("tail", _tail_model),
@@ -444,7 +445,8 @@ def dynamics_table(found: list[CaseResults]) -> Table:
     for f in _with(found, "dynamics"):
         s = f.results["dynamics"].summary
         for model in s.get("models", []):
-            columns.append(f"{f.case.case.name} ({model.replace('multibody', 'multi-body').replace('single', 'one body')})")
+            label = {"multibody": "multi-body", "single": "one body"}.get(model, model)
+            columns.append(f"{f.case.case.name} ({label})")
             cols.append((s, model))
 
     def end(*keys, scale=1.0):

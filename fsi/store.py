@@ -430,7 +430,8 @@ def write_stage_marker(folder: str | Path) -> None:
     """Mark ``folder`` as a stage folder fsi made (STAGE_MARKER): a stage's result taken as up to date (its summary's
     own digest holds, its files are as written) gets it back where it was deleted (a user's trial: such a result was
     taken, and its next recomputation refused the folder as not fsi's)."""
-    write_text(Path(folder) / STAGE_MARKER, "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")
+    write_text(Path(folder) / STAGE_MARKER,
+               "stage folder of flapping-fsi: deleted and rewritten when the stage reruns\n")
 
 
 FAILURE_RECORD = "failure.json"

@@ -147,7 +147,8 @@ class Mode:
         out["neutral"] = bool(self.neutral)
         if self.eigenvector_nondim is not None:
             out["eigenvector_nondim"] = {
-                name: [float(abs(c)), phase_deg(c)] for name, c in zip(("u", "w", "q", "theta"), self.eigenvector_nondim)
+                name: [float(abs(c)), phase_deg(c)]
+                for name, c in zip(("u", "w", "q", "theta"), self.eigenvector_nondim)
             }
         return out
 

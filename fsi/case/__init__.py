@@ -359,6 +359,14 @@ LATER_KEYS = {"structure.damping_modes": [1, 2]}
 """Keys named by themselves in a stage's or a run's inputs that came after results were stored, with the value that
 gives those results: at it they stay out of the hash (the stored results and job records stay the case's)."""
 
+def _inert(dump: dict, name: str) -> bool:
+    """Whether the key ``name`` of a case dump is at the value stored results were made with (LATER_KEYS), or
+    changes nothing (the Rayleigh fit's modes without damping): it then stays out of the hash."""
+    if name in LATER_KEYS and _lookup(dump, name) == LATER_KEYS[name]:
+        return True
+    return name == "structure.damping_modes" and not _lookup(dump, "structure.damping")
+
+
 OUTPUT_KEYS = (("aero", "vtk"),)
 """Keys that choose what a stage writes beside its results, not the results: a hash of the stages and runs that
 never write it (``outputs=False``) takes their defaults (``vtk = true`` re-flew every trim and derivative run: a
@@ -382,8 +390,7 @@ def sections_hash(case: Case, sections: tuple[str, ...] | list[str], extra: dict
     for section, key in FILE_KEYS:
         if isinstance(dump.get(section), dict) and (digest := _content_digest(dump[section].get(key), case)):
             dump[section][key] = "sha256:" + digest
-    chosen = {name: _lookup(dump, name) for name in sorted(sections)
-              if not (name in LATER_KEYS and _lookup(dump, name) == LATER_KEYS[name])}
+    chosen = {name: _lookup(dump, name) for name in sorted(sections) if not _inert(dump, name)}
     files: dict[str, str] = {}
     _file_digests(chosen, case, files)
     payload = json.dumps({"sections": chosen, "files": files, "extra": extra or {}}, sort_keys=True, separators=(",", ":"))

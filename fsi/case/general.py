@@ -56,12 +56,13 @@ class Vehicle(Section):
 
     mass: float = Field(..., gt=0.0, description="total mass m [kg]")
     pitch_inertia: Optional[float] = Field(
-        None, gt=0.0, description="pitch moment of inertia Iy about the CG [kg m^2]; exactly one of it and pitch_radius_of_gyration is needed")
+        None, gt=0.0, description="pitch moment of inertia Iy about the CG [kg m^2]; exactly one of it and "
+                                  "pitch_radius_of_gyration is needed")
     pitch_radius_of_gyration: Optional[float] = Field(
         None, gt=0.0, le=100.0,
-        description="pitch radius of gyration k about the CG (exactly one of it and pitch_inertia is needed), Iy = m k^2 "
-                    "with the vehicle's mass, or with the trimmed mass when [trim] mass = 'from-lift' (the inertia then "
-                    "scales with the weight the trim finds) [m]")
+        description="pitch radius of gyration k about the CG (exactly one of it and pitch_inertia is needed), Iy = "
+                    "m k^2 with the vehicle's mass, or with the trimmed mass when [trim] mass = 'from-lift' (the "
+                    "inertia then scales with the weight the trim finds) [m]")
     cg: Position3 = Field(
         [0.0, 0.0, 0.0],
         description="centre of gravity [x, y, z] in body axes relative to the wing-root leading edge [m] (x, z from [wing] root_position; y from the symmetry plane)",

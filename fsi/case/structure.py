@@ -162,10 +162,15 @@ class Structure(Section):
     skin_areal_density: float = Field(0.0, ge=0.0, le=100.0, description="skin mass per unit area [kg/m^2]")
     skin_mass: Literal["interpolated", "nodes"] = Field(
         "interpolated", description="how the skin's mass moves: 'interpolated', the film's mass at four quadrature points per panel moved with the lattice by the [coupling] transfer of the nodes' displacements and rotations (its mass, first moment and inertia exact on planar panels), or 'nodes', each panel's mass on its nearest node (cruder)")
-    damping: float = Field(0.0, ge=0.0, lt=1.0, description="structural damping ratio (Rayleigh, at the natural modes damping_modes; the modes stage gives the ratio at every mode)")
+    damping: float = Field(0.0, ge=0.0, lt=1.0, description="structural damping ratio (Rayleigh, at the natural modes "
+                                                            "damping_modes; the modes stage gives the ratio at every "
+                                                            "mode)")
     damping_modes: list[Annotated[int, Field(ge=1, le=100)]] = Field(
         [1, 2], min_length=2, max_length=2,
-        description="the two natural modes (1-based, in vacuo, not flapping) whose damping ratio Rayleigh damping sets to `damping`: between their frequencies the ratio is below it, beyond them above; a round spar's modes 1 and 2 share a frequency (its two bending planes), and [1, 3] then spans its first bending to the next frequency (the modes stage warns)")
+        description="the two natural modes (1-based, in vacuo, not flapping) whose damping ratio Rayleigh damping "
+                    "sets to `damping`: between their frequencies the ratio is below it, beyond them above; a round "
+                    "spar's modes 1 and 2 share a frequency (its two bending planes), and [1, 3] then spans its first "
+                    "bending to the next frequency (the modes stage warns)")
     lumped_masses: list[LumpedMass] = Field([], description="point masses on the skeleton (model 'beam')")
     modes: int = Field(10, ge=1, le=500, description="natural modes computed by the `modes` stage (model 'beam')")
 

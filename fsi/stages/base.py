@@ -173,7 +173,7 @@ class StageContext:
         """A tqdm progress bar on stderr (silent with --quiet)."""
         from tqdm import tqdm
 
-        # disable=None: none on a file or a pipe either (its carriage returns filled a newcomer's log), only on a terminal
+        # disable=None: only on a terminal, none on a file or a pipe (their carriage returns filled a newcomer's log)
         return tqdm(iterable, total=total, desc=desc or self.stage, disable=True if self.quiet else None,
                     file=sys.stderr, leave=False, dynamic_ncols=True)
 

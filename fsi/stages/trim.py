@@ -233,7 +233,8 @@ the 20 g vehicle kept, a radius of gyration of 12 mm instead of 32 mm)."""
 def held_inertia_note(vehicle, mass: float) -> str | None:
     """The warning for a trimmed ``mass`` [kg] far from [vehicle] mass with a held pitch inertia, or None."""
     ratio = mass / vehicle.mass
-    if vehicle.pitch_inertia_source != "pitch_inertia" or 1.0 / HELD_INERTIA_MASS_RATIO <= ratio <= HELD_INERTIA_MASS_RATIO:
+    near = 1.0 / HELD_INERTIA_MASS_RATIO <= ratio <= HELD_INERTIA_MASS_RATIO
+    if vehicle.pitch_inertia_source != "pitch_inertia" or near:
         return None
     radius = lambda m: math.sqrt(vehicle.pitch_inertia / m) * 1e3  # noqa: E731  [mm]
     return (f"the trimmed mass ({mass * 1e3:.4g} g, from the lift) is {ratio:.3g} times [vehicle] mass "

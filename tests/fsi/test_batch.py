@@ -53,8 +53,8 @@ def test_zip_pairs_the_values_and_list_entries_are_reached_by_index(tmp_path, ca
     # name's separator: a user's trial), and a key that takes a list takes a list
     placed = {"vehicle": {**MINIMAL_CASE["vehicle"], "cg": [-0.02, 0.0, 0.0]},
               "wing": {**MINIMAL_CASE["wing"], "root_position": [0.0, 0.0, 0.0]}}
-    indexed = _write(tmp_path, "i", batch={"vary": {"vehicle.cg.0": [-0.03, -0.02], "wing.root_position.0": [0.0, 0.01]}},
-                     **placed)
+    vary = {"vehicle.cg.0": [-0.03, -0.02], "wing.root_position.0": [0.0, 0.01]}
+    indexed = _write(tmp_path, "i", batch={"vary": vary}, **placed)
     assert main(["check", str(indexed)]) == 0
     assert ("i--cg.0-m0.03--root_position.0-0, i--cg.0-m0.03--root_position.0-0.01, i--cg.0-m0.02--root_position.0-0, "
             "i--cg.0-m0.02--root_position.0-0.01") in capsys.readouterr().out
@@ -75,6 +75,11 @@ def test_a_bad_key_path_of_a_sweep_is_refused_naming_it(tmp_path, capsys):
         err = capsys.readouterr().err
         assert status == 2 and expected in err, err
         assert not (tmp_path / "out").exists()  # nothing ran, nothing written
+    # a problem of the file's own keys is not blamed on the sweep (a review)
+    path = _write(tmp_path, "own", flight={"velocity": -3.0}, batch={"vary": {"kinematics.frequency_hz": [4.0]}})
+    assert main(["batch", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "own.toml: flight.velocity: Input should be greater than or equal to 0" in err and "batch.vary" not in err
 
 
 def test_fsi_run_refuses_a_sweep_and_a_foreign_table_is_not_overwritten(tmp_path, capsys):
@@ -121,6 +126,9 @@ def test_the_table_row_reads_every_stage_summary(tmp_path):
     row = table_row("c", folder, "done")
     assert float(row["velocity_m_s"]) == 9.194123456789012
     assert complex(row["eigenvalues_1_s"]) == complex(-0.123456789012345, 1 / 3)
+    from fsi.batch import _complex
+
+    assert complex(_complex(-1.0, -0.0)) == complex(-1.0, -0.0) and _complex(-1.0, -0.0) == "-1.0-0.0j"
     from fsi.batch import _markdown
 
     assert "| 9.19412 |" in _markdown([row]) and "-0.123457+0.333333j" in _markdown([row])

@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from fsi.executor import LocalExecutor, make_executor, single_blas_thread, thread_settings
+from fsi.executor import LocalExecutor, make_executor, single_blas_thread, thread_settings, threads_per_worker
 
 
 def test_serial_and_local_executors_return_results_in_order():
@@ -39,7 +39,7 @@ def test_workers_run_one_blas_thread_in_every_blas_library(backend):
     finally:
         executor.close()
     for report in reports:
-        assert report["numba"] == max(1, (os.cpu_count() or 1) // 2)
+        assert report["numba"] == threads_per_worker(2)  # the usable cores (affinity) // 2
         if backend == "processes":
             assert libraries <= set(report["blas"]), report
         assert set(report["blas"].values()) == {1}, report
@@ -65,7 +65,7 @@ def test_a_worker_compiles_kernels_after_its_pool_preloaded_numba(tmp_path):
     env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(__file__), *sys.path])
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=tmp_path,
                           timeout=300)
-    threads = max(1, (os.cpu_count() or 1) // 2)
+    threads = threads_per_worker(2)
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.strip() == str([(45.0, threads), (190.0, threads), (435.0, threads)])
 

@@ -217,5 +217,12 @@ def test_a_high_incidence_in_attached_flow_is_noted():
                 data["aero"]["vortex_core_radius"] = 0.01
         return edit
 
-    assert any("with aero.leading_edge = 'attached'" in n for n in case_notes(_case("bird-wing.toml", steep("attached"))))
+    notes = case_notes(_case("bird-wing.toml", steep("attached")))
+    assert any("with aero.leading_edge = 'attached'" in n for n in notes)
     assert not any("leading_edge" in n for n in case_notes(_case("bird-wing.toml", steep("lesp"))))
+
+    def hover(data):  # there the angle is the body's attitude, no incidence (a review)
+        steep("attached")(data)
+        data["flight"]["velocity"] = 0.0
+
+    assert not any("leading_edge" in n for n in case_notes(_case("bird-wing.toml", hover)))

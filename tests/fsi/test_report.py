@@ -250,7 +250,8 @@ def test_a_flight_simulation_is_reported_with_its_end_state_and_the_cases_own_ge
     assert main(["run", str(path), "--out", str(out), "-q"]) == 0
     summary = json.loads((out / data["case"]["name"] / "dynamics" / "summary.json").read_text())
     md = (out / data["case"]["name"] / "report" / "report.md").read_text()
-    rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ")[1:] for line in md.splitlines() if line.startswith("| ")}
+    rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ")[1:]
+            for line in md.splitlines() if line.startswith("| ")}
     altitude = [num(summary["final_state"][model]["altitude"]) for model in ("multibody", "single")]
     assert [cell.rstrip(" |") for cell in rows["final altitude \\[m\\]"]] == altitude
     assert rows["span \\[m\\]"][0].rstrip(" |") == "0.5" and rows["wing pair mass \\[g\\]"][0].rstrip(" |") == "12"

@@ -83,7 +83,8 @@ def test_trimmed_mass_carries_its_pitch_inertia_through_the_radius_of_gyration(t
     held = run_pipeline(parse_case(tiny_case_dict()), tmp_path / "held", stages=["geometry", "trim"], quiet=True)
     assert held[1].result.summary["pitch_inertia"] == 2.0e-5
     assert held[1].result.summary["pitch_inertia_from"] == "pitch_inertia"
-    assert not any("pitch inertia is held" in w for w in t.get("warnings", []) + held[1].result.summary.get("warnings", []))
+    warnings = t.get("warnings", []) + held[1].result.summary.get("warnings", [])
+    assert not any("pitch inertia is held" in w for w in warnings)
     # the same 400 g case with its inertia held: the trim's ~42 g flies the 400 g vehicle's inertia, and says so
     far = tiny_case_dict()
     far["vehicle"]["mass"] = 0.4

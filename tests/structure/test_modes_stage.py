@@ -231,3 +231,21 @@ def test_a_torsion_mode_is_drawn_at_the_scale_of_its_rotation_not_of_its_round_o
     bending[:, 2] = np.linspace(0.0, 3.0, 5)
     bending[:, 3] = np.linspace(0.0, 1.0, 5)  # its slope
     assert _scale(bending, semi_span=0.25, arm=0.04) == pytest.approx(0.1 * 0.25 / 3.0)
+
+
+def test_damping_modes_beyond_the_skeletons_are_refused_naming_the_key(tmp_path):
+    """[1, 100] on a skeleton of 3 elements (18 free degrees of freedom) ended in an IndexError (a review): refused,
+    naming structure.damping_modes; without damping the key changes nothing and is not in the runs' hashes."""
+    from fsi.case import sections_hash
+    from fsi.errors import UserError
+    from fsi.jobs import FLEXIBLE_SECTIONS
+
+    case = _spar_case(damping=0.02, damping_modes=[1, 100])
+    data = case.model_dump()
+    data["structure"]["rods"][0]["elements"] = 3
+    with pytest.raises(UserError, match=r"structure.damping_modes = \[1, 100\]: the skeleton's 18 free degrees"):
+        run_pipeline(parse_case(data), tmp_path, stages=["modes"], quiet=True)
+    undamped = [_spar_case(damping=0.0, damping_modes=pair) for pair in ([1, 2], [1, 3])]
+    assert len({sections_hash(c, FLEXIBLE_SECTIONS) for c in undamped}) == 1
+    damped = [_spar_case(damping=0.02, damping_modes=pair) for pair in ([1, 2], [1, 3])]
+    assert len({sections_hash(c, FLEXIBLE_SECTIONS) for c in damped}) == 2
