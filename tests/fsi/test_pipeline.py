@@ -274,3 +274,23 @@ def test_stages_json_says_which_results_belong_to_the_case_in_case_toml(tmp_path
     assert states()["modes"] == "up to date" and states()["fsi"] == "not computed"
     run_pipeline(parse_case(faster), tmp_path, stages=["geometry"], quiet=True)
     assert states() == {"geometry": "up to date", "aero": "stale", "modes": "not applicable"}
+
+
+def test_a_full_disk_at_stages_json_leaves_the_runs_own_outcome(tmp_path, monkeypatch, capsys):
+    """stages.json that cannot be written (ENOSPC) is a warning: the run's stages are computed and it returns, where
+    store.write_json's UserError had replaced its outcome (a review)."""
+    import errno
+    import os
+
+    real = os.replace
+
+    def full(src, dst, *args, **kwargs):
+        if str(dst).endswith("stages.json"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "replace", full)
+    outcomes = run_pipeline(parse_case(GEOMETRY_CASE), tmp_path, stages=["geometry"], quiet=True)
+    assert computed(outcomes) == {"geometry"}
+    assert "stages.json not written" in capsys.readouterr().err
+    assert not (tmp_path / "cache" / "stages.json").exists()
