@@ -364,7 +364,7 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
         signals = np.asarray(signals, dtype=float)
         if not np.all(np.isfinite(loads)):  # not 200 structure cycles of NaN before saying so
             raise CouplingError(f"the periodic coupling diverged at cycle iteration {iteration}: non-finite loads; "
-                                "try a smaller coupling.relaxation or acceleration = \"iqn-ils\"", iteration, np.inf)
+                                f"{_diverged_remedy(acceleration)}", iteration, np.inf)
         if previous_signals is not None:
             change = load_test.change(previous_signals, signals)
         previous_signals = signals
@@ -378,42 +378,64 @@ def periodic_scheme(fluid, structure, steps_per_cycle: int, acceleration, tolera
             log.add(iteration, 1, deformation, change, structure_cycles_run)
         if not np.isfinite(r):
             raise CouplingError(f"the periodic coupling diverged at cycle iteration {iteration}: non-finite "
-                                "deformation; try a smaller coupling.relaxation or acceleration = \"iqn-ils\"",
-                                iteration, deformation)
+                                f"deformation; {_diverged_remedy(acceleration)}", iteration, deformation)
         first = r if first is None else first
         if deformation <= tolerance and load_test.periodic(change):
             acceleration.converged(D.ravel(), D_tilde.ravel())
             return PeriodicOutcome(iteration, deformation, change, loads)
         if iteration > 2 and r > 1e3 * first:
             raise CouplingError(f"the periodic coupling diverged at cycle iteration {iteration}: deformation change "
-                                f"{deformation:.3g} grew {r / first:.3g} times; try a smaller coupling.relaxation, "
-                                "acceleration = \"iqn-ils\", or coupling.scheme = \"strong\"", iteration, deformation)
+                                f"{deformation:.3g} grew {r / first:.3g} times; {_diverged_remedy(acceleration)}",
+                                iteration, deformation)
         D = acceleration.update(D.ravel(), D_tilde.ravel()).reshape(D.shape)
     raise CouplingError(f"the periodic coupling did not converge in {max_iterations} cycle iterations: deformation "
                         f"change {deformation:.3g} (tolerance {tolerance:g}), load change {change:.3g} (tolerance "
-                        f"{load_test.tolerance:g}); {_unconverged_remedy(history, tolerance)}", max_iterations,
-                        deformation)
+                        f"{load_test.tolerance:g}); {_unconverged_remedy(history, tolerance, acceleration)}",
+                        max_iterations, deformation)
 
 
-def _unconverged_remedy(history: list, tolerance: float) -> str:
+def _diverged_remedy(acceleration) -> str:
+    """What to try after a diverged cycle iteration, given the acceleration in use (a user's trial on IQN-ILS was told
+    to use IQN-ILS)."""
+    iqn = type(acceleration).__name__ == "IQNILS"
+    return ("try a smaller coupling.relaxation (IQN-ILS's first step), or coupling.scheme = \"strong\" (the periodic "
+            "scheme's structure sees no aerodynamic damping or added mass)" if iqn else
+            "use acceleration = \"iqn-ils\" (it converged where constant relaxation diverged, a user's trial), or a "
+            "smaller coupling.relaxation, or coupling.scheme = \"strong\"")
+
+
+def _unconverged_remedy(history: list, tolerance: float, acceleration=None) -> str:
     """What the periodic scheme's last deformation changes say to do, by their trend over the last few iterations:
-    falling (more iterations, about how many), stalled (a floor of the loads' own cycle-to-cycle scatter, which no
-    iteration removes: a user's trial's stiff wing sat at 7e-4 for 13 iterations with a free wake, told a light wing
-    needed the strong scheme), or growing (a light wing, whose structure here sees no aerodynamic damping or added
-    mass)."""
+    falling (more iterations, about how many; a slow fall, IQN-ILS too), stalled near zero (a floor of the loads'
+    own cycle-to-cycle scatter, which no iteration removes: a user's trial's stiff wing sat at 7e-4 for 13
+    iterations with a free wake, told a light wing needed the strong scheme), stalled far from it (no convergence at
+    all: changes near 1 were told to loosen a tolerance that cannot exceed 1, a user's trial), or growing (a light
+    wing, whose structure here sees no aerodynamic damping or added mass)."""
     last = np.asarray(history[-4:], dtype=float)
     shown = ", ".join(f"{v:.2g}" for v in last)
+    iqn = type(acceleration).__name__ == "IQNILS"
     if last.size < 2 or not np.all(np.isfinite(last)) or np.any(last <= 0.0):
         return "raise coupling.max_iterations, or use coupling.scheme = \"strong\""
     rate = float(np.exp(np.mean(np.diff(np.log(last)))))  # the change's factor per iteration
-    if rate < 0.8:
+    falling = rate < 0.8 or (rate < 1.0 and bool(np.all(np.diff(last) < 0.0)))
+    if falling:
         more = max(1, int(np.ceil(np.log(tolerance / last[-1]) / np.log(rate) - 1e-9)))
+        slow = "" if rate < 0.8 or iqn else ", or acceleration = \"iqn-ils\", which converges in fewer"
         return (f"its last changes {shown} fall by {rate:.2g} per iteration: raise coupling.max_iterations (about "
-                f"{more} more)")
-    if rate <= 1.25:
+                f"{more} more){slow}")
+    if rate <= 1.25 and last[-1] < STALLED_FLOOR:
         return (f"its last changes {shown} no longer fall: the loads' own cycle-to-cycle scatter (a free wake's) sets "
-                "a floor no iteration removes: loosen coupling.tolerance above it, fly a prescribed wake, or use "
-                "coupling.scheme = \"strong\" (each cycle iteration also flies another cycle: the wake grows unless "
+                "a floor no iteration removes: loosen coupling.tolerance above it, or use coupling.scheme = "
+                "\"strong\" (each cycle iteration also flies another cycle: the wake grows unless "
                 "aero.wake_length_cycles ends it)")
+    if rate <= 1.25:
+        return (f"its last changes {shown} stay far from zero: the iteration does not converge on this wing (the "
+                "periodic scheme's structure sees no aerodynamic damping or added mass: it needs a wing heavy against "
+                "the air it moves)" + ("" if iqn else "; try acceleration = \"iqn-ils\"")
+                + ", or use coupling.scheme = \"strong\"")
     return (f"its last changes {shown} grow: a light wing needs coupling.scheme = \"strong\" (the periodic scheme's "
             "structure sees no aerodynamic damping or added mass)")
+
+
+STALLED_FLOOR = 0.05
+"""A deformation change that stalls below this is read as the loads' scatter floor; above it, as no convergence."""

@@ -51,6 +51,8 @@ with a ValueError, for coincident points and for fewer points than polynomial te
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
@@ -149,6 +151,7 @@ class RBFMap:
         if kernel == "wendland-c2":
             phi_ss = self._sparse_kernel(tree, tree, n, n)
             phi_as = self._sparse_kernel(cKDTree(target), tree, target.shape[0], n)
+            self.ill_conditioned = None  # (a sparse LU of a compactly supported kernel: well-posed)
             self.uncovered = int(np.sum(np.asarray(abs(phi_as).sum(axis=1)).ravel() == 0.0))
             # the radius that would cover every target point: its largest distance to the nearest source point
             self.covering_radius = float(tree.query(target)[0].max()) if target.shape[0] else 0.0
@@ -162,11 +165,17 @@ class RBFMap:
             f = _FUNCTIONS[kernel]
             phi_ss = f(np.linalg.norm(source[:, None, :] - source[None, :, :], axis=-1), radius)
             phi_as = f(np.linalg.norm(target[:, None, :] - source[None, :, :], axis=-1), radius)
-            self.uncovered = 0
-            self.covering_radius = 0.0  # global kernels cover every point
+            self.uncovered = 0  # global kernels reach every point; the farthest one's distance, for the caller
+            self.covering_radius = float(tree.query(target)[0].max()) if target.shape[0] else 0.0
             A = np.block([[phi_ss, P_s], [P_s.T, np.zeros((n_poly, n_poly))]])
             try:
-                X = la.solve(A, np.vstack([phi_as.T, P_a.T]), assume_a="sym")
+                # an ill-conditioned solve is kept (its weights may still interpolate well: the refinement tests'
+                # Gaussians) and said in ``ill_conditioned``, not printed to the user (a user's trial saw scipy's)
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always", la.LinAlgWarning)
+                    X = la.solve(A, np.vstack([phi_as.T, P_a.T]), assume_a="sym")
+                self.ill_conditioned = next((str(w.message) for w in caught
+                                             if issubclass(w.category, la.LinAlgWarning)), None)
             except la.LinAlgError as error:
                 raise ValueError(f"RBF interpolation is impossible: singular system ({error})") from None
         if not np.all(np.isfinite(X)):

@@ -392,7 +392,9 @@ class Recorder:
             lift=float(fm @ lift_dir), thrust=float(fm @ thrust_dir), periodic=outcome.periodic,
             cycle_change=outcome.change if np.isfinite(outcome.change) else float("nan"), cycles=outcome.cycles,
             steps_per_cycle=n_step, panels=solver.n_panels, wake_panels=solver.n_wake_panels, t=t_last,
-            phase=np.mod(t_last / s.kinematics.period, 1.0), forces=forces, moments=moments,
+            # from the step index: t / T mod 1 read 0.9999999999999996 for a cycle's first step at t = 0.3 s (a
+            # user's trial: the plots then drew that cycle from 0.025 to 1)
+            phase=np.mod(np.rint(t_last / s.dt).astype(int), n_step) / n_step, forces=forces, moments=moments,
             delta_p=np.array(self.delta_p)[sl], flap_angle=np.array(self.flap)[sl], velocity=s.velocity,
             angle_of_attack=s.angle_of_attack, cg=[float(c) for c in s.cg], pitch_rate=s.pitch_rate,
             parasite_mean={"X": float(par[0]), "Z": float(par[2])}, all_t=np.array(self.t),

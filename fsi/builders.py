@@ -249,7 +249,8 @@ def skin_masses(case, nodes: np.ndarray, skeleton: dict) -> tuple[np.ndarray, np
     transfer = _transfer(case, nodes, skeleton["elements"], skeleton["root_nodes"], points, None,
                              "skin mass points",
                              "and the skin moves with the RBF (structure.skin_mass = \"interpolated\")",
-                             ', or structure.skin_mass = "nodes"')
+                             ', or structure.skin_mass = "nodes" (which the skin takes from its nearest nodes; '
+                             'the lattice points still need a radius that covers them, checked then)')
     return np.asarray(skeleton["skin_mass"], float), points, transfer.operator.reshape(len(points), 3, -1)
 
 
@@ -359,4 +360,38 @@ def _transfer(case, nodes: np.ndarray, elements, root_nodes, points: np.ndarray,
                         f"skeleton's plane, or along it for a single straight spar); give a radius of at least the "
                         f"largest such distance, {transfer.covering_radius:.3g} m here (a few node spacings; about a "
                         f"chord across battens){other}")
+    if cfg.rbf_kernel == "gaussian" and transfer.covering_radius > GAUSSIAN_REACH * cfg.rbf_radius:
+        # the kernel has died away there: those points follow the linear polynomial alone (a user's trial's 1 mm
+        # shape length lost half the lift without a word)
+        raise UserError(f"coupling.rbf_radius = {cfg.rbf_radius:g} m: the Gaussian's shape length is under "
+                        f"1/{GAUSSIAN_REACH:g} of the distance from some {what} to the nearest skeleton node "
+                        f"({transfer.covering_radius:.3g} m), where its weight has died away; give at least "
+                        f"{transfer.covering_radius / GAUSSIAN_REACH:.3g} m, or rbf_kernel = \"wendland-c2\"")
+    gain = transfer_gain(transfer)
+    if gain > TRANSFER_GAIN_LIMIT:
+        solve = getattr(transfer.rbf, "ill_conditioned", None)
+        raise UserError(f"coupling.rbf_kernel = {cfg.rbf_kernel!r}, rbf_radius = {cfg.rbf_radius:g} m: the "
+                        f"interpolation is ill-conditioned{f' ({solve})' if solve else ''}: a "
+                        f"{what[:-1] if what.endswith('s') else what}'s weights "
+                        f"on the nodes' translations sum to {gain:.3g} in magnitude (a well-posed map's, as "
+                        "Wendland's on the bundled bird wing, about 2.6), so the skeleton's motion would be amplified "
+                        "into a crumpled lattice (a user's trial: a Gaussian of 0.05 m gave 8.8e3); a smaller "
+                        "radius, or rbf_kernel = \"wendland-c2\"")
     return transfer
+
+
+GAUSSIAN_REACH = 3.0
+"""A Gaussian exp(-(r/e)^2) whose shape length e is under a third of a point's distance to the nearest node gives it
+weights below 1e-4: the point follows the polynomial alone."""
+
+TRANSFER_GAIN_LIMIT = 100.0
+"""The largest sum of |weights| on the nodes' translations that a lattice point's map may take (Wendland's and the
+thin-plate spline's on the bundled bird wing: 2.6 and 2.5; a Gaussian of 0.05 m there: 8.8e3)."""
+
+
+def transfer_gain(transfer) -> float:
+    """The largest sum over the nodes' translations of a point's |weights| in a transfer's operator (rigid
+    translation's weights sum to 1; far above it the map amplifies the nodes' differences)."""
+    operator = np.asarray(transfer.operator)
+    points, nodes = operator.shape[0] // 3, operator.shape[1] // 6
+    return float(np.abs(operator.reshape(points, 3, nodes, 6)[:, :, :, :3]).sum(axis=(2, 3)).max())

@@ -334,11 +334,16 @@ def _refuse_divergence(setup, cfg, structure, result, step: int, t: float) -> No
     the run: a wake vortex passed through the deflected wing, or the coupled motion grew without bound."""
     if not setup.diverged(result) and np.all(np.isfinite(structure.nodal[0])):
         return
+    periodic = ('use coupling.scheme = "strong"' + ("" if cfg.acceleration == "iqn-ils" else
+                                                       ', or acceleration = "iqn-ils"'))
     remedy = {"loose": 'use coupling.scheme = "strong" (the fluid\'s added mass is too large for the explicit scheme)',
-              "periodic": 'use coupling.scheme = "strong"'}.get(
+              "periodic": periodic}.get(
         cfg.scheme, f"increase aero.vortex_core_radius (now {setup.options.core_radius:g} m; about a quarter of a "
                     "panel chord) or aero.steps_per_cycle")
-    raise _Runaway(f"the {cfg.scheme} coupling diverged at step {step} (t = {t:.4g} s): the circulation or the "
+    n = setup.steps_per_cycle  # the periodic scheme's steps run on over its cycle iterations: say which one
+    where = (f"cycle iteration {step // n + 1}, step {step % n} of its cycle" if cfg.scheme == "periodic"
+             else f"step {step}")
+    raise _Runaway(f"the {cfg.scheme} coupling diverged at {where} (t = {t:.4g} s): the circulation or the "
                    f"wing's motion grew without bound (a wake vortex passing through the deflected wing, or an "
                    f"unstable coupling); {remedy}")
 

@@ -32,6 +32,9 @@ FEW_STEPS = 20
 """Fewer steps per cycle than this are noted: on the bird wing 20 steps moved the lift by 36 % from 40 (and the
 run was not periodic in 10 cycles; a user's trial), 40 to 80 by 0.4 %."""
 
+LOOSE_COUPLING_TOLERANCE = 0.01
+"""coupling.tolerance beyond which it is noted (a relative interface residual)."""
+
 ATTACHED_INCIDENCE_DEG = 20.0
 """Flight incidences beyond which attached flow is noted: a thin wing's leading edge separates near 10-15 degrees at
 these Reynolds numbers, and the attached UVLM's lift grows on with the full suction."""
@@ -234,6 +237,16 @@ def _ignored(case) -> list[str]:
                      "takes the weight from the lift ([trim] mass = 'from-lift', the default; mass = 'given' flies "
                      "this mass, with velocity and angle_of_attack as the unknowns)")
     c = case.coupling
+    if case.structure.model == "beam" and c.scheme != "loose" and c.tolerance > LOOSE_COUPLING_TOLERANCE:
+        notes.append(f"coupling.tolerance = {c.tolerance:g} leaves each step's (or cycle's) interface that far from "
+                     "the coupled solution: a user's trial diverged at 0.5 and 0.1 and lost 7 % of the lift at 0.03 "
+                     "on the bird wing (the bundled cases take 1e-3)")
+    if case.structure.model == "beam" and c.scheme == "loose":
+        unused = [k for k in ("acceleration", "relaxation", "added_mass", "tolerance", "max_iterations")
+                  if k in c.model_fields_set]
+        if unused:  # one solve a step: nothing iterates (a user's trial set them to no effect)
+            notes.append(", ".join(f"coupling.{k}" for k in unused) + " not used: coupling.scheme = 'loose' solves "
+                         "each step once")
     if case.structure.model == "beam" and c.acceleration == "none" and "relaxation" in c.model_fields_set \
             and c.scheme == "strong":  # a user's trial lowered it, as a divergence message had said, to no effect
         notes.append(f"coupling.relaxation = {c.relaxation:g} not used: coupling.acceleration = 'none' is the plain "

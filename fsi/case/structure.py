@@ -216,8 +216,9 @@ class Coupling(Section):
     added_mass: Literal["apparent", "none"] = Field(
         "apparent", description="'apparent': the strong scheme's structure steps take the lattice's apparent mass, "
                                 "balanced by its load at the iterate (cfd/apparent_mass.py, coupling/beam.py): the "
-                                "same coupled solution in fewer sub-iterations; 'none': the plain fixed point. The "
-                                "loose and periodic schemes do not use it")
+                                "same coupled solution, in fewer sub-iterations on a membrane wing (on a single "
+                                "spar heavier than the air, more); 'none': the plain fixed point. The loose and "
+                                "periodic schemes do not use it")
     relaxation: float = Field(0.5, gt=0.0, le=1.0, description=(
         "relaxation factor of acceleration 'constant', the first one of 'aitken' and 'iqn-ils'; 'none' takes none "
         "(the plain fixed point)"))

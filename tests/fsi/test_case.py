@@ -401,3 +401,27 @@ def test_a_prescribed_wake_in_hover_is_refused(minimal_case):
                info.value.problems), info.value.problems
     minimal_case["aero"] = {"wake": "free"}
     assert parse_case(minimal_case).aero.wake == "free"
+
+
+@pytest.mark.parametrize("kernel, radius, expected", [
+    ("gaussian", 0.05, "the interpolation is ill-conditioned: a skin mass point's weights on the nodes' translations "
+                       "sum to"),
+    ("gaussian", 0.001, "coupling.rbf_radius = 0.001 m: the Gaussian's shape length is under 1/3 of the distance"),
+    ("gaussian", 0.5, "rbf_radius = 0.5 m: the interpolation is ill-conditioned (An ill-conditioned matrix"),
+])
+def test_a_transfer_that_cannot_carry_the_wing_is_refused_naming_the_key(kernel, radius, expected):
+    """A user's trial: a Gaussian of the default 0.05 m crumpled the bird wing's lattice (weights summing to 8.8e3 in
+    magnitude, against Wendland's 2.6), one of 1 mm gave the polynomial's motion alone (half the lift), one of 0.5 m
+    printed scipy's warnings and failed: each is refused, naming [coupling]'s keys."""
+    from casedata import CASES
+    from fsi.builders import build_beam_model, case_skeleton, wing_lattice
+    from fsi.case import load_case
+    from fsi.errors import UserError
+
+    data = load_case(CASES / "flexible-bird-wing.toml").model_dump()
+    data["coupling"].update(rbf_kernel=kernel, rbf_radius=radius)
+    case = parse_case(data, CASES / "flexible-bird-wing.toml")
+    lattice = wing_lattice(case)
+    with pytest.raises(UserError, match=None) as info:
+        build_beam_model(case, case_skeleton(case, lattice))
+    assert expected in str(info.value), str(info.value)

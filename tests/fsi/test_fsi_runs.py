@@ -289,6 +289,15 @@ def test_an_unconverged_periodic_scheme_says_what_its_trend_asks_for():
     assert "about 2 more" in _unconverged_remedy([1e-2, 1e-3, 1e-4], 1e-6)
     assert "no longer fall" in _unconverged_remedy([7.2e-4, 6.9e-4, 7.4e-4, 7.0e-4], 1e-4)
     assert "grow: a light wing" in _unconverged_remedy([1e-3, 3e-3, 9e-3], 1e-4)
+    # changes near 1 that do not fall are no scatter floor (a user's trial was told to loosen a tolerance that cannot
+    # exceed 1), and a slow steady fall is a fall (Aitken's 0.018 to 0.014 by 0.935: IQN-ILS converged in 11)
+    from coupling.acceleration import IQNILS, Aitken
+
+    stalled = _unconverged_remedy([1.1, 1.3, 1.2, 1.25], 1e-3)
+    assert "stay far from zero" in stalled and "loosen" not in stalled and "iqn-ils" in stalled
+    slow = _unconverged_remedy([0.018, 0.0168, 0.0157, 0.0147], 1e-3, Aitken(0.5))
+    assert "fall by 0.93 per iteration" in slow and "acceleration = \"iqn-ils\"" in slow
+    assert "iqn-ils" not in _unconverged_remedy([0.018, 0.0168, 0.0157, 0.0147], 1e-3, IQNILS(0.5))
 
 
 def test_a_failed_plain_fixed_point_says_it_takes_no_relaxation():

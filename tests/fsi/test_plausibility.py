@@ -226,3 +226,19 @@ def test_a_high_incidence_in_attached_flow_is_noted():
         data["flight"]["velocity"] = 0.0
 
     assert not any("leading_edge" in n for n in case_notes(_case("bird-wing.toml", hover)))
+
+
+def test_a_coarse_coupling_tolerance_and_the_loose_schemes_unused_keys_are_noted():
+    """coupling.tolerance 0.5 diverged and 0.03 lost 7 % of the lift (a user's trial); the loose scheme's one solve a
+    step uses no acceleration or tolerance (set, they changed nothing)."""
+    def coarse(data):
+        data["coupling"]["tolerance"] = 0.05
+
+    assert any("coupling.tolerance = 0.05 leaves" in n for n in case_notes(_case("flexible-bird-wing.toml", coarse)))
+
+    def loose(data):
+        data["coupling"]["scheme"] = "loose"
+
+    notes = case_notes(_case("flexible-bird-wing.toml", loose))
+    assert any(n.endswith("not used: coupling.scheme = 'loose' solves each step once") and "coupling.tolerance" in n
+               for n in notes), notes

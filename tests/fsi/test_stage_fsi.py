@@ -44,6 +44,9 @@ def test_fsi_stage_outputs_and_cache(tmp_path):
         assert f["nodal_displacement"].shape == (n, nodes, 6)
         assert f["forces"].shape == (n, 3) and f["tip_twist"].shape == (n,)
         np.testing.assert_allclose(0.5 * np.ptp(f["tip_deflection"][:]), summary["tip_deflection_amplitude"])
+        # the phase of each step exactly (t / T mod 1 read 0.9999999999999996 for a cycle's first step: a user's
+        # trial's plots drew it at the cycle's end)
+        np.testing.assert_array_equal(np.sort(f["phase"][:]), np.arange(n) / n)
         assert f["lattice_deflection"].shape == (n, 4, 7, 3)
     for name in ("deflection.png", "forces.png", "snapshots.png", "vtk/fsi.pvd", "vtk/skeleton.pvd"):
         assert (folder / name).is_file(), name
