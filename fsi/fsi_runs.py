@@ -133,15 +133,18 @@ def rayleigh_of(model: BeamModel, ratio: float, modes: tuple[int, int] = (1, 2))
     return rayleigh_coefficients(ratio, omega[modes[0] - 1], omega[modes[1] - 1])
 
 
-def rayleigh_warning(model: BeamModel, structure) -> Optional[str]:
+def rayleigh_warning(model: BeamModel, structure, omega: Optional[np.ndarray] = None) -> Optional[str]:
     """The warning for Rayleigh damping set at two modes of one frequency ([structure] damping_modes: a round spar's
-    two bending planes), naming the mode it damps most and the next distinct frequency's mode; None otherwise."""
+    two bending planes), naming the mode it damps most and the next distinct frequency's mode; None otherwise.
+    ``omega``: the model's lowest natural frequencies [rad/s] where the caller has solved for them (the modes stage),
+    used when they reach six modes beyond the pair."""
     ratio, pair = structure.damping, tuple(structure.damping_modes)
     if ratio <= 0.0:
         return None
     _damping_modes_fit(model, pair)
     count = min(max(pair) + 6, model.K_free.shape[0] - 1)
-    omega = solve_modes(model.K_free, model.M_free, count).omega
+    if omega is None or len(omega) < count:
+        omega = solve_modes(model.K_free, model.M_free, count).omega
     fitted = omega[[pair[0] - 1, pair[1] - 1]]
     if not rayleigh_repeated(*fitted):
         return None

@@ -103,7 +103,7 @@ def run(ctx: StageContext) -> dict:
     if damping > 0 and omega.size >= 2:
         pair = tuple(case.structure.damping_modes)
         a, b = rayleigh_of(model, damping, pair)  # the coupled runs' own, whatever structure.modes counts
-        warning = rayleigh_warning(model, case.structure)  # a user's trial: 16 times the ratio at mode 8, silent
+        warning = rayleigh_warning(model, case.structure, omega)  # a user's trial: 16 times the ratio at mode 8
         if warning:
             ctx.warn(warning)
 
@@ -153,12 +153,17 @@ def run(ctx: StageContext) -> dict:
     }
 
 
+def _peaks(shape: np.ndarray, arm: float) -> tuple[float, float]:
+    """A mode's largest motion of a node (its translations) and of a point ``arm`` [m] from one (its rotations)."""
+    return float(np.abs(shape[:, :3]).max()), arm * float(np.abs(shape[:, 3:6]).max())
+
+
 def _scale(shape: np.ndarray, semi_span: float, arm: float) -> float:
     """The factor that draws a mode's largest motion at 10 % of the semi-span: that of its nodes (translations) or of
     points ``arm`` [m] from them (rotations: half the root chord, where the skin is). By the translations alone a
     straight spar's torsion mode (translations of 2e-13) was drawn as its round-off, a wavy bending (a user's
     trial)."""
-    peak = max(float(np.abs(shape[:, :3]).max()), arm * float(np.abs(shape[:, 3:6]).max()))
+    peak = max(_peaks(shape, arm))
     return 0.1 * semi_span / peak if peak > 0 else 1.0
 
 
@@ -220,13 +225,14 @@ def _plot(ctx: StageContext, model: BeamModel, shapes: np.ndarray, freqs: np.nda
         if k >= count:
             ax.axis("off")
             continue
-        scale = _scale(shapes[k], ctx.case.wing.semi_span, 0.5 * ctx.case.wing.root_chord)
+        half = 0.5 * ctx.case.wing.root_chord
+        scale = _scale(shapes[k], ctx.case.wing.semi_span, half)
         x1 = x0 + scale * shapes[k][:, :3]
         for x, style in ((x0, dict(color="0.7", lw=0.8)), (x1, dict(color="C3", lw=1.4))):
             seg = _oblique(_segments(x, model.elements))  # one polyline with breaks: fast to draw
             ax.plot(seg[:, 0], seg[:, 1], **style)
-        half = 0.5 * ctx.case.wing.root_chord
-        if half * np.abs(shapes[k][:, 3:6]).max() > np.abs(shapes[k][:, :3]).max():
+        translation, rotation = _peaks(shapes[k], half)
+        if rotation > translation:
             # a mode of the rotations more than of the translations (a torsion): chordwise ticks at the nodes, turned
             # with them, show what the rod's line does not
             arm = np.array([0.25 * ctx.case.wing.root_chord, 0.0, 0.0])

@@ -236,10 +236,10 @@ def held_inertia_note(vehicle, mass: float) -> str | None:
     near = 1.0 / HELD_INERTIA_MASS_RATIO <= ratio <= HELD_INERTIA_MASS_RATIO
     if vehicle.pitch_inertia_source != "pitch_inertia" or near:
         return None
-    radius = lambda m: math.sqrt(vehicle.pitch_inertia / m) * 1e3  # noqa: E731  [mm]
+    trimmed, given = (math.sqrt(vehicle.pitch_inertia / m) * 1e3 for m in (mass, vehicle.mass))  # radii [mm]
     return (f"the trimmed mass ({mass * 1e3:.4g} g, from the lift) is {ratio:.3g} times [vehicle] mass "
             f"({vehicle.mass * 1e3:.4g} g), and the pitch inertia is held at {vehicle.pitch_inertia:.4g} kg m^2: a "
-            f"radius of gyration of {radius(mass):.3g} mm against {radius(vehicle.mass):.3g} mm at the case's mass; "
+            f"radius of gyration of {trimmed:.3g} mm against {given:.3g} mm at the case's mass; "
             "[vehicle] pitch_radius_of_gyration scales the inertia with the trimmed mass")
 
 
