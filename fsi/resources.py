@@ -18,6 +18,8 @@ import math
 import os
 from dataclasses import dataclass
 
+from .executor import threads_per_worker, usable_cores
+
 GIB = 1024**3
 PAIRS_PER_S = 3.5e8
 """Segment-point pairs of the free wake's velocity sums per second, direct sum, 2 threads: measured on this project's
@@ -30,6 +32,12 @@ the fit."""
 COUPLED_COST = 4.5
 """Time of a coupled run over the rigid run's, on the high side (benchmarks/fsi.py on the flexible bird wing: 4.3
 when it was set, 2.6-2.8 on 2026-12-24; a softer wing or a faster flight takes more sub-iterations per step)."""
+THREAD_EXPONENT = 0.41
+"""A run's time on t numba threads over its time on all of this machine's usable cores c is (c / t)^0.41: the rigid
+bird wing's 8 derivative runs took 5.19 s one after the other on one thread and 3.91 s on two (docs/parallel.md: a
+second thread gains 1.33 = 2^0.41). Every run of a stage on N local workers has c // N threads (fsi.executor), so
+it is that much slower than the serial run the calibrations measure (a trial's fsi check on 2 workers estimated
+half the wall time the stages took)."""
 WARN_SECONDS = 60.0
 """Estimated stage time above which fsi check and fsi run say how long the case may take."""
 
@@ -217,9 +225,11 @@ def _stage_runs(case, name: str) -> tuple[int, float]:
 def stage_seconds(case, order: list[str], workers: int | None = None) -> dict[str, float]:
     """Estimates [s] of the stages in ``order`` that fly runs (:func:`_stage_runs`; aero and fsi one run each): with
     ``workers`` None the work, the runs' seconds summed; else the wall time on that many workers, the parallel
-    batches divided over them and the search's steps one after the other (a derivatives stage that refines its
-    periodicity flies more runs, and longer ones, than estimated)."""
+    batches divided over them and the search's steps one after the other, each run on a worker's share of the cores
+    (:data:`THREAD_EXPONENT`; a derivatives stage that refines its periodicity flies more runs, and longer ones, than
+    estimated)."""
     one = run_seconds(case)  # trim and derivatives fly coupled runs when the wing is a beam
+    slower = worker_slowdown(workers)
     out = {}
     for name in order:
         parallel, sequential = _stage_runs(case, name)
@@ -227,8 +237,18 @@ def stage_seconds(case, order: list[str], workers: int | None = None) -> dict[st
             continue
         run = run_seconds(case, coupled=False) if name == "aero" else one  # the aero stage flies the wing rigid
         batches = parallel if workers is None else math.ceil(parallel / max(1, workers))
-        out[name] = run * (batches + sequential)
+        out[name] = run * (batches + sequential) * (slower if parallel else 1.0)  # aero and fsi run in the process
     return out
+
+
+def worker_slowdown(workers: int | None) -> float:
+    """A run's time on one of ``workers`` local processes over its time alone in this process (None or 1: 1), its
+    threads a share of the usable cores (fsi.executor.threads_per_worker; :data:`THREAD_EXPONENT`), and more workers
+    than cores sharing them."""
+    if workers is None or workers <= 1:
+        return 1.0
+    cores, threads = usable_cores(), threads_per_worker(workers)
+    return (threads_per_worker(1) / threads) ** THREAD_EXPONENT * max(1.0, workers * threads / cores)
 
 
 def time_warning(case, order: list[str], workers: int = 1) -> str | None:

@@ -495,24 +495,49 @@ def test_the_stage_estimates_divide_only_the_parallel_runs_over_the_workers():
     """fsi.resources.stage_seconds: the work (workers None) counts every run; the wall time on N workers divides the
     parallel batches (the trim's scan, the derivatives' perturbations) over them and not the trim's search, whose
     steps follow one another (on cases/dove-flexible.toml, trim with the tail incidence: 5 scan runs, then 14 in
-    sequence, measured 2026-12-24)."""
+    sequence, measured 2026-12-24), and every run on a worker takes its share of the cores: on 2 cores the one thread
+    of each of 2 workers runs 1.33 times as long as the 2 threads of a serial run (docs/parallel.md; a trial's fsi
+    check on 2 workers estimated half the wall time of the stages)."""
     import math
 
     import pytest
 
     from casedata import CASES
     from fsi.case import load_case
-    from fsi.resources import TAIL_BALANCE_RUNS, run_seconds, stage_seconds
+    from fsi.resources import TAIL_BALANCE_RUNS, run_seconds, stage_seconds, worker_slowdown
 
     case = load_case(CASES / "dove-flexible.toml")
     one = run_seconds(case)
     work, wall = stage_seconds(case, ["trim", "derivatives"]), stage_seconds(case, ["trim", "derivatives"], 2)
     scan, search = case.trim.scan_points, 4 * TAIL_BALANCE_RUNS
+    slower = worker_slowdown(2)
     assert work["trim"] == pytest.approx(one * (scan + search))
-    assert wall["trim"] == pytest.approx(one * (math.ceil(scan / 2) + search))
+    assert wall["trim"] == pytest.approx(one * slower * (math.ceil(scan / 2) + search))
     runs = len(case.derivatives.velocity_steps) + len(case.derivatives.alpha_steps_deg)
     assert work["derivatives"] == pytest.approx(one * runs)
-    assert wall["derivatives"] == pytest.approx(one * math.ceil(runs / 2))
+    assert wall["derivatives"] == pytest.approx(one * slower * math.ceil(runs / 2))
+    assert stage_seconds(case, ["aero"], 2) == stage_seconds(case, ["aero"])  # a stage of one run, in the process
+    assert worker_slowdown(1) == 1.0
+
+
+def test_a_run_on_a_worker_takes_the_time_of_its_share_of_the_cores(monkeypatch):
+    """On 2 cores each of 2 workers has one thread: 2^0.41 = 1.33 times a serial run's time (the rigid bird wing's
+    derivative runs, 5.19 s on one thread against 3.91 s on two); on 16 cores, 2 workers of 8 threads, the same; 4
+    workers on 2 cores share them, twice as slow again."""
+    import pytest
+
+    import fsi.executor as executor
+    import fsi.resources as resources
+
+    from fsi.resources import worker_slowdown
+
+    for module in (executor, resources):
+        monkeypatch.setattr(module, "usable_cores", lambda: 2)
+    assert worker_slowdown(2) == pytest.approx(5.19 / 3.91, rel=0.01)
+    assert worker_slowdown(4) == pytest.approx(2 * 5.19 / 3.91, rel=0.01)  # two one-thread runs on each core
+    for module in (executor, resources):
+        monkeypatch.setattr(module, "usable_cores", lambda: 16)
+    assert worker_slowdown(2) == pytest.approx(2 ** 0.41)
 
 
 def test_a_users_file_in_a_stage_folder_survives_its_recompute(tmp_path, capsys):
