@@ -386,8 +386,15 @@ def sweep_table(found: list[CaseResults]) -> Table | None:
         ("direction at the critical values (from the sweep's start to its stop)",
          *(", ".join(str(d) for d in s.get("critical_direction") or []) or DASH for s in sums)),
         ("pitch-rate derivatives", *(_pitch_rate_use(s) for s in sums)),
+        ("trimmed again at each CG", *(RETRIM_LABELS.get(s.get("retrim"), DASH) for s in sums)),
+        ("mean pitching moment the shift leaves at the range's ends [N m]",
+         *(", ".join(num(m, 3) for m in s.get("untrimmed_moment") or []) or DASH for s in sums)),
     )
     return Table(("", *(f.case.case.name for f in with_s)), rows, "root locus of the CG position")
+
+
+RETRIM_LABELS = {"dynamic-pressure": "by a load scaling with the dynamic pressure (the tail's incidence): Mu - 2 M0'/U",
+                 "none": "no (the derivatives moved alone: a constant trim moment's vehicle, or the study's procedure)"}
 
 
 def _loads(found: list[CaseResults], where: Path) -> list:

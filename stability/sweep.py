@@ -20,6 +20,25 @@ derivatives are included; the study sets them to zero.)
 The shift d is given in body axes (the case's CG coordinates) and rotated into
 the trim stability axes by the trim angle of attack alpha0 (derivatives.py).
 
+Retrim. At the new CG the aerodynamic force that holds the trim, X0 = m g sin theta0 and Z0 = -m g cos theta0
+(stability axes: the equilibrium of the equations of stability.longitudinal), leaves the mean moment
+
+    M0' = -dz X0 + dx Z0
+
+(about -m g dx; 0 at the trim's own CG), which the vehicle's trim device takes up when the vehicle is trimmed
+there. "none": the derivatives moved as above, the moment left (the reference study's procedure; the retrimmed
+vehicle's too where the trim device is a constant moment, as the study's tunable tail, which no perturbation
+changes). "dynamic-pressure": a trim load that scales with the dynamic pressure (a tail's incidence or an elevator,
+quasi-steady: q S_t a_t delta_i) takes it up with the moment -M0' (U / U0)^2, whose speed derivative gives
+
+    Mu'' = Mu' - 2 M0' / U0,
+
+the moved Mu without the speed derivative of the moment that is no longer there (Zu ~ 2 Z0 / U0 carries that of the
+whole lift into dx Zu). Mw, Mq and the forces are unchanged to first order in the shift: the trim load's slope is
+its surface's whatever its incidence, and the lift it adds comes off the wing by a change of attitude that scales
+with the dynamic pressure too. Checked against a quasi-steady wing and tail retrimmed at each CG
+(tests/stability/test_sweep.py).
+
 Inertia. "held": Iy unchanged (the default, as the reference study); "parallel-axis": the same mass
 distribution about the new point, Iy' = Iy + m (dx^2 + dz^2) (Steiner's theorem). The latter is a
 bound, not a model of a real change of CG: a mass distribution that stays the same keeps its CG, and
@@ -43,6 +62,26 @@ from .derivatives import body_to_stability
 from .longitudinal import Derivatives, FlightCondition, system_matrix
 
 INERTIA_MODES = ("held", "parallel-axis")
+RETRIM_MODES = ("none", "dynamic-pressure")
+
+
+def untrimmed_moment(fc: FlightCondition, shift_stability) -> float | np.ndarray:
+    """M0' [N m] about the CG moved by (dx, dz) [m] in stability axes: the moment of the aerodynamic force that holds
+    the trim (module docstring, "Retrim"), floats or arrays of one shape."""
+    dx, dz = shift_stability
+    x0 = fc.mass * fc.gravity * np.sin(fc.theta0)
+    z0 = -fc.mass * fc.gravity * np.cos(fc.theta0)
+    return -dz * x0 + dx * z0
+
+
+def retrimmed(d: Derivatives, fc: FlightCondition, shift_stability, mode: str) -> Derivatives:
+    """The moved derivatives ``d`` of a vehicle trimmed again at the CG moved by ``shift_stability`` (dx, dz) [m]
+    with the trim device ``mode`` (:data:`RETRIM_MODES`, module docstring)."""
+    if mode == "none":
+        return d
+    if mode == "dynamic-pressure":
+        return replace(d, Mu=d.Mu - 2.0 * untrimmed_moment(fc, shift_stability) / fc.U0)
+    raise ValueError(f"retrim mode must be one of {RETRIM_MODES}, got {mode!r}")
 
 
 def transfer_derivatives(d: Derivatives, shift_stability: tuple[float, float], pitch_rate: bool = True) -> Derivatives:
@@ -114,7 +153,8 @@ class SweepResult:
 @dataclass(frozen=True)
 class CGModel:
     """The data a CG position needs: derivatives about the reference CG (SI, stability
-    axes), the flight condition there, the reference CG (x, z) body [m], alpha0 [rad]."""
+    axes), the flight condition there, the reference CG (x, z) body [m], alpha0 [rad], the pitch inertia at a new CG
+    (:data:`INERTIA_MODES`) and the trim device that takes up the moment the shift leaves (:data:`RETRIM_MODES`)."""
 
     derivatives: Derivatives
     condition: FlightCondition
@@ -122,6 +162,7 @@ class CGModel:
     alpha0: float
     inertia: str = "held"
     include_pitch_rate: bool = False
+    retrim: str = "none"
 
     def matrix_at(self, axis: str, value: float) -> np.ndarray:
         return system_matrix(*self._at(axis, value), include_pitch_rate=self.include_pitch_rate)
@@ -129,9 +170,10 @@ class CGModel:
     def _at(self, axis: str, value: float):
         x0, z0 = self.cg_ref
         shift_body = (value - x0, 0.0) if axis == "x" else (0.0, value - z0)
-        d = transfer_derivatives(self.derivatives, shift_in_stability_axes(shift_body, self.alpha0),
-                                 pitch_rate=self.include_pitch_rate)
+        shift = shift_in_stability_axes(shift_body, self.alpha0)
         c = self.condition
+        d = retrimmed(transfer_derivatives(self.derivatives, shift, pitch_rate=self.include_pitch_rate), c, shift,
+                      self.retrim)
         iy = shifted_inertia(c.pitch_inertia, c.mass, shift_body, self.inertia)
         return d, replace(c, pitch_inertia=iy)
 
@@ -142,8 +184,9 @@ def _matrices(model: CGModel, axis: str, values: np.ndarray) -> np.ndarray:
     x0, z0 = model.cg_ref
     dxb = values - x0 if axis == "x" else np.zeros_like(values)
     dzb = values - z0 if axis == "z" else np.zeros_like(values)
-    d = transfer_derivatives(model.derivatives, body_to_stability(dxb, dzb, model.alpha0),
-                             pitch_rate=model.include_pitch_rate)
+    shift = body_to_stability(dxb, dzb, model.alpha0)
+    d = retrimmed(transfer_derivatives(model.derivatives, shift, pitch_rate=model.include_pitch_rate), c, shift,
+                  model.retrim)
     iy = shifted_inertia(c.pitch_inertia, c.mass, (dxb, dzb), model.inertia)
     return system_matrix(d, replace(c, pitch_inertia=iy), model.include_pitch_rate)
 

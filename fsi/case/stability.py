@@ -169,6 +169,11 @@ class CGSweep(Section):
         "held", description="pitch inertia at each CG: held at the trim's (from [vehicle]), or Iy + m d^2 (parallel-axis "
         "theorem: a bound, not a model of moving ballast, whose own inertia change depends on where it sits; "
         "stability/sweep.py)")
+    retrim: Literal["trim-device", "none", "dynamic-pressure"] = Field(
+        "trim-device", description="how the vehicle is trimmed again at each CG (stability/sweep.py): by the trim's "
+        "own device (a [tail] incidence among [trim] unknowns: a load that scales with the dynamic pressure, Mu less "
+        "2 M0'/U for the moment M0' the shift leaves; else the tunable tail's constant moment, which changes no "
+        "derivative), \"dynamic-pressure\" or \"none\" (the derivatives moved alone, the reference study's procedure)")
 
     @model_validator(mode="after")
     def _order(self):

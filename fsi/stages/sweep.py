@@ -6,10 +6,15 @@ axes; pitch inertia held or by the parallel-axis theorem), the eigenvalues
 computed for every value, and the critical CG positions, where the largest real
 part crosses zero, refined by bisection to 1e-6 of the range. Needs `trim` and
 `derivatives` (the trim angle rotates the body-axis CG shift into stability
-axes). The vehicle is not trimmed again at a new CG (the reference study's
-procedure): the mean pitching moment the shift leaves, dx Z0 - dz X0 (about
--m g dx), is not taken up, and a tail's own change of the derivatives when it
-would be trimmed there is not included.
+axes). At each CG the vehicle is trimmed again by its trim device ([stability]
+cg_sweep retrim, stability/sweep.py): the mean pitching moment the shift leaves,
+M0' = dx Z0 - dz X0 (about -m g dx), is taken up by a tail incidence among the
+trim's unknowns as a load that scales with the dynamic pressure (Mu less 2 M0' /
+U: a trial found the moved derivatives alone calling the rigid dove's phugoid
+divergent at 0.2 MAC, +0.141 1/s, where the vehicle trimmed there by its tail
+was stable, -0.132 +- 1.008i), or by the tunable tail's constant moment, which
+changes no derivative (the reference study's procedure, the derivatives moved
+alone: retrim = "none").
 
 [stability] cg_sweep measure gives the values as the CG coordinate, the distance behind the
 wing-root leading edge [m], or that distance in mean aerodynamic chords (the reference study's
@@ -27,7 +32,7 @@ import math
 import numpy as np
 
 from stability.longitudinal import stable_beyond_round_off
-from stability.sweep import CGModel, neutral_point_shift, sweep_cg
+from stability.sweep import CGModel, neutral_point_shift, shift_in_stability_axes, sweep_cg, untrimmed_moment
 
 from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
@@ -48,6 +53,7 @@ def run(ctx: StageContext) -> dict:
         alpha0=math.radians(float(ctx.inputs["trim"].summary["angle_of_attack_deg"])),
         inertia=sw.inertia,
         include_pitch_rate=include_q,
+        retrim=retrim_mode(ctx.case),
     )
     chord = float(ctx.inputs["trim"].summary.get("reference", {}).get("chord", 0.0))  # the wing's mean aerodynamic chord
     unit = "m"
@@ -99,7 +105,29 @@ def run(ctx: StageContext) -> dict:
         "stable_fraction": float(np.mean(stable)),
         "reference_cg": cg,
         "include_pitch_rate_derivatives": include_q,
+        "retrim": model.retrim,
+        # the mean pitching moment [N m] the shift leaves at the range's ends (taken up by the retrim where it is not
+        # "none"), in the order of values
+        "untrimmed_moment": [float(untrimmed_moment(model.condition, shift_in_stability_axes(
+            (x - float(cg[0]), 0.0) if sw.axis == "x" else (0.0, x - float(cg[2])), model.alpha0)))
+            for x in _coordinates(sw, chord, (values[0], values[-1]))],
     }
+
+
+def retrim_mode(case) -> str:
+    """The sweep's stability.sweep retrim mode: [stability] cg_sweep retrim, its "trim-device" resolved from the trim's
+    unknowns (a tail incidence: "dynamic-pressure"; the tunable tail's constant moment or a given trim: "none")."""
+    chosen = case.stability.cg_sweep.retrim
+    if chosen != "trim-device":
+        return chosen
+    t = case.trim
+    return "dynamic-pressure" if t is not None and not t.given and "tail_incidence" in t.unknowns else "none"
+
+
+def _coordinates(sw, chord: float, values) -> list[float]:
+    """The body-axis CG coordinates [m] of sweep values in the sweep's measure."""
+    scale = {"coordinate": None, "distance-behind-leading-edge": 1.0}.get(sw.measure, chord)
+    return [float(v) if scale is None else -float(v) * scale for v in values]
 
 
 PARAMETER_LABELS = {"cg_distance_behind_leading_edge": "CG distance behind the wing-root leading edge [m]",
@@ -165,9 +193,10 @@ STAGE = Stage(
     name="sweep",
     reads=("stability",),
     needs=("trim", "derivatives"),
-    version="7",  # 2: unit and reference_chord in the summary, chord-fraction measure; 3: critical roots marked;
+    version="8",  # 2: unit and reference_chord in the summary, chord-fraction measure; 3: critical roots marked;
     # 4: a grid point exactly on the boundary is one crossing; 5: include_pitch_rate_derivatives in the summary; 6: a
-    # neutral root is not stable (stable_fraction); 7: the neutral point (neutral_point), its roots marked
+    # neutral root is not stable (stable_fraction); 7: the neutral point (neutral_point), its roots marked; 8: retrimmed
+    # by the trim device (retrim, untrimmed_moment)
     func=run,
     applies=lambda case: case.stability is not None and case.stability.cg_sweep is not None
     and case.trim is not None and case.derivatives is not None,

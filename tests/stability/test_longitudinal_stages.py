@@ -85,6 +85,13 @@ def test_given_derivatives_case(tmp_path):
     assert w["parameter"] == "cg_distance_behind_leading_edge" and len(w["values"]) == 1000
     assert len(w["eigenvalues"]) == 1000 and len(w["eigenvalues"][0]) == 4
     assert len(w["critical"]) == 1
+    # a given trim has no trim device: the derivatives moved alone, and the moment the shift leaves at the ends, dx Z0
+    # (Z0 = -m g; l = 0.3 behind: nose-up)
+    assert w["retrim"] == "none"
+    ends = [shift_in_stability_axes((-l - case.vehicle.cg[0], 0.0), case.flight.angle_of_attack)[0]
+            for l in (w["values"][0], w["values"][-1])]
+    assert w["untrimmed_moment"] == pytest.approx([-dx * case.vehicle.mass * 9.81 for dx in ends], rel=1e-12)
+    assert w["untrimmed_moment"][-1] > 0.0
     # the neutral point in the sweep's measure (l behind the leading edge, x = -l): the stability stage's; the
     # transferred Mw vanishes there (checked below from the derivatives)
     assert w["neutral_point"] == pytest.approx(-s["neutral_point_x"], rel=1e-12)

@@ -126,3 +126,108 @@ def test_a_grid_point_on_the_stability_boundary_is_one_crossing(monkeypatch, roo
     res = sweep.sweep_cg(CGModel(D_REF, FC, cg_ref=(-0.05, 0.0), alpha0=ALPHA0), "x", -1.0, 1.0, 5)
     assert res.critical == pytest.approx(expected, abs=1e-12) and len(res.critical_direction) == len(expected)
     assert all(d == "destabilising" for d in res.critical_direction)
+
+
+# A quasi-steady wing and tail (body axes from the wing-root leading edge, x forward, z down): the wing's lift and
+# drag scale with the dynamic pressure, plus a lift and a thrust of the flapping that do not (so that Zu is not
+# 2 Z0 / U and Mu is not 0 at the trim); the tail's lift in the wing's downwash scales with it, its incidence the trim
+# device; a thrust along the body x axis through the CG holds X = 0.
+RHO, MASS, G = 1.225, 0.11, 9.81
+WING = dict(x=-0.025, z=-0.004, area=0.05, slope=4.5, incidence=np.radians(2.0), cd0=0.02, k=0.06)
+TAIL = dict(x=-0.21, z=-0.01, area=0.012, slope=3.5, downwash=0.35)
+FLAP = dict(lift=0.35, thrust=0.05)  # N, acting at the wing's centre
+
+
+def _forces(velocity, alpha, tail_incidence, thrust, cg):
+    """(X, Z) [N] in the axes of the velocity (stability axes of this state: x along it, z down), M [N m] about
+    ``cg`` (x, z) body, of the vehicle flying at ``velocity`` [m/s], body angle of attack ``alpha`` [rad]."""
+    q = 0.5 * RHO * velocity**2
+    lift_dir = np.array([np.sin(alpha), -np.cos(alpha)])  # body (x, z) of lift and drag's directions
+    drag_dir = -np.array([np.cos(alpha), np.sin(alpha)])
+    cl_w = WING["slope"] * (alpha + WING["incidence"])
+    wing = (q * WING["area"] * cl_w + FLAP["lift"]) * lift_dir + q * WING["area"] * (
+        WING["cd0"] + WING["k"] * cl_w**2) * drag_dir + FLAP["thrust"] * np.array([1.0, 0.0])
+    tail = q * TAIL["area"] * TAIL["slope"] * (alpha * (1.0 - TAIL["downwash"]) + tail_incidence) * lift_dir
+    propulsion = np.array([thrust, 0.0])  # along the body x axis, through the CG
+    arm = lambda x, z: np.array([x - cg[0], z - cg[1]])  # noqa: E731
+    moment = sum(a[1] * f[0] - a[0] * f[1] for a, f in ((arm(WING["x"], WING["z"]), wing),
+                                                         (arm(TAIL["x"], TAIL["z"]), tail)))  # (r x F)_y
+    total = wing + tail + propulsion
+    c, s = np.cos(alpha), np.sin(alpha)
+    return c * total[0] + s * total[1], -s * total[0] + c * total[1], moment  # body -> the velocity's axes
+
+
+def _trimmed(cg, velocity=5.0):
+    """(alpha0, tail incidence, thrust) of level flight at ``velocity``: X = 0, Z = -m g, M = 0 about ``cg``."""
+    from scipy.optimize import fsolve
+
+    def residual(v):
+        X, Z, M = _forces(velocity, v[0], v[1], v[2], cg)
+        return [X, Z + MASS * G, M]
+
+    solution = fsolve(residual, [0.05, 0.0, 0.1], xtol=1e-13)
+    assert np.max(np.abs(residual(solution))) < 1e-12
+    return solution
+
+
+def _derivatives(cg, velocity=5.0, h=1e-4):
+    """Derivatives (central differences of u, w in the trim's stability axes) of the vehicle trimmed at ``cg``, and
+    its alpha0."""
+    alpha0, tail_incidence, thrust = _trimmed(cg, velocity)
+
+    def at(u, w):  # forces in the trim's stability axes at the perturbed velocity (the body's attitude held)
+        V, da = np.hypot(velocity + u, w), np.arctan2(w, velocity + u)
+        X, Z, M = _forces(V, alpha0 + da, tail_incidence, thrust, cg)
+        c, s = np.cos(da), np.sin(da)  # the perturbed velocity's axes turned by da from the trim's
+        return np.array([c * X - s * Z, s * X + c * Z, M])
+
+    du = (at(h, 0.0) - at(-h, 0.0)) / (2 * h)
+    dw = (at(0.0, h) - at(0.0, -h)) / (2 * h)
+    return Derivatives(Xu=du[0], Xw=dw[0], Zu=du[1], Zw=dw[1], Mu=du[2], Mw=dw[2]), alpha0
+
+
+def test_a_cg_moved_with_the_tail_trimming_again_gives_the_retrimmed_vehicles_derivatives():
+    """A CG 10 mm aft (a fifth of the chord), the vehicle trimmed again there by its tail's incidence: the sweep's
+    dynamic-pressure retrim gives that vehicle's Mu within 1 % of the term it adds (the first order of the shift),
+    the moved derivatives alone miss it by all of it."""
+    cg1, cg2 = (-0.03, 0.0), (-0.04, 0.0)
+    d1, alpha1 = _derivatives(cg1)
+    d2, _ = _derivatives(cg2)
+    fc = FlightCondition(MASS, 4e-4, 5.0, G)
+    raw = CGModel(d1, fc, cg_ref=cg1, alpha0=alpha1)._at("x", cg2[0])[0]
+    moved = CGModel(d1, fc, cg_ref=cg1, alpha0=alpha1, retrim="dynamic-pressure")._at("x", cg2[0])[0]
+    term = moved.Mu - raw.Mu  # -2 M0' / U0
+    assert abs(term) > 0.5 * abs(d2.Mu - d1.Mu)  # the retrim is most of the change
+    assert moved.Mu == pytest.approx(d2.Mu, abs=0.01 * abs(term))
+    assert abs(raw.Mu - d2.Mu) > 0.9 * abs(term)
+    # Mw as moved, the classic static margin: its change to first order (3.4 % off at this shift, the trim's attitude
+    # 0.94 degrees lower behind it)
+    assert moved.Mw == pytest.approx(d2.Mw, abs=0.05 * abs(d2.Mw - d1.Mw)) and moved.Zu == raw.Zu
+    # a constant trim moment (no retrim term) leaves the moved derivatives as they are
+    assert CGModel(d1, fc, cg_ref=cg1, alpha0=alpha1, retrim="none")._at("x", cg2[0])[0] == raw
+    with pytest.raises(ValueError):
+        CGModel(d1, fc, cg_ref=cg1, alpha0=alpha1, retrim="other")._at("x", cg2[0])
+
+
+def test_the_sweep_retrims_by_the_cases_own_trim_device():
+    """[stability] cg_sweep retrim = "trim-device" (the default): a [tail] incidence among the trim's unknowns takes
+    the shift's moment up as a load scaling with the dynamic pressure (the dove cases); a given trim or the tunable
+    tail's constant moment changes no derivative (the given-derivatives case); a value given is used as given."""
+    import tomllib
+
+    from casedata import CASES
+    from fsi.case import load_case, parse_case
+    from fsi.stages.sweep import retrim_mode
+
+    assert retrim_mode(load_case(CASES / "dove-rigid.toml")) == "dynamic-pressure"
+    assert retrim_mode(load_case(CASES / "given-derivatives.toml")) == "none"
+    data = tomllib.loads((CASES / "dove-rigid.toml").read_text())
+    data["stability"]["cg_sweep"]["retrim"] = "none"
+    assert retrim_mode(parse_case(data, CASES / "dove-rigid.toml")) == "none"
+    data["stability"]["cg_sweep"]["retrim"] = "trim-device"
+    data["trim"]["unknowns"] = ["velocity"]  # the tail at its fixed incidence: no device, M left as it is
+    data["trim"]["tail"] = False
+    assert retrim_mode(parse_case(data, CASES / "dove-rigid.toml")) == "none"
+    del data["tail"]  # the tunable tail's constant moment
+    data["trim"]["tail"] = True
+    assert retrim_mode(parse_case(data, CASES / "dove-rigid.toml")) == "none"
