@@ -20,6 +20,13 @@ vanishes is no measure, and a steady wing was never called periodic (cycle chang
 cycles of a prescribed wake that had settled to 0.2 % of its lift; a user's trial, 2026-12-24). A
 flapping wing's swing is several times its mean, and its measure is the swing's as before.
 
+A moment small because the CG lies near the wing's aerodynamic centre has a small swing and a small mean, whatever
+the forces do: with ``moment_lever`` (the wing's mean chord) the moment's scale is not below the moment that
+STEADY_SHARE of the largest mean force makes at that lever (a steady wing with its CG on its root's quarter chord,
+M = 1.3e-4 N m beside a lift of 0.34 N, was never called periodic: its cycle change 0.032 where the moment moved by
+4e-7 N m, its centre of pressure by 1e-5 chords, a trial). A flapping wing's moment swings by 0.2 to 0.5 times its
+force swing times its chord (the bundled rigid cases), far above a tenth of its mean force at that lever.
+
 The run is periodic when the change is below the tolerance. A one-cycle change measures
 what the last cycle moved, not what is left: a transient that decays by a factor q per
 cycle still has q / (1 - q) times the change to go, which for a lightly damped mode
@@ -59,13 +66,16 @@ class PeriodicityTest:
 
     tolerance: the largest relative change of a periodic run; groups: tuples of signal
     indices that share one amplitude (default: every signal its own); measure: "means" or
-    "waveform"; floor: the smallest amplitude used, per group (guards an idle signal).
+    "waveform"; floor: the smallest amplitude used, per group (guards an idle signal); moment_lever [m]: the last
+    group's scale is at least STEADY_SHARE of the first group's largest cycle mean times it (the body loads' moment
+    against the forces': module docstring; 0: none).
     """
 
     tolerance: float
     groups: Optional[tuple[tuple[int, ...], ...]] = LOAD_GROUPS
     measure: str = "means"
     floor: Sequence[float] = (1e-12, 1e-15)
+    moment_lever: float = 0.0
 
     def __post_init__(self):
         if self.measure not in ("means", "waveform"):
@@ -89,7 +99,7 @@ class PeriodicityTest:
         """Each signal's scale (signals,) over ``cycles`` (cycles, steps, signals): its group's amplitude, the largest
         half peak-to-peak range of the group's signals over a cycle, but not below STEADY_SHARE of the largest
         magnitude of a group signal's cycle mean (a wing that does not flap: module docstring) nor the group's
-        floor."""
+        floor; the last group's not below STEADY_SHARE of the first group's largest mean times ``moment_lever``."""
         groups = self.groups or tuple((j,) for j in range(cycles.shape[2]))
         half_range = 0.5 * (cycles.max(axis=1) - cycles.min(axis=1)).max(axis=0)
         mean = np.abs(cycles.mean(axis=1)).max(axis=0)
@@ -98,6 +108,10 @@ class PeriodicityTest:
             members = list(members)
             floor = self.floor[min(g, len(self.floor) - 1)]
             scales[members] = max(float(half_range[members].max()), STEADY_SHARE * float(mean[members].max()), floor)
+        if self.moment_lever > 0.0 and len(groups) > 1:
+            last = list(groups[-1])
+            forces = list(groups[0])
+            scales[last] = np.maximum(scales[last], STEADY_SHARE * float(mean[forces].max()) * self.moment_lever)
         return scales
 
     def periodic(self, change: float) -> bool:

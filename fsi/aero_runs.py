@@ -61,7 +61,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from cfd.drag import body_drag_force, wing_friction_forces
-from cfd.geometry import panel_centroids
+from cfd.geometry import panel_area_vectors, panel_centroids
 from cfd.kinematics import WingKinematics, body_pitch_state, freestream, mirror_state, rigid_state, wind_axes
 from cfd.uvlm import StepResult, UVLMOptions, UVLMSolver
 from cfd.vectors import cross
@@ -425,9 +425,21 @@ def fly(setup: AeroSetup, solver: UVLMSolver, advance: Advance, progress: Option
             progress(k + 1, steps_max)
         return force[0], force[2], moment[1]
 
-    test = PeriodicityTest(setup.periodic_tolerance, groups=LOAD_GROUPS)
+    test = load_periodicity(setup)
     outcome = run_cycles(step, setup.steps_per_cycle, setup.max_cycles, test, setup.fixed_cycles, rec.end_cycle)
     return rec.result(outcome, solver)
+
+
+def load_periodicity(setup: AeroSetup) -> PeriodicityTest:
+    """The periodicity test of a run's body loads (X, Z, M): the forces' and the moment's groups, the moment's scale
+    not below a tenth of the mean force's at the wing's mean chord (coupling.periodic)."""
+    return PeriodicityTest(setup.periodic_tolerance, groups=LOAD_GROUPS, moment_lever=mean_chord(setup.lattice))
+
+
+def mean_chord(lattice: np.ndarray) -> float:
+    """The mean chord [m] of a wing lattice (nc + 1, ns + 1, 3): its area over its leading edge's length."""
+    return float(np.linalg.norm(panel_area_vectors(lattice), axis=-1).sum()
+                 / np.linalg.norm(np.diff(lattice[0], axis=0), axis=-1).sum())
 
 
 def rigid_advance(setup: AeroSetup, solver: UVLMSolver) -> Advance:

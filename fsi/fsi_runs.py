@@ -50,7 +50,7 @@ from coupling.acceleration import make_acceleration
 from coupling.beam import BeamStructure
 from coupling.fluid import FlappingWing
 from coupling.interfaces import CouplingError, IterationLog
-from coupling.periodic import LOAD_GROUPS, CycleOutcome, PeriodicityTest, periodic_scheme
+from coupling.periodic import CycleOutcome, periodic_scheme
 from coupling.schemes import CoupledMarch
 from structure.energy import periodic_work_balance
 from structure.frame import PrescribedFrame
@@ -59,7 +59,7 @@ from structure.model import (REPEATED_FREQUENCY_GAP, BeamModel, rayleigh_coeffic
                              rayleigh_ratios, rayleigh_repeated)
 from structure.newmark import Newmark
 
-from .aero_runs import AeroRun, AeroSetup, Recorder, fly
+from .aero_runs import AeroRun, AeroSetup, Recorder, fly, load_periodicity
 from .builders import build_beam_model, build_transfer
 from .errors import StageError, UserError
 
@@ -382,7 +382,7 @@ def _run_periodic(setup, solver, fluid, structure, acceleration, cfg, log, progr
         return force[0], force[2], moment[1]
 
     outcome = periodic_scheme(fluid, structure, n, acceleration, cfg.tolerance, cfg.max_iterations, on_step,
-                              PeriodicityTest(setup.periodic_tolerance, groups=LOAD_GROUPS),
+                              load_periodicity(setup),
                               period=setup.kinematics.period, log=log)
     # The last cycle's structural response: periodic under the last loads, so one more cycle from its present
     # state (phase 0) repeats it; kept at phases 1..n-1, 0, rolled by one to phase order like the loads.

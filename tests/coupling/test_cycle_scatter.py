@@ -113,3 +113,25 @@ def test_a_steady_run_is_measured_against_its_mean():
     assert TEST.change(steady[0], steady[1]) == pytest.approx(1e-4, rel=1e-3)
     flapping = [(0.2 + _wave(np.arange(STEPS)) + 1e-4 * k)[:, None] for k in range(2)]
     assert TEST.change(flapping[0], flapping[1]) == pytest.approx(1e-4, rel=1e-6)  # the wave's half range is 1
+
+
+def test_a_moment_near_zero_is_measured_against_the_forces_at_a_lever():
+    """The body loads (X, Z, M) of a steady wing whose CG lies near its aerodynamic centre: M's swing and mean are
+    both near 0, so its change was measured against nothing (a trial: a cycle change of 0.032 for a moment that
+    moved by 4e-7 N m beside a lift of 0.34 N, never periodic). With ``moment_lever`` (a chord) the moment's scale is
+    at least a tenth of the largest mean force times the lever; a flapping moment's own swing, larger, stays its
+    scale."""
+    chord = 0.08
+    test = PeriodicityTest(1e-3, moment_lever=chord)
+
+    def cycle(k, moment_swing):
+        t = np.arange(STEPS)
+        return np.stack([np.full(STEPS, -0.05), np.full(STEPS, -0.34), 1.3e-4 + moment_swing * _wave(t)
+                         + 4e-7 * k], axis=1)
+
+    steady = [cycle(k, 0.0) for k in range(2)]
+    assert test.change(steady[0], steady[1]) == pytest.approx(4e-7 / (0.1 * 0.34 * chord), rel=1e-6)
+    assert PeriodicityTest(1e-3).change(steady[0], steady[1]) > 1e-2  # without the lever: the old verdict
+    flapping = [cycle(k, 0.01) for k in range(2)]  # M swings by 0.01 N m, above 0.034 N x 0.08 m
+    assert test.change(flapping[0], flapping[1]) == pytest.approx(4e-7 / 0.01, rel=1e-6)
+    assert test.scales(np.stack(flapping))[2] == pytest.approx(0.01)

@@ -97,3 +97,25 @@ def test_single_cycle_is_reported_not_periodic(tmp_path):
     assert s["cycle_scatter"] is None
     assert any("too few cycles to tell a transient from a scatter (4 or more needed): raise aero.cycles" in w
                for w in s["warnings"])
+
+
+def test_a_steady_wing_with_its_cg_at_its_quarter_chord_is_measured_by_its_forces():
+    """A trial's wing that does not flap (an ellipse of 0.4 m semi-span, 0.1 m root chord, 5 degrees, prescribed wake)
+    with its CG on the root's quarter chord: M's cycle mean is 1.3e-4 N m beside a lift of 0.34 N, and its change of
+    4e-7 N m a cycle was measured against a tenth of that mean (a cycle change of 0.032, never periodic, with advice
+    to run more cycles). Now against a tenth of the lift at the mean chord (coupling.periodic): the moment's change
+    (its centre of pressure moving by 1e-5 chords a cycle) is about its forces'."""
+    from coupling.periodic import PeriodicityTest
+
+    data = {"case": {"name": "steady"}, "flight": {"velocity": 5.0, "angle_of_attack_deg": 5.0},
+            "vehicle": {"mass": 0.05, "pitch_inertia": 2e-5, "cg": [-0.025, 0.0, 0.0]},
+            "wing": {"planform": "ellipse", "semi_span": 0.4, "root_chord": 0.1, "chordwise_panels": 4,
+                     "spanwise_panels": 12, "spacing": "cosine"},
+            "kinematics": {"frequency_hz": 2.0, "flap_amplitude_deg": 0.0},
+            "aero": {"steps_per_cycle": 20, "max_cycles": 4, "wake": "prescribed"}, "drag": {"enabled": False}}
+    run = run_aero(parse_case(data))
+    assert abs(run.mean["M"]) < 2e-4 < 0.3 < -run.mean["Z"]
+    forces = np.asarray(run.all_forces)[:, [0, 2]]
+    last, before = forces[-20:], forces[-40:-20]
+    own = PeriodicityTest(1e-3, groups=((0, 1),)).change(before, last)
+    assert run.cycle_change < 3.0 * own < 1e-3  # the wake's slow growth, not the moment, sets it
