@@ -403,6 +403,19 @@ def test_a_prescribed_wake_in_hover_is_refused(minimal_case):
     assert parse_case(minimal_case).aero.wake == "free"
 
 
+def test_a_weight_from_the_lift_without_gravity_is_refused(minimal_case):
+    """[trim] mass = "from-lift" is m = L / g: with gravity 0 a trial's case passed fsi check, flew its trim runs and
+    ended in a division by zero. Refused before any run, naming the keys; a given mass trims at g = 0."""
+    minimal_case["flight"]["gravity"] = 0.0
+    minimal_case["trim"] = {"unknowns": ["velocity"]}
+    with pytest.raises(CaseError) as info:
+        parse_case(minimal_case, "x.toml")
+    assert any(p.startswith("trim.mass: 'from-lift' takes the weight from the mean lift") and "flight.gravity" in p
+               for p in info.value.problems), info.value.problems
+    minimal_case["trim"]["mass"] = "given"
+    assert parse_case(minimal_case).trim.mass == "given"
+
+
 @pytest.mark.parametrize("kernel, radius, expected", [
     ("gaussian", 0.05, "the interpolation is ill-conditioned: a skin mass point's weights on the nodes' translations "
                        "sum to"),
