@@ -27,6 +27,7 @@ import io
 import json
 import math
 import re
+import sys
 import tomllib
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
@@ -35,6 +36,7 @@ from typing import Callable, Optional
 from .batch_progress import BatchProgress, CaseRuns
 from .errors import CaseError, StageError, UserError
 from .executor import single_blas_thread
+from .plausibility import batch_notes
 from .store import FolderLocked, cannot_write, file_digest, folder_lock, read_json, text_or_none, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
@@ -217,6 +219,9 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
         run["output_directory"] = str(Path(run.get("output_directory", "results")).expanduser().resolve())
     parsed = [parse_case(raw, str(Path(source).resolve())) for _, raw, source in cases]
     names = [name for name, _, _ in cases]
+    if not quiet:  # the runs' own pipelines are quiet
+        for note in batch_notes(dict(zip(names, parsed)), out):
+            print(f"fsi: note: {note}", file=sys.stderr, flush=True)
     states: list = [None] * len(parsed)
     workers = first.run.workers if workers is None else workers
     executor = make_executor(workers, scheduler, first.run.cluster, cluster_prologue, worker_timeout)  # the first case's cluster

@@ -109,17 +109,19 @@ def _out(args, case) -> Path:
 
 def _check(args) -> int:
     from .batch import read_cases
-    from .case import case_to_toml, load_case
+    from .case import case_to_toml, load_case, parse_case
 
     from .pipeline import default_stages, plan_stages
-    from .plausibility import case_notes
+    from .plausibility import batch_notes, case_notes
     from .resources import time_warning
 
     cases = [load_case(path) for path in args.cases]
+    sweeps = {}
     for path, case in zip(args.cases, cases):
         if case.batch is not None:  # every case of the sweep validated, as fsi batch will run them
             swept = read_cases([path])
             print(f"# {path} declares a sweep of {len(swept)} cases (fsi batch): {', '.join(n for n, _, _ in swept)}")
+            sweeps[path] = {name: parse_case(raw, source) for name, raw, source in swept}
     plans = [plan_stages(case, default_stages(case)) for case in cases]  # what `fsi run` would refuse, refused here
     for path, case, plan in zip(args.cases, cases, plans):
         if len(cases) > 1:
@@ -131,7 +133,9 @@ def _check(args) -> int:
         # on the error stream, as fsi run's: the resolved case on the output (a file, or 250 lines on a terminal)
         # hid them (a user's trial: "fsi check case.toml > /dev/null" showed nothing of a modulus typed in GPa)
         note = time_warning(case, plan, case.run.workers)
-        for note in ([note] if note else []) + case_notes(case):  # valid but implausible values (fsi.plausibility)
+        # valid but implausible values (fsi.plausibility), of every case a sweep runs
+        notes = batch_notes(sweeps[path]) if path in sweeps else case_notes(case)
+        for note in ([note] if note else []) + notes:
             print(f"fsi: note: {note}", file=sys.stderr)
     return 0
 

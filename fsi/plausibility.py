@@ -62,6 +62,16 @@ def case_notes(case, out=None) -> list[str]:
     return [f"{where}: {note}" for note in notes]
 
 
+def batch_notes(cases: dict, out=None) -> list[str]:
+    """The notes on every case of a sweep (``cases``: name -> case; :func:`case_notes`): those all of them share once,
+    the others naming the case (a trial's sweep of a modulus given in GPa and of an amplitude of 0.5 degrees ran
+    without the notes the same values get in a case file)."""
+    notes = {name: case_notes(case, out) for name, case in cases.items()}
+    common = set.intersection(*(set(n) for n in notes.values())) if notes else set()
+    shared = [note for note in next(iter(notes.values()), []) if note in common]
+    return shared + [f"(case {name}) {note}" for name, own in notes.items() for note in own if note not in common]
+
+
 def _output_notes(case) -> list[str]:
     """[run] output_directory outside the working folder (module docstring; a hostile-file trial wrote results to
     an absolute path, through '../..' and into the home folder without a word)."""

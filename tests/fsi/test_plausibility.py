@@ -242,3 +242,28 @@ def test_a_coarse_coupling_tolerance_and_the_loose_schemes_unused_keys_are_noted
     notes = case_notes(_case("flexible-bird-wing.toml", loose))
     assert any(n.endswith("not used: coupling.scheme = 'loose' solves each step once") and "coupling.tolerance" in n
                for n in notes), notes
+
+
+def test_the_notes_of_every_case_of_a_sweep_are_printed(tmp_path, capsys):
+    """A trial's sweeps of a rod's modulus (120, GPa typed for Pa) and of the flap amplitude (0.5, radians typed for
+    degrees) in [batch] vary ran without the notes the same values get in a case file: fsi check and fsi batch now
+    note every swept case's, naming the case; notes every case shares are printed once."""
+    from fsi.batch import read_cases
+    from fsi.plausibility import batch_notes
+
+    data = tomllib.loads((CASES / "rigid-flapping-wing.toml").read_text())
+    data["aero"]["vortex_core_radius"] = 0.2  # every case's note
+    data["batch"] = {"vary": {"kinematics.flap_amplitude_deg": [30.0, 0.5]}}
+    path = tmp_path / "sweep.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert main(["check", str(path)]) == 0
+    err = capsys.readouterr().err
+    swept = read_cases([str(path)])
+    names = [name for name, _, _ in swept]
+    lines = [line for line in err.splitlines() if line.startswith("fsi: note: ")]
+    assert sum("kinematics.flap_amplitude_deg = 0.5 deg" in line for line in lines) == 1
+    assert any(f"(case {names[1]})" in line and "flap_amplitude_deg = 0.5 deg" in line for line in lines), err
+    assert sum("aero.vortex_core_radius = 0.2 m" in line for line in lines) == 1  # shared: once, no case named
+    assert not any("(case " in line and "vortex_core_radius" in line for line in lines)
+    cases = {name: parse_case(raw, source) for name, raw, source in swept}
+    assert batch_notes(cases) == [line[len("fsi: note: "):] for line in lines]
