@@ -113,6 +113,19 @@ class LinearFit:
         return float(np.max(np.abs(self.residuals))) if self.residuals.size else 0.0
 
 
+def one_sided_slopes(x: Sequence[float], y: Sequence[float]) -> tuple[float, float] | None:
+    """The least-squares slopes of the samples (x, y) on either side of the trim, (those with x <= 0, those with
+    x >= 0; the trim, x = 0, in both), or None where a side has fewer than two distinct x: the range a derivative
+    whose series is not a line lies in (:func:`fit_derivatives`'s warnings)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    sides = [x <= 0.0, x >= 0.0]
+    if any(np.unique(x[side]).size < 2 for side in sides):
+        return None
+    negative, positive = (fit_linear(x[side], y[side]).slope for side in sides)
+    return float(negative), float(positive)
+
+
 def fit_linear(x: Sequence[float], y: Sequence[float]) -> LinearFit:
     """Least-squares straight line (numpy.linalg.lstsq); needs >= 2 distinct x.
 

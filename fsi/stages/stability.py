@@ -100,6 +100,15 @@ def run(ctx: StageContext) -> dict:
                      "loads follow the body's motion would check it ([dynamics] loads = \"quasi-steady\" is one, with "
                      "strip aerodynamics cruder than the UVLM's; a load table repeats the flapping loads whatever the "
                      "body does, and no UVLM-coupled flight simulation is part of this version)")
+    sensitivity = verdict_sensitivity(ctx.case, dsum, d, fc, include_q, bool(res.stable))
+    for name, entry in sensitivity.items():
+        if any(v != bool(res.stable) for v in entry["stable"]):
+            low, high = entry["one_sided_slopes"]
+            ctx.warn(f"the verdict ({'stable' if res.stable else 'unstable'}) rests on {name}, whose series is not a "
+                     f"line (R^2 = {entry['fit_r2']:.4f}): with its one-sided slopes {low:.4g} and {high:.4g} (the "
+                     f"runs below and above the trim) the vehicle is "
+                     f"{' and '.join('stable' if v else 'unstable' for v in entry['stable'])}; the slow roots are "
+                     "uncertain: smaller steps, or more of them, would tell ([derivatives])")
     verdict = "stable" if res.stable else "unstable"
     ctx.log(f"{verdict}: " + ", ".join(f"{m.kind}{f': {m.name}' if m.name else ''} "
                                        f"{m.eigenvalue.real:+.4g}{m.eigenvalue.imag:+.4g}j" for m in res.modes))
@@ -126,7 +135,38 @@ def run(ctx: StageContext) -> dict:
         "static_margin_reference_chord": chord,
         "averaging": {"flapping_rad_s": flapping, "mode_to_flapping": ratios,
                       "fastest_mode_to_flapping": max(ratios) if ratios else None},
+        "verdict_sensitivity": sensitivity,
     }
+
+
+def verdict_sensitivity(case, dsum: dict, d, fc, include_q: bool, stable: bool) -> dict:
+    """{derivative: {fit_r2, one_sided_slopes, stable}} for each fitted derivative whose series is not a line (R^2
+    below [derivatives] r2_min): the verdict with the derivative at the slope of the runs below the trim and at that
+    of the runs above it (stability.derivatives.one_sided_slopes). A trial found the rigid dove's "unstable" resting
+    on Mu (R^2 0.952), whose one-sided slopes -0.00251 and -0.00111 N s give a divergence and none."""
+    from dataclasses import replace
+
+    from stability.derivatives import one_sided_slopes
+
+    config = case.derivatives
+    samples = dsum.get("samples") or []
+    if config is None or not samples:  # given derivatives: no runs
+        return {}
+    column = {"X": "X_stability", "Z": "Z_stability", "M": "M"}
+    out = {}
+    for name, r2 in (dsum.get("fit_r2") or {}).items():
+        if r2 is None or r2 >= config.r2_min or name not in d.__dataclass_fields__:
+            continue
+        series = {"u": "u", "w": "w", "q": "q"}[name[1]]
+        group = [s for s in samples if s["series"] in ("trim", series)]
+        slopes = one_sided_slopes([s["value"] for s in group], [s[column[name[0]]] for s in group])
+        if slopes is None:
+            continue
+        verdicts = [bool(analyse(system_matrix(replace(d, **{name: slope}), fc, include_pitch_rate=include_q),
+                                 float(dsum["condition"]["reference_speed"]),
+                                 float(dsum["condition"]["reference_chord"])).stable) for slope in slopes]
+        out[name] = {"fit_r2": float(r2), "one_sided_slopes": list(slopes), "stable": verdicts}
+    return out
 
 
 def _plot(ctx: StageContext, res) -> None:
@@ -152,11 +192,11 @@ STAGE = Stage(
     name="stability",
     reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz"),
     needs=("derivatives",),
-    version="10",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
+    version="11",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
     # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL);
     # 6: the neutral point, the static margin, the modes against the flapping (averaging); 7: the modes' classic names;
     # 8: an oscillation's cycles to half or double amplitude; 9: a trim state out of equilibrium warned of; 10:
-    # eigen.npz complex whatever the roots, phases in (-180, 180]
+    # eigen.npz complex whatever the roots, phases in (-180, 180]; 11: verdict_sensitivity
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

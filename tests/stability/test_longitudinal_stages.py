@@ -181,3 +181,37 @@ def test_a_sweep_in_chord_fractions_is_the_sweep_in_metres_scaled_by_the_mean_ae
     assert len(metres["critical"]) >= 1
     np.testing.assert_allclose(np.array(fractions["critical"]) * chord, metres["critical"], rtol=1e-6)
     assert fractions["neutral_point"] * chord == pytest.approx(metres["neutral_point"], rel=1e-12)
+
+
+def test_a_verdict_resting_on_a_derivative_that_is_not_a_line_is_warned_of():
+    """A trial's rigid dove: unstable (a divergence) by Mu = -0.00181 N s, whose u-series is not a line (R^2 0.952):
+    the runs below the trim give -0.00251 and those above -0.00111, and with the latter the divergence is gone. The
+    stability stage reports both verdicts (verdict_sensitivity) and warns that the verdict rests on Mu; a derivative
+    that is a line, or a verdict its slopes do not change, gives no warning."""
+    from types import SimpleNamespace
+
+    from fsi.stages.stability import verdict_sensitivity
+    from stability.longitudinal import analyse, system_matrix
+
+    U, m, iy = 9.537, 0.11385, 4.0985e-4
+    d = Derivatives(Xu=-0.0381858, Xw=-0.0831815, Zu=-0.194186, Zw=-1.761296, Mu=-0.00180795, Mw=-0.0156302)
+    fc = FlightCondition(m, iy, U)
+    assert not analyse(system_matrix(d, fc), U, 0.1).stable  # the divergence
+    M0, low, high = 5.7e-5, -0.00251, -0.00111
+
+    def sample(series, value, X, Z, M):
+        return {"series": series, "value": value, "X_stability": X, "Z_stability": Z, "M": M}
+
+    samples = [sample("trim", 0.0, 0.0, -1.117, M0)]
+    samples += [sample("u", v, d.Xu * v, -1.117 + d.Zu * v, M0 + (low if v < 0 else high) * v) for v in (-1.0, 1.0)]
+    samples += [sample("w", v, d.Xw * v, -1.117 + d.Zw * v, M0 + d.Mw * v) for v in (-0.333, 0.333)]
+    dsum = {"samples": samples, "fit_r2": {"Xu": 1.0, "Zu": 1.0, "Mu": 0.952, "Xw": 1.0, "Zw": 1.0, "Mw": 1.0},
+            "condition": {"reference_speed": U, "reference_chord": 0.1}}
+    case = SimpleNamespace(derivatives=SimpleNamespace(r2_min=0.99))
+    out = verdict_sensitivity(case, dsum, d, fc, False, False)
+    assert list(out) == ["Mu"]
+    assert out["Mu"]["one_sided_slopes"] == pytest.approx([low, high], rel=1e-12)
+    assert out["Mu"]["stable"] == [False, True]
+    dsum["fit_r2"]["Mu"] = 0.999  # a line by the case's measure: not examined
+    assert verdict_sensitivity(case, dsum, d, fc, False, False) == {}
+    assert verdict_sensitivity(SimpleNamespace(derivatives=None), dsum, d, fc, False, False) == {}  # given
