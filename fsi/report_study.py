@@ -98,6 +98,12 @@ def _planned_area(case) -> float:
     return 2.0 * exact_planform_area(w.mesh_outline if w.planform == "mesh" else w.planform, w.semi_span, w.root_chord)
 
 
+def _none_given(get):
+    """A wing mass of exactly 0 (no rods, no skin density: a given-derivatives case's) read as none given, not as a
+    massless wing (a trial)."""
+    return lambda f: "none given" if get(f) == num(0.0, scale=1e3) else get(f)
+
+
 def case_table(found: list[CaseResults]) -> Table:
     """The vehicle, its motion and the models, one column per case."""
     def row(label, get):
@@ -122,8 +128,8 @@ def case_table(found: list[CaseResults]) -> Table:
         row("wing pair area [m^2]", geo("wing_area", planned=_planned_area)),
         row("aspect ratio", geo("aspect_ratio", planned=lambda c: _planned_span(c) ** 2 / _planned_area(c))),
         row("mean aerodynamic chord [m]", geo("mean_aerodynamic_chord")),
-        row("wing pair mass [g]", geo("wing_mass", 1e3, planned=lambda c: 2.0 * c.dynamics.wing_mass if c.dynamics
-                                      else None)),
+        row("wing pair mass [g]", _none_given(geo("wing_mass", 1e3, planned=lambda c: 2.0 * c.dynamics.wing_mass
+                                                  if c.dynamics else None))),
         row("flapping frequency [Hz]", lambda f: num(f.case.kinematics.frequency_hz)),
         row("stroke, peak to peak [deg]", lambda f: num(2.0 * f.case.kinematics.flap_amplitude_deg)),
         row("incidence of the aero/fsi runs [deg]", flown(lambda f: num(f.case.flight.angle_of_attack_deg))),

@@ -34,6 +34,12 @@ import numpy as np
 
 from .longitudinal import Derivatives, FlightCondition
 
+CONVENTION = ("Sun & Xiong 2005 (J. Exp. Biol. 208): t_ref = c/U, u+ = u/U, q+ = q c/U, X+ = X/(rho U^2 S/2), "
+              "M+ = M/(rho U^2 S c/2), m+ = m/(rho S c/2), Iy+ = Iy/(rho S c^3/2), g+ = g c/U^2, lambda+ = lambda c/U "
+              "(Etkin & Reid's q^ = q c/(2U), Iy^ = 8 Iy/(rho S c^3) and t^ = 2U/c differ by factors 2 and 4)")
+"""The nondimensional convention of the summaries' nondimensional figures, stated beside them (a trial read them as
+Etkin's: a factor 2 in lambda and the q terms, 4 in Iy)."""
+
 
 @dataclass(frozen=True)
 class Reference:

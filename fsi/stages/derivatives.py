@@ -27,6 +27,7 @@ import numpy as np
 from stability.derivatives import Perturbation, Sample, body_to_stability, fit_derivatives, perturbation_plan
 from stability.longitudinal import Derivatives, FlightCondition
 from stability.nondim import (
+    CONVENTION,
     Reference,
     derivatives_from_nondim,
     derivatives_to_nondim,
@@ -279,6 +280,7 @@ def run(ctx: StageContext) -> dict:
         "refinements": refinements,
         "residuals": fit.residuals if fit else {},
         "nondimensional": nondim,
+        "nondimensional_convention": CONVENTION,
         "alpha_derivatives": {f"{k[0]}_alpha": float(values[k]) * cond["velocity"] for k in ("Xw", "Zw", "Mw")},
         "condition": cond,
         "axes": "trim stability axes (x along the trim flight path, z down), moments about the CG",

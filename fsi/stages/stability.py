@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from stability.longitudinal import analyse, phase_deg, system_matrix
+from stability.nondim import CONVENTION
 from stability.sweep import neutral_point_shift, neutral_point_slope
 
 from ..store import pyplot, save_figure, write_npz
@@ -122,6 +123,7 @@ def run(ctx: StageContext) -> dict:
         "eigenvalues": [[float(l.real), float(l.imag)] for l in res.eigenvalues],
         "eigenvalues_nondim": [[float(l.real * cond["reference_time"]), float(l.imag * cond["reference_time"])]
                                for l in res.eigenvalues],
+        "nondimensional_convention": CONVENTION,
         "modes": modes,
         "stable": bool(res.stable),
         "system_matrix": A.tolist(),

@@ -202,6 +202,8 @@ def test_a_sweep_with_a_critical_cg_is_reported_with_it(tmp_path, capsys):
         if im:
             assert num(2 * math.pi / im) in md and num(-re / math.hypot(re, im), 3) in md
     assert "Xq, Zq, Mq taken as 0" in md  # include_pitch_rate_derivatives is off in this case
+    assert "| wing pair mass \\[g\\] | none given |" in md  # no rods, no skin: not a massless wing (a trial read "0")
+    assert "| trimmed again at each CG | no (" in md and sweep["retrim"] == "none"  # a given trim has no device
     # the modes' classic names and the static margin, as the summary has them
     assert "oscillatory (phugoid)" in md and "oscillatory (short period)" in md
     assert (f"neutral point x = {num(stability['neutral_point_x'])} m, static margin "
