@@ -216,6 +216,16 @@ _WING_FRAME = ("wing frame, metres: x forward from the root leading edge, the tr
                "the root to the tip, z down")
 
 
+def surface_scale_problem(mesh, size: float) -> str | None:
+    """Why a surface (:func:`read_surface`) is no wing of ``size`` [m] across (the diagonal of its extent in x and y):
+    it spans more than MESH_SCALE_LIMIT times that (a surface in mm); None otherwise."""
+    mesh_size = float(np.hypot(*np.ptp(mesh.vertices[:, :2], axis=0)))
+    if mesh_size > MESH_SCALE_LIMIT * size:
+        return (f"the surface spans {mesh_size:.4g} across in x and y, {mesh_size / size:.3g} times the wing's "
+                f"{size:.4g} m: give it in metres ({_WING_FRAME})")
+    return None
+
+
 def project_onto_mesh(vertices: np.ndarray, mesh_path: str) -> np.ndarray:
     """Project lattice vertices along the z axis onto a triangulated surface.
 
@@ -231,10 +241,9 @@ def project_onto_mesh(vertices: np.ndarray, mesh_path: str) -> np.ndarray:
     mesh = read_surface(mesh_path)
     points = vertices.reshape(-1, 3).copy()
     size = float(np.hypot(*np.ptp(points[:, :2], axis=0)))
-    mesh_size = float(np.hypot(*np.ptp(mesh.vertices[:, :2], axis=0)))
-    if mesh_size > MESH_SCALE_LIMIT * size:
-        raise ValueError(f"the surface spans {mesh_size:.4g} across in x and y, {mesh_size / size:.3g} times the "
-                         f"wing's {size:.4g} m: give it in metres ({_WING_FRAME})")
+    problem = surface_scale_problem(mesh, size)
+    if problem:
+        raise ValueError(problem)
     z_span = float(np.ptp(mesh.vertices[:, 2])) + float(np.ptp(points[:, :2])) + 1.0
     origins = points.copy()
     origins[:, 2] = mesh.vertices[:, 2].min() - z_span

@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import math
 import re
 import tomllib
 from pathlib import Path
@@ -265,15 +266,17 @@ def _content_problems(case: Case, key: str, path: Path) -> list[str]:
         except UserError as error:
             return [str(error)]
         return []
-    from cfd.geometry import read_surface
+    from cfd.geometry import read_surface, surface_scale_problem
 
     try:  # wing.mesh_file: a triangulated surface with finite vertices
-        read_surface(path)
+        mesh = read_surface(path)
     except ValueError as error:
         return [f"{key}: {path}: {error}"]
     except Exception as error:  # trimesh raises many kinds on files that are no meshes
         return [f"{key}: cannot read a triangulated surface (STL, OBJ, PLY) from {path} ({type(error).__name__})"]
-    return []
+    # the planform's size, as the lattice's extent (a trial's surface in mm passed fsi check and was refused by the run)
+    problem = surface_scale_problem(mesh, math.hypot(case.wing.semi_span, case.wing.root_chord))
+    return [f"{key}: {path}: {problem}"] if problem else []
 
 
 CASE_MAX_BYTES = 16 * 2**20

@@ -202,6 +202,23 @@ def test_missing_mesh_file_is_refused(tmp_path, minimal_case):
         load_case(write_case(tmp_path, minimal_case))
 
 
+def test_a_mesh_in_millimetres_is_refused_at_check(tmp_path, minimal_case):
+    """A trial's surface scaled by 1000 passed fsi check and was refused by the run's geometry (1.06e3 times the
+    wing): fsi check refuses it now, as the run does; the same surface in metres passes."""
+    import trimesh
+
+    chord, span = minimal_case["wing"]["root_chord"], minimal_case["wing"]["semi_span"]
+    vertices = [[0.01, -0.01, 0.0], [-chord - 0.01, -0.01, 0.0], [-chord - 0.01, span + 0.01, 0.0],
+                [0.01, span + 0.01, 0.0]]
+    for scale, name in ((1.0, "m.stl"), (1000.0, "mm.stl")):
+        trimesh.Trimesh([[scale * c for c in v] for v in vertices], [[0, 1, 2], [0, 2, 3]]).export(tmp_path / name)
+    minimal_case["wing"].update(planform="mesh", mesh_file="m.stl")
+    assert load_case(write_case(tmp_path, minimal_case)).wing.mesh_file == "m.stl"
+    minimal_case["wing"]["mesh_file"] = "mm.stl"
+    with pytest.raises(CaseError, match=r"wing.mesh_file: .*mm.stl: the surface spans .* give it in metres"):
+        load_case(write_case(tmp_path, minimal_case))
+
+
 def _dynamics(**kw) -> dict:
     return {"duration": 0.1, "body_mass": 0.1, "body_inertia": [4e-5, 4e-4, 4.3e-4], "wing_mass": 0.006,
             "wing_inertia": [3.1e-5, 4.6e-6, 3.56e-5], **kw}
