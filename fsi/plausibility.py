@@ -25,6 +25,19 @@ CORE_CHORDS = 0.5
 """A wake vortex core larger than this share of the root chord is noted (the cases use a few mm on chords of about
 0.1 m: a core of chords smears the wake's vorticity over the wing; a user's trial gave 0.2 m on a 0.08 m chord and
 saw the thrust move by 15 % without a word)."""
+CORE_CHORDS_ATTACHED = 0.15
+"""In attached flow the share of the root chord above which the core is noted: a fifth of the chord gives +8 % lift
+amplitude (README), and a trial's default 1 mm core on a 5 mm chord (a fifth) moved the thrust by 6 % against 0.1 mm;
+with leading_edge = 'lesp' the model asks for a core of about a step's travel, so CORE_CHORDS holds there."""
+TIP_MACH = 0.3
+"""A wing tip faster than this Mach number is noted: the UVLM is incompressible (Prandtl-Glauert's 1 / sqrt(1 - M^2)
+is 1.05 at 0.3, 1.25 at 0.6); 1000 Hz typed for 100 Hz put a trial's tip at Mach 1.45, its run giving 777 N of mean
+lift on a 0.15 m wing without a word."""
+SPEED_OF_SOUND = 343.0
+"""m/s: air at 20 degrees C."""
+SHORT_WAKE_CYCLES = 1.0
+"""A flapping wake kept shorter than this many cycles is noted: the last cycle's wake still acts on the wing (0.1
+cycle cut a trial's lift by 17 %)."""
 SMALL_FLAP_DEG = 1.0
 """A flap amplitude between 0 and this [deg] is noted: a value in radians typed into a key in degrees (any amplitude
 under 57 degrees given in radians is below it)."""
@@ -97,10 +110,20 @@ def _aero_notes(case) -> list[str]:
     if not flies:
         return notes
     aero, kinematics, chord = case.aero, case.kinematics, case.wing.root_chord
-    if aero.vortex_core_radius > CORE_CHORDS * chord:
-        notes.append(f"aero.vortex_core_radius = {aero.vortex_core_radius:g} m is more than {CORE_CHORDS:g} of the "
+    share = CORE_CHORDS if aero.leading_edge == "lesp" else CORE_CHORDS_ATTACHED
+    if aero.vortex_core_radius > share * chord:
+        notes.append(f"aero.vortex_core_radius = {aero.vortex_core_radius:g} m is more than {share:g} of the "
                      f"root chord ({chord:g} m): the cores smear the wake over the wing (the cases take a few mm; "
-                     "with leading_edge = 'lesp' about a step's travel)")
+                     "a fifth of the chord gives +8 % lift amplitude; with leading_edge = 'lesp' about a step's travel)")
+    tip = _tip_speed(case)
+    if tip > TIP_MACH * SPEED_OF_SOUND:
+        notes.append(f"the wing tip reaches {tip:.4g} m/s, Mach {tip / SPEED_OF_SOUND:.2g} (kinematics.frequency_hz = "
+                     f"{kinematics.frequency_hz:g}, flap amplitude, wing.semi_span, flight.velocity): the UVLM is "
+                     f"incompressible, and beyond Mach {TIP_MACH:g} its loads are not the air's")
+    if aero.wake_length_cycles is not None and aero.wake_length_cycles < SHORT_WAKE_CYCLES \
+            and kinematics.flap_amplitude_deg > 0.0:
+        notes.append(f"aero.wake_length_cycles = {aero.wake_length_cycles:g}: the wake shed in the last cycle still acts "
+                     "on the wing (0.1 cycle cut a trial's lift by 17 %); keep a cycle or more")
     if 0.0 < kinematics.flap_amplitude_deg < SMALL_FLAP_DEG and not kinematics.flap_fourier_sin_deg \
             and not kinematics.flap_fourier_cos_deg:
         notes.append(f"kinematics.flap_amplitude_deg = {kinematics.flap_amplitude_deg:g} deg: given in radians? (the "
@@ -116,6 +139,15 @@ def _aero_notes(case) -> list[str]:
                      "deg, 4.8 at 90 deg on a flat rectangle, where a separated plate has about none); "
                      "leading_edge = 'lesp' or a suction efficiency models the separation")
     return notes
+
+
+def _tip_speed(case) -> float:
+    """The largest airspeed [m/s] of the wing tip over a flapping cycle: the flight speed and the flapping rate's bound
+    times the tip's distance from the hinge (an upper bound, exact for a single harmonic at right angles to it)."""
+    from .builders import wing_kinematics
+
+    rate = wing_kinematics(case).flap.rate_bound()
+    return math.hypot(case.flight.velocity, rate * case.wing.semi_span)
 
 
 def _rod_notes(case) -> list[str]:

@@ -152,6 +152,10 @@ def test_check_prints_the_notes_and_passes(tmp_path, capsys):
     (lambda d: d["aero"].update(vortex_core_radius=0.2), "aero.vortex_core_radius = 0.2 m"),  # 2.5 chords
     (lambda d: d["kinematics"].update(flap_amplitude_deg=0.52), "kinematics.flap_amplitude_deg = 0.52 deg"),  # rad
     (lambda d: d["aero"].update(steps_per_cycle=8), "aero.steps_per_cycle = 8 is coarse"),
+    # a trial's: 1000 Hz for 100, the tip at Mach 1.45 (2 pi 1000 Hz x 30 deg x 0.15 m = 493 m/s)
+    (lambda d: d["kinematics"].update(frequency_hz=1000.0), "the wing tip reaches 493.5 m/s, Mach 1.4"),
+    (lambda d: d["aero"].update(wake_length_cycles=0.1), "aero.wake_length_cycles = 0.1: the wake shed in the last"),
+    (lambda d: d["aero"].update(vortex_core_radius=0.015), "aero.vortex_core_radius = 0.015 m is more than 0.15 of"),
 ])
 def test_implausible_aero_and_kinematics_values_are_noted(edit, expected):
     notes = case_notes(_case("rigid-flapping-wing.toml", edit))
