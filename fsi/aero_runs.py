@@ -302,8 +302,22 @@ class AeroSetup:
                           else " or set aero.wake = \"prescribed\"")
             raise StageError(
                 f"the UVLM diverged at t = {t:.4g} s (step {step}): the free wake came too close to the "
-                f"wing; increase aero.vortex_core_radius (now {self.options.core_radius:g} m, try a quarter "
-                f"of a panel){prescribed}")
+                f"wing; {self.core_advice()}{prescribed}")
+
+    def core_advice(self) -> str:
+        """What to do with the vortex core after a divergence: a quarter of a chordwise panel where it is smaller,
+        half a panel where it is under that, else more steps per cycle (a trial was told "a quarter of a panel" with
+        its core already there; half a panel made its run complete)."""
+        core = self.options.core_radius
+        panel = mean_chord(self.lattice) / (self.lattice.shape[0] - 1)
+        if core < 0.25 * panel:
+            return (f"increase aero.vortex_core_radius (now {core:g} m; a quarter of a chordwise panel is "
+                    f"{0.25 * panel:.2g} m) or aero.steps_per_cycle")
+        if core < 0.5 * panel:
+            return (f"increase aero.vortex_core_radius (now {core:g} m, {core / panel:.2g} of a chordwise panel: try "
+                    f"half a panel, {0.5 * panel:.2g} m) or aero.steps_per_cycle")
+        return (f"aero.vortex_core_radius is already {core:g} m, {core / panel:.2g} of a chordwise panel: increase "
+                "aero.steps_per_cycle (a shorter step)")
 
     def friction(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Skin friction per panel (nc, ns, 3) [N] of the right wing at a state (``cfd.drag``; zeros without

@@ -341,8 +341,7 @@ def _refuse_divergence(setup, cfg, structure, result, step: int, t: float) -> No
                                                        ', or acceleration = "iqn-ils"'))
     remedy = {"loose": 'use coupling.scheme = "strong" (the fluid\'s added mass is too large for the explicit scheme)',
               "periodic": periodic}.get(
-        cfg.scheme, f"increase aero.vortex_core_radius (now {setup.options.core_radius:g} m; about a quarter of a "
-                    "panel chord) or aero.steps_per_cycle")
+        cfg.scheme, setup.core_advice())
     n = setup.steps_per_cycle  # the periodic scheme's steps run on over its cycle iterations: say which one
     where = (f"cycle iteration {step // n + 1}, step {step % n} of its cycle" if cfg.scheme == "periodic"
              else f"step {step}")

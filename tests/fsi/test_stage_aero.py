@@ -7,6 +7,7 @@ parasite part the run reports.
 """
 
 import pickle
+import tomllib
 
 import h5py
 import numpy as np
@@ -119,3 +120,19 @@ def test_a_steady_wing_with_its_cg_at_its_quarter_chord_is_measured_by_its_force
     last, before = forces[-20:], forces[-40:-20]
     own = PeriodicityTest(1e-3, groups=((0, 1),)).change(before, last)
     assert run.cycle_change < 3.0 * own < 1e-3  # the wake's slow growth, not the moment, sets it
+
+
+@pytest.mark.parametrize("core, expected", [
+    (1e-3, "increase aero.vortex_core_radius (now 0.001 m; a quarter of a chordwise panel is 0.005 m)"),
+    (0.006, "increase aero.vortex_core_radius (now 0.006 m, 0.3 of a chordwise panel: try half a panel, 0.01 m)"),
+    (0.012, "aero.vortex_core_radius is already 0.012 m, 0.6 of a chordwise panel: increase aero.steps_per_cycle"),
+])
+def test_a_divergence_says_what_core_to_try(core, expected):
+    """A trial's hover run with its core already a quarter of a panel was told to try a quarter of a panel: the
+    advice now names the size to try, a quarter or half of the lattice's chordwise panel (0.02 m on the rigid
+    flapping wing's 4 panels of 0.08 m), or more steps where the core is larger."""
+    from fsi.aero_runs import AeroSetup
+
+    data = tomllib.loads((CASES / "rigid-flapping-wing.toml").read_text())
+    data["aero"]["vortex_core_radius"] = core
+    assert expected in AeroSetup.from_case(parse_case(data, CASES / "rigid-flapping-wing.toml")).core_advice()
