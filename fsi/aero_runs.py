@@ -300,9 +300,14 @@ class AeroSetup:
             # nor in hover, where a prescribed wake would stay on the trailing edge (fsi.case refuses it)
             prescribed = ("" if self.options.lesp_critical is not None or self.velocity == 0.0
                           else " or set aero.wake = \"prescribed\"")
+            # with leading-edge shedding in slow flight neither the step nor the core cures it (docs/fidelity.md)
+            sheet = ("" if self.options.lesp_critical is None else
+                     "; with leading_edge = 'lesp' a slow flight's sheet can run away whatever the step (docs/"
+                     "fidelity.md, \"A wake that survives slow flight\": a 20 mm core ran finite, not periodic, on the "
+                     "bird wing at 2 m/s)")
             raise StageError(
                 f"the UVLM diverged at t = {t:.4g} s (step {step}): the free wake came too close to the "
-                f"wing; {self.core_advice()}{prescribed}")
+                f"wing; {self.core_advice()}{prescribed}{sheet}")
 
     def core_advice(self) -> str:
         """What to do with the vortex core after a divergence: a quarter of a chordwise panel where it is smaller,

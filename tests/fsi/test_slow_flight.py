@@ -76,9 +76,10 @@ def test_slow_flight_with_leading_edge_shedding_stops_with_the_divergence_messag
     every flight; a lag of the shedding calms it, but only where it leaves the LDVM's validated case, and dropping
     the sheet's old vorticity moves it (step 183 to 372 for 20 to 120 rows kept). The run stops with the solver's
     divergence message (exit 1), which names the core radius and no longer suggests the prescribed wake that
-    leading-edge shedding refuses."""
+    leading-edge shedding refuses (it blew up at step 319 on 2026-12-25, seventh session)."""
     from fsi.errors import StageError
 
-    with pytest.raises(StageError, match="diverged at .* increase aero.vortex_core_radius") as error:
+    with pytest.raises(StageError, match="diverged at .* aero.vortex_core_radius") as error:
         run_aero(_bird(2.0, 25.0, leading_edge="lesp", vortex_core_radius=0.01))
     assert error.value.exit_status == 1 and "prescribed" not in str(error.value)
+    assert "A wake that survives slow flight" in str(error.value)  # the step is no cure there
