@@ -24,8 +24,11 @@ A moment small because the CG lies near the wing's aerodynamic centre has a smal
 the forces do: with ``moment_lever`` (the wing's mean chord) the moment's scale is not below the moment that
 STEADY_SHARE of the largest mean force makes at that lever (a steady wing with its CG on its root's quarter chord,
 M = 1.3e-4 N m beside a lift of 0.34 N, was never called periodic: its cycle change 0.032 where the moment moved by
-4e-7 N m, its centre of pressure by 1e-5 chords, a trial). A flapping wing's moment swings by 0.2 to 0.5 times its
-force swing times its chord (the bundled rigid cases), far above a tenth of its mean force at that lever.
+4e-7 N m, its centre of pressure by 1e-5 chords, a trial). Where the floor holds, the moment's change is that of
+the centre of pressure of the mean force, in tenths of a chord: a tolerance of 1e-3 asks it to move by under 1e-4
+chords a cycle. A flapping wing's moment swings by 0.2 to 0.5 times its force swing times its chord (the bundled
+rigid cases, measured 2026-12-25), far above a tenth of its mean force at that lever, so there the swing stays the
+measure.
 
 The run is periodic when the change is below the tolerance. A one-cycle change measures
 what the last cycle moved, not what is left: a transient that decays by a factor q per

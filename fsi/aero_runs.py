@@ -456,9 +456,10 @@ def load_periodicity(setup: AeroSetup) -> PeriodicityTest:
 
 
 def mean_chord(lattice: np.ndarray) -> float:
-    """The mean chord [m] of a wing lattice (nc + 1, ns + 1, 3): its area over its leading edge's length."""
-    return float(np.linalg.norm(panel_area_vectors(lattice), axis=-1).sum()
-                 / np.linalg.norm(np.diff(lattice[0], axis=0), axis=-1).sum())
+    """The mean chord [m] of a wing lattice (nc + 1, ns + 1, 3): its area over its span, the lattice's extent in y
+    (S / b: a swept leading edge's length would read it short); 0 for a lattice of no span."""
+    span = float(np.ptp(lattice[..., 1]))
+    return float(np.linalg.norm(panel_area_vectors(lattice), axis=-1).sum() / span) if span > 0.0 else 0.0
 
 
 def rigid_advance(setup: AeroSetup, solver: UVLMSolver) -> Advance:

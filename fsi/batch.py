@@ -21,6 +21,7 @@ the cases name).
 
 from __future__ import annotations
 
+import copy
 import csv
 import hashlib
 import io
@@ -170,6 +171,10 @@ def run_batch(paths: list[str], out: Optional[str], stages: Optional[list[str]],
 
     cases = read_cases(paths)
     first = parse_case(cases[0][1], cases[0][2])
+    if not quiet:  # the runs' own pipelines are quiet; the paths as the files give them (_run_batch resolves them)
+        notes = batch_notes({name: parse_case(copy.deepcopy(raw), source) for name, raw, source in cases}, out)
+        for note in notes:
+            print(f"fsi: note: {note}", file=sys.stderr, flush=True)
     table_dir = Path(out or first.run.output_directory).expanduser()
     csv_path, md_path = table_dir / "batch.csv", table_dir / "batch.md"
     for path, line in ((csv_path, ",".join(COLUMNS)), (md_path, MD_TITLE)):
@@ -219,9 +224,6 @@ def _run_batch(cases, first, table_dir: Path, out: Optional[str], stages, force:
         run["output_directory"] = str(Path(run.get("output_directory", "results")).expanduser().resolve())
     parsed = [parse_case(raw, str(Path(source).resolve())) for _, raw, source in cases]
     names = [name for name, _, _ in cases]
-    if not quiet:  # the runs' own pipelines are quiet
-        for note in batch_notes(dict(zip(names, parsed)), out):
-            print(f"fsi: note: {note}", file=sys.stderr, flush=True)
     states: list = [None] * len(parsed)
     workers = first.run.workers if workers is None else workers
     executor = make_executor(workers, scheduler, first.run.cluster, cluster_prologue, worker_timeout)  # the first case's cluster

@@ -101,6 +101,7 @@ def _output_notes(case) -> list[str]:
 def _aero_notes(case) -> list[str]:
     """[aero] and [kinematics] of a case whose stages fly the UVLM (not one with given derivatives alone, or the
     multibody case's quasi-steady loads)."""
+    from .builders import wing_kinematics
     from .pipeline import default_stages, resolve_order  # (the pipeline imports this module)
 
     notes = []
@@ -115,13 +116,13 @@ def _aero_notes(case) -> list[str]:
         notes.append(f"aero.vortex_core_radius = {aero.vortex_core_radius:g} m is more than {share:g} of the "
                      f"root chord ({chord:g} m): the cores smear the wake over the wing (the cases take a few mm; "
                      "a fifth of the chord gives +8 % lift amplitude; with leading_edge = 'lesp' about a step's travel)")
-    tip = _tip_speed(case)
+    rate = wing_kinematics(case).flap.rate_bound()  # [rad/s]: the amplitude's, or the Fourier terms'
+    tip = math.hypot(case.flight.velocity, rate * case.wing.semi_span)  # a bound, exact for one harmonic
     if tip > TIP_MACH * SPEED_OF_SOUND:
         notes.append(f"the wing tip reaches {tip:.4g} m/s, Mach {tip / SPEED_OF_SOUND:.2g} (kinematics.frequency_hz = "
-                     f"{kinematics.frequency_hz:g}, flap amplitude, wing.semi_span, flight.velocity): the UVLM is "
-                     f"incompressible, and beyond Mach {TIP_MACH:g} its loads are not the air's")
-    if aero.wake_length_cycles is not None and aero.wake_length_cycles < SHORT_WAKE_CYCLES \
-            and kinematics.flap_amplitude_deg > 0.0:
+                     f"{kinematics.frequency_hz:g} and the flapping's amplitude, wing.semi_span, flight.velocity): the "
+                     f"UVLM is incompressible, and beyond Mach {TIP_MACH:g} its loads are not the air's")
+    if aero.wake_length_cycles is not None and aero.wake_length_cycles < SHORT_WAKE_CYCLES and rate > 0.0:
         notes.append(f"aero.wake_length_cycles = {aero.wake_length_cycles:g}: the wake shed in the last cycle still acts "
                      "on the wing (0.1 cycle cut a trial's lift by 17 %); keep a cycle or more")
     if 0.0 < kinematics.flap_amplitude_deg < SMALL_FLAP_DEG and not kinematics.flap_fourier_sin_deg \
@@ -139,15 +140,6 @@ def _aero_notes(case) -> list[str]:
                      "deg, 4.8 at 90 deg on a flat rectangle, where a separated plate has about none); "
                      "leading_edge = 'lesp' or a suction efficiency models the separation")
     return notes
-
-
-def _tip_speed(case) -> float:
-    """The largest airspeed [m/s] of the wing tip over a flapping cycle: the flight speed and the flapping rate's bound
-    times the tip's distance from the hinge (an upper bound, exact for a single harmonic at right angles to it)."""
-    from .builders import wing_kinematics
-
-    rate = wing_kinematics(case).flap.rate_bound()
-    return math.hypot(case.flight.velocity, rate * case.wing.semi_span)
 
 
 def _rod_notes(case) -> list[str]:

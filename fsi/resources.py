@@ -222,14 +222,14 @@ def _stage_runs(case, name: str) -> tuple[int, float]:
     return 0, 0.0
 
 
-def stage_seconds(case, order: list[str], workers: int | None = None) -> dict[str, float]:
+def stage_seconds(case, order: list[str], workers: int | None = None, local: bool = True) -> dict[str, float]:
     """Estimates [s] of the stages in ``order`` that fly runs (:func:`_stage_runs`; aero and fsi one run each): with
     ``workers`` None the work, the runs' seconds summed; else the wall time on that many workers, the parallel
     batches divided over them and the search's steps one after the other, each run on a worker's share of the cores
     (:data:`THREAD_EXPONENT`; a derivatives stage that refines its periodicity flies more runs, and longer ones, than
-    estimated)."""
+    estimated); ``local`` false: workers of a cluster, each on cores of its own (no slowdown)."""
     one = run_seconds(case)  # trim and derivatives fly coupled runs when the wing is a beam
-    slower = worker_slowdown(workers)
+    slower = worker_slowdown(workers) if local else 1.0
     out = {}
     for name in order:
         parallel, sequential = _stage_runs(case, name)
@@ -254,7 +254,7 @@ def worker_slowdown(workers: int | None) -> float:
 def time_warning(case, order: list[str], workers: int = 1) -> str | None:
     """A note of how long the case may take when a stage is estimated above WARN_SECONDS, with the keys that drive
     it; None otherwise."""
-    times = stage_seconds(case, order, workers)
+    times = stage_seconds(case, order, workers, local=case.run.cluster is None)
     slow = {name: t for name, t in times.items() if t > WARN_SECONDS}
     if not slow:
         return None

@@ -37,7 +37,14 @@ the moved Mu without the speed derivative of the moment that is no longer there 
 whole lift into dx Zu). Mw, Mq and the forces are unchanged to first order in the shift: the trim load's slope is
 its surface's whatever its incidence, and the lift it adds comes off the wing by a change of attitude that scales
 with the dynamic pressure too. Checked against a quasi-steady wing and tail retrimmed at each CG
-(tests/stability/test_sweep.py).
+(tests/stability/test_sweep.py: Mu within 1 % of the term it adds, for a shift along x and along z). What this
+holds that a retrim moves: the forces' derivatives and Mw through the retrim's change of attitude (in that test's
+model a tenth-chord shift near the neutral point moved Xu by 11 %, Xw by 4.6 % and Mw by 3.4 %; Zu and Zw by under
+0.3 %), and the weight and the speed, which a trim that takes the mass from the lift or solves for the speed moves
+too (a trial's rigid dove retrimmed at 0.2 MAC by its own case: 105.8 g and 9.64 m/s against 113.8 g and 9.54 m/s,
+its phugoid -0.132 +- 1.008i against the sweep's -0.140 +- 1.181i, the frequency 15 % apart). With the pitch-rate
+derivatives, Mq' is moved with the Mu before the retrim (a second-order term). So the sweep is a first estimate:
+rerun trim and derivatives at a CG that matters.
 
 Inertia. "held": Iy unchanged (the default, as the reference study); "parallel-axis": the same mass
 distribution about the new point, Iy' = Iy + m (dx^2 + dz^2) (Steiner's theorem). The latter is a
@@ -80,6 +87,9 @@ def retrimmed(d: Derivatives, fc: FlightCondition, shift_stability, mode: str) -
     if mode == "none":
         return d
     if mode == "dynamic-pressure":
+        if not fc.U0 > 0.0:  # in hover the trim load follows no flight dynamic pressure
+            raise ValueError("a retrim by a load scaling with the dynamic pressure needs a flight speed (U0 = "
+                             f"{fc.U0:g} m/s)")
         return replace(d, Mu=d.Mu - 2.0 * untrimmed_moment(fc, shift_stability) / fc.U0)
     raise ValueError(f"retrim mode must be one of {RETRIM_MODES}, got {mode!r}")
 

@@ -119,6 +119,7 @@ STAGE = Stage(
     # compared with its surface's median strip's (cfd.leading_edge, cfd.uvlm)
     # 8: a group's cycle mean is the periodicity test's scale where it exceeds the swing (coupling.periodic)
     # 9: each panel's unsteady term takes its own potential jump (cfd.panel_loads.panel_jump_rate)
-    version="9",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
+    # 10: the moment's periodicity scale not below a tenth of the mean force at the mean chord (coupling.periodic)
+    version="10",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
     func=run,
 )

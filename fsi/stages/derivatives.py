@@ -324,8 +324,9 @@ STAGE = Stage(
     # 8: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 9: as aero 5
     # 10: the least scattered round kept; a refinement tightens up to 30 times (MAX_TIGHTENING)
-    version="16",  # 11: as aero 6 and fsi 9; 12: as fsi 10; 13: as aero 7 and fsi 11; 14: samples.npz's units and
-    # stability-axis forces; as aero 8 and fsi 13; 15: as aero 9 and fsi 14; 16: the condition's trim_unbalanced
+    version="17",  # 11: as aero 6 and fsi 9; 12: as fsi 10; 13: as aero 7 and fsi 11; 14: samples.npz's units and
+    # stability-axis forces; as aero 8 and fsi 13; 15: as aero 9 and fsi 14; 16: the condition's trim_unbalanced;
+    # 17: as aero 10 and fsi 17, nondimensional_convention
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

@@ -291,8 +291,8 @@ STAGE = Stage(
     # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic);
     # energy_per_cycle; as aero 8; 14: as aero 9 (and the apparent mass of the strong scheme: cfd.apparent_mass);
     # 15: the lattice's sharpest crease (max_crease_deg); 16: Rayleigh damping at structure.damping_modes, a repeated
-    # pair warned of
-    version="16",
+    # pair warned of; 17: as aero 10
+    version="17",
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

@@ -22,7 +22,8 @@ judgement: the ratio is reported for the user's own; a user's trial had a flexib
 the flapping, reported stable without a word).
 
 Writes summary.json (eigenvalues, modes, stable, system_matrix, eigenvector_table of the
-nondimensional vectors, eigenvalues_nondim = lambda c/U, neutral_point_x, static_margin, averaging), eigen.npz
+nondimensional vectors, eigenvalues_nondim = lambda c/U, neutral_point_x, static_margin, averaging,
+verdict_sensitivity: the verdict at the one-sided slopes of a derivative whose series is not a line), eigen.npz
 (eigenvectors in SI, eigenvectors_nondim) and eigenvalues.png.
 """
 
@@ -101,7 +102,7 @@ def run(ctx: StageContext) -> dict:
                      "loads follow the body's motion would check it ([dynamics] loads = \"quasi-steady\" is one, with "
                      "strip aerodynamics cruder than the UVLM's; a load table repeats the flapping loads whatever the "
                      "body does, and no UVLM-coupled flight simulation is part of this version)")
-    sensitivity = verdict_sensitivity(ctx.case, dsum, d, fc, include_q, bool(res.stable))
+    sensitivity = verdict_sensitivity(ctx.case, dsum, d, fc, include_q)
     for name, entry in sensitivity.items():
         if any(v != bool(res.stable) for v in entry["stable"]):
             low, high = entry["one_sided_slopes"]
@@ -141,14 +142,16 @@ def run(ctx: StageContext) -> dict:
     }
 
 
-def verdict_sensitivity(case, dsum: dict, d, fc, include_q: bool, stable: bool) -> dict:
+def verdict_sensitivity(case, dsum: dict, d, fc, include_q: bool) -> dict:
     """{derivative: {fit_r2, one_sided_slopes, stable}} for each fitted derivative whose series is not a line (R^2
     below [derivatives] r2_min): the verdict with the derivative at the slope of the runs below the trim and at that
     of the runs above it (stability.derivatives.one_sided_slopes). A trial found the rigid dove's "unstable" resting
-    on Mu (R^2 0.952), whose one-sided slopes -0.00251 and -0.00111 N s give a divergence and none."""
+    on Mu (R^2 0.952), whose one-sided slopes -0.00251 and -0.00111 N s give a divergence and none. Left out: a given
+    derivative (its fit is not used), and a series of four or more values symmetric about the trim that a parabola
+    fits (curved: the symmetric steps leave the slope at the trim unbiased, stability.derivatives.fit_derivatives)."""
     from dataclasses import replace
 
-    from stability.derivatives import one_sided_slopes
+    from stability.derivatives import one_sided_slopes, quadratic_r2
 
     config = case.derivatives
     samples = dsum.get("samples") or []
@@ -156,12 +159,15 @@ def verdict_sensitivity(case, dsum: dict, d, fc, include_q: bool, stable: bool) 
         return {}
     column = {"X": "X_stability", "Z": "Z_stability", "M": "M"}
     out = {}
+    given = set(dsum.get("given") or [])
     for name, r2 in (dsum.get("fit_r2") or {}).items():
-        if r2 is None or r2 >= config.r2_min or name not in d.__dataclass_fields__:
+        if r2 is None or r2 >= config.r2_min or name in given or name not in d.__dataclass_fields__:
             continue
-        series = {"u": "u", "w": "w", "q": "q"}[name[1]]
-        group = [s for s in samples if s["series"] in ("trim", series)]
-        slopes = one_sided_slopes([s["value"] for s in group], [s[column[name[0]]] for s in group])
+        group = [s for s in samples if s["series"] in ("trim", name[1])]
+        x, y = np.array([s["value"] for s in group]), np.array([s[column[name[0]]] for s in group])
+        if np.unique(x).size >= 4 and np.allclose(np.sort(x), np.sort(-x)) and quadratic_r2(x, y) >= config.r2_min:
+            continue
+        slopes = one_sided_slopes(x, y)
         if slopes is None:
             continue
         verdicts = [bool(analyse(system_matrix(replace(d, **{name: slope}), fc, include_pitch_rate=include_q),

@@ -21,7 +21,8 @@ wing-root leading edge [m], or that distance in mean aerodynamic chords (the ref
 l = 0.05..0.3 read as chord fractions; the chord is the trim stage's reference, the geometry's
 mean aerodynamic chord). Writes summary.json (parameter, unit, reference_chord, values,
 eigenvalues per value, critical, critical_direction, neutral_point: the stick-fixed neutral point in the values'
-measure, where Mw vanishes, the static boundary beside the dynamic one; null on a z sweep), sweep.npz and
+measure, where Mw vanishes, the static boundary beside the dynamic one; null on a z sweep; retrim: the trim device's
+model used, untrimmed_moment: the moment the shift leaves at the range's ends [N m]), sweep.npz and
 root_locus.png (coloured by CG position; the roots at the neutral point marked where it is in the range).
 """
 
@@ -34,6 +35,7 @@ import numpy as np
 from stability.longitudinal import stable_beyond_round_off
 from stability.sweep import CGModel, neutral_point_shift, shift_in_stability_axes, sweep_cg, untrimmed_moment
 
+from ..errors import UserError
 from ..store import pyplot, save_figure, write_npz
 from .base import Stage, StageContext
 from .derivatives import derivatives_of, flight_condition_of
@@ -53,7 +55,7 @@ def run(ctx: StageContext) -> dict:
         alpha0=math.radians(float(ctx.inputs["trim"].summary["angle_of_attack_deg"])),
         inertia=sw.inertia,
         include_pitch_rate=include_q,
-        retrim=retrim_mode(ctx.case),
+        retrim=retrim_mode(ctx.case, float(cond["velocity"])),
     )
     chord = float(ctx.inputs["trim"].summary.get("reference", {}).get("chord", 0.0))  # the wing's mean aerodynamic chord
     unit = "m"
@@ -114,14 +116,20 @@ def run(ctx: StageContext) -> dict:
     }
 
 
-def retrim_mode(case) -> str:
+def retrim_mode(case, velocity: float | None = None) -> str:
     """The sweep's stability.sweep retrim mode: [stability] cg_sweep retrim, its "trim-device" resolved from the trim's
-    unknowns (a tail incidence: "dynamic-pressure"; the tunable tail's constant moment or a given trim: "none")."""
+    unknowns (a tail incidence: "dynamic-pressure"; the tunable tail's constant moment or a given trim: "none"; in
+    hover, at the trim's ``velocity`` 0 (default [flight]'s), "none": a tail's load follows no flight speed there)."""
     chosen = case.stability.cg_sweep.retrim
+    hover = (case.flight.velocity if velocity is None else velocity) == 0.0
+    if chosen == "dynamic-pressure" and hover:
+        raise UserError("[stability.cg_sweep] retrim = 'dynamic-pressure' needs a flight speed: in hover "
+                        "(flight.velocity = 0) give retrim = 'none'")
     if chosen != "trim-device":
         return chosen
     t = case.trim
-    return "dynamic-pressure" if t is not None and not t.given and "tail_incidence" in t.unknowns else "none"
+    tail = t is not None and not t.given and "tail_incidence" in t.unknowns
+    return "dynamic-pressure" if tail and not hover else "none"
 
 
 def _coordinates(sw, chord: float, values) -> list[float]:

@@ -286,10 +286,10 @@ STAGE = Stage(
     # flapping frame
     # 7: the strong scheme's steps take the air's apparent mass (coupling.added_mass)
     # 8: as aero 5
-    version="17",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
+    version="18",  # 9: as aero 6 and fsi 9; 10: as fsi 10; 11: as aero 7 and fsi 11; 12: as aero 8, fsi 13; 13:
     # moment_trimmed; 14: as aero 9 and fsi 14; 15: a scan's failed runs left out (failed_scan); 16: force_trimmed and
     # unbalanced_forces (a force equation left unsolved); 17: a trimmed mass far from the case's with its inertia held
-    # warned of
+    # warned of; 18: as aero 10 and fsi 17
     func=run,
     applies=lambda case: case.trim is not None,
     requirement="a [trim] section",

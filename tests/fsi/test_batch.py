@@ -300,3 +300,16 @@ def test_fsi_report_of_a_sweep_file_reports_its_cases(tmp_path, capsys):
     assert main(["report", str(swept), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "case sw--velocity-4" in text and "case sw--velocity-6" in text
+
+
+def test_a_batch_into_the_cases_own_results_folder_notes_nothing_of_it(tmp_path, capsys, monkeypatch):
+    """fsi batch without --out writes into each case's [run] output_directory, made absolute for the workers: its
+    notes are taken from the case files as written (a review found every batch noting its default 'results' as "outside
+    the working folder"), and a swept value's note names its case."""
+    monkeypatch.chdir(tmp_path)
+    swept = _write(tmp_path, "sw", batch={"vary": {"kinematics.flap_amplitude_deg": [30.0, 0.5]}})
+    assert main(["batch", str(swept), "--stages", "geometry"]) == 0
+    err = capsys.readouterr().err
+    assert "lies outside the working folder" not in err
+    assert "(case sw--flap_amplitude_deg-0.5)" in err and "flap_amplitude_deg = 0.5 deg" in err
+    assert (tmp_path / "results" / "sw--flap_amplitude_deg-0.5" / "geometry" / "summary.json").is_file()

@@ -517,6 +517,8 @@ def test_the_stage_estimates_divide_only_the_parallel_runs_over_the_workers():
     assert work["derivatives"] == pytest.approx(one * runs)
     assert wall["derivatives"] == pytest.approx(one * slower * math.ceil(runs / 2))
     assert stage_seconds(case, ["aero"], 2) == stage_seconds(case, ["aero"])  # a stage of one run, in the process
+    remote = stage_seconds(case, ["derivatives"], 2, local=False)  # a cluster's workers: cores of their own
+    assert remote["derivatives"] == pytest.approx(one * math.ceil(runs / 2))
     assert worker_slowdown(1) == 1.0
 
 

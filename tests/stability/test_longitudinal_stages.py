@@ -208,10 +208,16 @@ def test_a_verdict_resting_on_a_derivative_that_is_not_a_line_is_warned_of():
     dsum = {"samples": samples, "fit_r2": {"Xu": 1.0, "Zu": 1.0, "Mu": 0.952, "Xw": 1.0, "Zw": 1.0, "Mw": 1.0},
             "condition": {"reference_speed": U, "reference_chord": 0.1}}
     case = SimpleNamespace(derivatives=SimpleNamespace(r2_min=0.99))
-    out = verdict_sensitivity(case, dsum, d, fc, False, False)
+    out = verdict_sensitivity(case, dsum, d, fc, False)
     assert list(out) == ["Mu"]
     assert out["Mu"]["one_sided_slopes"] == pytest.approx([low, high], rel=1e-12)
     assert out["Mu"]["stable"] == [False, True]
+    assert verdict_sensitivity(case, dict(dsum, given=["Mu"]), d, fc, False) == {}  # a given Mu: its fit unused
     dsum["fit_r2"]["Mu"] = 0.999  # a line by the case's measure: not examined
-    assert verdict_sensitivity(case, dsum, d, fc, False, False) == {}
-    assert verdict_sensitivity(SimpleNamespace(derivatives=None), dsum, d, fc, False, False) == {}  # given
+    assert verdict_sensitivity(case, dsum, d, fc, False) == {}
+    assert verdict_sensitivity(SimpleNamespace(derivatives=None), dsum, d, fc, False) == {}  # given derivatives
+    # four values symmetric about the trim on a parabola: curved, the slope at the trim unbiased: not examined
+    curved = [sample("trim", 0.0, 0.0, -1.117, M0)] + [
+        sample("u", v, d.Xu * v, -1.117 + d.Zu * v, M0 + d.Mu * v + 0.0007 * v * v) for v in (-1.0, -0.5, 0.5, 1.0)]
+    dsum.update(samples=curved + samples[3:], fit_r2=dict(dsum["fit_r2"], Mu=0.9))
+    assert verdict_sensitivity(case, dsum, d, fc, False) == {}

@@ -200,9 +200,20 @@ def test_a_cg_moved_with_the_tail_trimming_again_gives_the_retrimmed_vehicles_de
     assert abs(term) > 0.5 * abs(d2.Mu - d1.Mu)  # the retrim is most of the change
     assert moved.Mu == pytest.approx(d2.Mu, abs=0.01 * abs(term))
     assert abs(raw.Mu - d2.Mu) > 0.9 * abs(term)
-    # Mw as moved, the classic static margin: its change to first order (3.4 % off at this shift, the trim's attitude
-    # 0.94 degrees lower behind it)
-    assert moved.Mw == pytest.approx(d2.Mw, abs=0.05 * abs(d2.Mw - d1.Mw)) and moved.Zu == raw.Zu
+    # what the retrim holds: Mw as moved, the classic static margin, to first order (3.4 % off at this shift, the
+    # trim's attitude 0.94 degrees lower behind it); Zu and Zw within 0.3 %; Xu and Xw not (11 % and 4.6 %: the
+    # attitude's drag polar), as stability/sweep.py says
+    assert moved.Mw == pytest.approx(d2.Mw, abs=0.05 * abs(d2.Mw - d1.Mw))
+    assert moved.Zu == pytest.approx(d2.Zu, rel=3e-3) and moved.Zw == pytest.approx(d2.Zw, rel=3e-3)
+    assert 0.05 < abs(moved.Xu / d2.Xu - 1.0) < 0.15 and 0.02 < abs(moved.Xw / d2.Xw - 1.0) < 0.08
+    # a CG moved 10 mm down instead: the body z shift is along x too in the trim's stability axes (alpha0 9.6 deg)
+    cg3 = (-0.03, 0.01)
+    d3, _ = _derivatives(cg3)
+    model = CGModel(d1, fc, cg_ref=cg1, alpha0=alpha1, retrim="dynamic-pressure")
+    low = model._at("z", cg3[1])[0]
+    raw_low = CGModel(d1, fc, cg_ref=cg1, alpha0=alpha1)._at("z", cg3[1])[0]
+    assert low.Mu == pytest.approx(d3.Mu, abs=0.02 * abs(low.Mu - raw_low.Mu))
+    assert abs(raw_low.Mu - d3.Mu) > 0.9 * abs(low.Mu - raw_low.Mu)
     # a constant trim moment (no retrim term) leaves the moved derivatives as they are
     assert CGModel(d1, fc, cg_ref=cg1, alpha0=alpha1, retrim="none")._at("x", cg2[0])[0] == raw
     with pytest.raises(ValueError):
@@ -217,7 +228,9 @@ def test_the_sweep_retrims_by_the_cases_own_trim_device():
 
     from casedata import CASES
     from fsi.case import load_case, parse_case
+    from fsi.errors import UserError
     from fsi.stages.sweep import retrim_mode
+    from stability.sweep import retrimmed
 
     assert retrim_mode(load_case(CASES / "dove-rigid.toml")) == "dynamic-pressure"
     assert retrim_mode(load_case(CASES / "given-derivatives.toml")) == "none"
@@ -231,3 +244,10 @@ def test_the_sweep_retrims_by_the_cases_own_trim_device():
     del data["tail"]  # the tunable tail's constant moment
     data["trim"]["tail"] = True
     assert retrim_mode(parse_case(data, CASES / "dove-rigid.toml")) == "none"
+    # in hover a tail's trim load follows no flight speed: none, and the dynamic pressure's refused by name
+    assert retrim_mode(load_case(CASES / "dove-rigid.toml"), velocity=0.0) == "none"
+    data["stability"]["cg_sweep"]["retrim"] = "dynamic-pressure"
+    with pytest.raises(UserError, match=r"retrim = 'dynamic-pressure' needs a flight speed"):
+        retrim_mode(parse_case(data, CASES / "dove-rigid.toml"), velocity=0.0)
+    with pytest.raises(ValueError, match="needs a flight speed"):
+        retrimmed(D_REF, FlightCondition(0.1, 1e-4, 0.0), (0.01, 0.0), "dynamic-pressure")
