@@ -115,7 +115,8 @@ def _aero_notes(case) -> list[str]:
     if aero.vortex_core_radius > share * chord:
         notes.append(f"aero.vortex_core_radius = {aero.vortex_core_radius:g} m is more than {share:g} of the "
                      f"root chord ({chord:g} m): the cores smear the wake over the wing (the cases take a few mm; "
-                     "a fifth of the chord gives +8 % lift amplitude; with leading_edge = 'lesp' about a step's travel)")
+                     "a fifth of the chord gives +8 % lift amplitude; with leading_edge = 'lesp' about a step's "
+                     "travel)")
     rate = wing_kinematics(case).flap.rate_bound()  # [rad/s]: the amplitude's, or the Fourier terms'
     tip = math.hypot(case.flight.velocity, rate * case.wing.semi_span)  # a bound, exact for one harmonic
     if tip > TIP_MACH * SPEED_OF_SOUND:
@@ -123,8 +124,8 @@ def _aero_notes(case) -> list[str]:
                      f"{kinematics.frequency_hz:g} and the flapping's amplitude, wing.semi_span, flight.velocity): the "
                      f"UVLM is incompressible, and beyond Mach {TIP_MACH:g} its loads are not the air's")
     if aero.wake_length_cycles is not None and aero.wake_length_cycles < SHORT_WAKE_CYCLES and rate > 0.0:
-        notes.append(f"aero.wake_length_cycles = {aero.wake_length_cycles:g}: the wake shed in the last cycle still acts "
-                     "on the wing (0.1 cycle cut a trial's lift by 17 %); keep a cycle or more")
+        notes.append(f"aero.wake_length_cycles = {aero.wake_length_cycles:g}: the wake shed in the last cycle still "
+                     "acts on the wing (0.1 cycle cut a trial's lift by 17 %); keep a cycle or more")
     if 0.0 < kinematics.flap_amplitude_deg < SMALL_FLAP_DEG and not kinematics.flap_fourier_sin_deg \
             and not kinematics.flap_fourier_cos_deg:
         notes.append(f"kinematics.flap_amplitude_deg = {kinematics.flap_amplitude_deg:g} deg: given in radians? (the "

@@ -78,9 +78,10 @@ class Case(Section):
     def _weight_from_lift(self):
         # m = L / g: a trial's case without gravity passed fsi check, flew the trim's runs and ended in a division by
         # zero and an infinite mass
-        if self.trim is not None and not self.trim.given and self.trim.mass == "from-lift" and self.flight.gravity == 0.0:
-            raise ValueError("trim.mass: 'from-lift' takes the weight from the mean lift, m = L / g, and flight.gravity "
-                             "is 0: give [trim] mass = 'given' with [vehicle] mass, or a gravity")
+        t = self.trim
+        if t is not None and not t.given and t.mass == "from-lift" and self.flight.gravity == 0.0:
+            raise ValueError("trim.mass: 'from-lift' takes the weight from the mean lift, m = L / g, and "
+                             "flight.gravity is 0: give [trim] mass = 'given' with [vehicle] mass, or a gravity")
         return self
 
     @model_validator(mode="after")
