@@ -68,6 +68,13 @@ def run(ctx: StageContext) -> dict:
     include_q = _include_q(ctx.case)
     if include_q and not any(k in dsum for k in ("Xq", "Zq", "Mq")):
         ctx.warn("include_pitch_rate_derivatives = true but no Xq, Zq, Mq were computed or given: taken as 0")
+    if ctx.case.tail is not None and not include_q:
+        # the reference study leaves them out; a tail's pitch damping is most of a tailed vehicle's Mq (a trial: the
+        # rigid dove's q-series gave Mq = -0.0188 N m s, and with it the short period -30.7 +- 9.5i for -7.8 +- 17.4i)
+        ctx.warn("the [tail]'s pitch damping is left out (Xq, Zq, Mq taken as 0: [stability] "
+                 "include_pitch_rate_derivatives = false, the reference study's choice); with [derivatives] "
+                 "pitch_rate_steps and include_pitch_rate_derivatives = true it enters the short period, which it "
+                 "damps the most (the rigid dove's: -30.7 +- 9.5i with it, -7.8 +- 17.4i without)")
     unbalanced = cond.get("trim_unbalanced") or []
     if unbalanced:  # the trim's own warning stays in its stage; the verdict here was read without it (a user's trial)
         ctx.warn("the trim state is not an equilibrium: " + "; ".join(unbalanced) + ". The eigenvalues describe small "

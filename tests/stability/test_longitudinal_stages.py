@@ -221,3 +221,27 @@ def test_a_verdict_resting_on_a_derivative_that_is_not_a_line_is_warned_of():
         sample("u", v, d.Xu * v, -1.117 + d.Zu * v, M0 + d.Mu * v + 0.0007 * v * v) for v in (-1.0, -0.5, 0.5, 1.0)]
     dsum.update(samples=curved + samples[3:], fit_r2=dict(dsum["fit_r2"], Mu=0.9))
     assert verdict_sensitivity(case, dsum, d, fc, False) == {}
+
+
+def test_a_tails_pitch_damping_left_out_is_warned_of(tmp_path, capsys):
+    """A vehicle with a [tail] whose eigen-analysis leaves out Xq, Zq, Mq (the reference study's choice, the default)
+    is told that the tail's pitch damping is missing from its short period (a trial: the rigid dove's -7.8 +- 17.4i
+    became -30.7 +- 9.5i with its Mq); without a tail, or with the pitch-rate derivatives in, no such warning."""
+    import tomllib
+
+    def warnings(tail: bool, include_q: bool) -> list[str]:
+        data = tomllib.loads((ROOT / "cases" / "given-derivatives.toml").read_text())
+        data["case"]["name"] = f"tail-{tail}-{include_q}"
+        if tail:
+            data["tail"] = tomllib.loads((ROOT / "cases" / "dove-rigid.toml").read_text())["tail"]
+            data["trim"]["tail"] = False
+        data["stability"]["include_pitch_rate_derivatives"] = include_q
+        if include_q:
+            data["derivatives"].update(Xq=0.0, Zq=-0.1, Mq=-0.02)
+        run_pipeline(parse_case(data, ROOT / "cases" / "given-derivatives.toml"), tmp_path, stages=["stability"],
+                     quiet=True)
+        return _summary(tmp_path, data["case"]["name"], "stability").get("warnings", [])
+
+    assert any("the [tail]'s pitch damping is left out" in w for w in warnings(True, False))
+    assert not any("pitch damping is left out" in w for w in warnings(False, False))
+    assert not any("pitch damping is left out" in w for w in warnings(True, True))
