@@ -209,7 +209,9 @@ class Coupling(Section):
                              "the rod); 'projected', a rigid link from the point's projection x^ on the skeleton's "
                              "plane (or line), u(x^) + theta(x^) x (x_a - x^), as a beam spline: under a planar "
                              "skeleton a flat lattice follows the nodes' translations alone (the skin spans the rods "
-                             "like a film and twists none of them), a single straight spar's twist still turns its chords")
+                             "like a film and twists none of them), a single straight spar's twist still turns its "
+                             "chords; for a film over thin battens, 'projected' (nodal links let the skin's inertia "
+                             "twist them: a trial's first mode 28.4 Hz nodal, 39.6 Hz projected, about 41 Hz by hand)")
     rbf_kernel: Literal["wendland-c2", "thin-plate", "gaussian"] = Field("wendland-c2", description="radial basis function")
     rbf_radius: float = Field(0.05, gt=0.0, description="support radius of the RBF (Wendland), shape length (Gaussian) [m]")
     acceleration: Literal["none", "constant", "aitken", "iqn-ils"] = Field("iqn-ils", description="convergence acceleration (coupling/acceleration.py)")

@@ -40,6 +40,13 @@ SNAPSHOTS = 8
 """Phases of the downstroke drawn in snapshots.png."""
 
 
+FILM_LINKS = ("; with [coupling] links = \"nodal\" the skin's loads and inertia twist every rod it is linked to, as a "
+              "plate's would: a film skin spans between the rods and twists none, links = \"projected\" (a trial's "
+              "wing with three 1 mm battens: its first mode 28.4 Hz nodal, 39.6 Hz projected, about 41 Hz by hand, its "
+              "coupled lift 0.296 N against 0.565 N; docs/verification.md)")
+"""The remedy a rod's large torsion under nodal links adds to the fsi stage's warning."""
+
+
 def run(ctx: StageContext) -> dict:
     case = ctx.case
     geometry = ctx.inputs["geometry"]
@@ -90,7 +97,9 @@ def run(ctx: StageContext) -> dict:
                  f"{100 * (1 - math.cos(math.radians(rotation))):.2g} % there, and neighbouring panels of the lattice "
                  f"turn up to {crease:.3g} deg apart{': it has folded over' if crease > 90.0 else ''}); stiffen that "
                  f"rod in {stiffness} "
-                 "([structure] rods: its section) or read the coupled results as qualitative")
+                 "([structure] rods: its section) or read the coupled results as qualitative"
+                 + (FILM_LINKS if torsion > 0.5 * rotation and case.coupling.links == "nodal"
+                    and len(case.structure.rods) > 1 else ""))
     ctx.log(f"lift {result.lift:.4g} N, net thrust (thrust - drag) {result.thrust:.4g} N after {result.cycles} cycles, "
             f"{result.coupling_iterations} coupling iterations, tip deflection +-{result.tip_deflection_amplitude:.3g} m")
     aero = ctx.inputs["aero"].summary

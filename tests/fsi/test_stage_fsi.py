@@ -136,4 +136,6 @@ def test_the_bundled_flexible_case_runs_its_fsi_stage(tmp_path):
     assert 0.01 < summary["tip_deflection_amplitude"] < 0.06
     assert summary["max_rotation_deg"] > 15.0 and summary["max_rotation_torsion_deg"] > 0.5 * summary["max_rotation_deg"]
     assert any("small-rotation range" in w and "neighbouring panels" in w for w in summary["warnings"])
+    # the torsion is the nodal links': a film skin twists no rod (a trial: its first mode and lift halved by it)
+    assert any('links = \"projected\"' in w for w in summary["warnings"]) and case.coupling.links == "nodal"
     assert 30.0 < summary["max_crease_deg"] < 90.0  # measured 81 over the case's three cycles
