@@ -112,7 +112,10 @@ def test_the_strips_lesp_is_thin_airfoil_theorys_a0_of_its_downwash(nc, spacing)
     exactly that A0 for a flat plate (w = alpha: A0 = alpha), a pitch rate about the leading edge (w linear in x:
     A0 = alpha + K, K = q c / 2U) and a parabolic camber line z = 4 h x (1 - x) (A0 = 0), on any stations
     (round-off: 1e-12) with two panels or more (one: the flat plate). The first panel's circulation alone (the
-    estimator before 2026-12-24) reads the pitch rate 8.4 % high on 6 uniform panels."""
+    estimator before 2026-12-24) reads the pitch rate 8.4 % high on 6 uniform panels. By construction p = A^T q, so
+    p . A^-1 w = q . w whatever A is: this checks the quadrature q of linear downwash, and lesp_weights' use of the
+    lattice's own influence A (an audit); the convergence for a downwash that is not linear is the point-vortex test
+    below."""
     rng = np.random.default_rng(nc)
     stations = {"uniform": np.linspace(0.0, 1.0, nc + 1),
                 "cosine": 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, nc + 1))),

@@ -14,9 +14,11 @@ Kutta-Joukowski force comes from the spanwise velocity, tip effects; tolerance 1
 - eta_s = 0.5: half the suction stays in plane, half is added to the normal force.
 Also: the attached flow's suction against lifting-line theory: the resultant of an elliptically
 loaded flat wing is tilted back from the plate's normal by the induced incidence, so its
-suction coefficient is C_L tan(alpha) - C_L^2 / (pi AR) (Katz & Plotkin sec. 8.1); the
-rectangular wing's span efficiency is slightly below 1 (more induced drag, less suction):
-measured 1.9 % below the elliptic value; tolerance 4 %.
+suction, the resultant's component along the plate, C_L sin(alpha) - C_Di cos(alpha) with
+C_Di = C_L^2 / (pi AR) (Katz & Plotkin sec. 8.1); the rectangular wing's span efficiency is
+slightly below 1 (more induced drag, less suction): measured 0.9 % below the elliptic value
+(an audit: e = 0.927 accounts for it; the reference divided by cos(alpha), used until then, read
+1.9 %); tolerance 2 %.
 """
 
 import numpy as np
@@ -69,7 +71,9 @@ def test_lost_suction_turns_into_normal_force():
     q_area = 0.5 * RHO * U**2 * 2.0 * S * C
     cl = float(attached.force @ LIFT) / q_area
     aspect = 2.0 * S / C
-    assert suction / q_area == pytest.approx(cl * np.tan(ALPHA) - cl**2 / (np.pi * aspect), rel=0.04)
+    elliptic = cl * np.sin(ALPHA) - cl**2 / (np.pi * aspect) * np.cos(ALPHA)
+    assert suction / q_area == pytest.approx(elliptic, rel=0.02)
+    assert suction / q_area < elliptic  # the rectangle's span efficiency below 1
 
 
 def test_a_swept_edges_lost_suction_is_its_whole_in_plane_force():

@@ -123,3 +123,50 @@ def test_theodorsen_plunge_lift_and_garrick_thrust(k):
     assert abs(abs(measured) / abs(expected) - 1.0) < 0.05, abs(measured) / abs(expected)
     assert abs(np.degrees(np.angle(measured / expected))) < 5.0, np.degrees(np.angle(measured / expected))
     assert abs(mean_thrust / garrick - 1.0) < 0.10, mean_thrust / garrick
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("axis_chords, a", [(0.25, -0.5), (0.0, -1.0)])  # quarter chord, leading edge
+def test_theodorsen_pitch_lift(axis_chords, a):
+    """Pitch theta(t) = theta0 sin(w t) (nose up) about an axis at ``axis_chords`` behind the leading edge, a = -0.5
+    or -1 half chords behind mid-chord, k = 0.3 (an audit found only plunge checked). Theodorsen's lift per unit span
+    (Bisplinghoff, Ashley & Halfman eq. 5-308 with h = 0, b = c/2):
+        L = pi rho b^2 (U theta' - b a theta'') + rho U b a_s C(k) (U theta + b (1/2 - a) theta'),
+    the circulatory slope 2 pi replaced by the section's own a_s as in the plunge test. Tolerances of issue 3
+    (amplitude 5 %, phase 5 deg); measured in the audit with its own Theodorsen: 1.0040 and +0.66 deg on both axes
+    (at k = 1, not asserted: 1.059 and 1.063, the lattice's 8 chordwise panels, docs/verification.md)."""
+    nc, ns, aspect_ratio, k = 8, 8, 100.0, 0.3
+    wing = build_wing_lattice("rectangle", aspect_ratio * CHORD / 2.0, CHORD, nc, ns)
+    width = wing[0, 1, 1] - wing[0, 0, 1]
+    alpha_ref = np.radians(1.0)
+    a_s = (_steady_section(wing, alpha_ref) @ np.array([np.sin(alpha_ref), 0.0, -np.cos(alpha_ref)])
+           / (0.5 * RHO * SPEED**2 * CHORD * alpha_ref))
+    omega = 2.0 * k * SPEED / CHORD
+    steps, cycles = 40, 3
+    dt = 2.0 * np.pi / omega / steps
+    theta0 = np.radians(0.5)  # small: linear theory
+    pivot = -axis_chords * CHORD  # the wing frame's x, forward from the leading edge
+    arm = wing[..., 0] - pivot
+    solver = _solver(nc, ns, np.array([-SPEED, 0.0, 0.0]))
+    lift = []
+    for n in range(cycles * steps):
+        t = n * dt
+        theta, rate = theta0 * np.sin(omega * t), theta0 * omega * np.cos(omega * t)
+        x = wing.copy()  # nose up about the pivot (y axis; z down): z = -arm sin(theta), x = pivot + arm cos(theta)
+        x[..., 0] = pivot + arm * np.cos(theta)
+        x[..., 2] = -arm * np.sin(theta)
+        v = np.zeros_like(wing)
+        v[..., 0] = -arm * np.sin(theta) * rate
+        v[..., 2] = -arm * np.cos(theta) * rate
+        lift.append(-_strip_force(solver.step([x], [v], dt), width)[2])
+    t = np.arange((cycles - 1) * steps, cycles * steps) * dt
+    basis = np.column_stack([np.ones(steps), np.sin(omega * t), np.cos(omega * t)])
+    coef = np.linalg.lstsq(basis, np.array(lift[-steps:]), rcond=None)[0]
+    measured = coef[1] + 1j * coef[2]  # complex amplitude relative to theta = theta0 sin(w t)
+    b, c_k, iw = CHORD / 2.0, theodorsen(k), 1j * omega
+    expected = (np.pi * RHO * b**2 * (SPEED * iw + b * a * omega**2)
+                + RHO * SPEED * b * a_s * c_k * (SPEED + b * (0.5 - a) * iw)) * theta0
+    ratio, phase = abs(measured) / abs(expected), np.degrees(np.angle(measured / expected))
+    print(f"pitch about {axis_chords} c: lift amplitude ratio {ratio:.4f}, phase error {phase:.2f} deg")
+    assert abs(ratio - 1.0) < 0.05, ratio
+    assert abs(phase) < 5.0, phase

@@ -21,15 +21,24 @@ def comparison():
 
 
 def test_mean_absolute_lift_error(comparison):
+    """The issue's bound, 0.03 N, and half the error of the best trivial prediction: an audit found the bound above
+    the measured lift's own mean magnitude's error for a constant (0.0303 N for the median, 0.0314 N for zero), so it
+    alone could not fail a method that predicts nothing; the UVLM's is 0.0116 N, 0.38 of the constant's."""
     print(f"Yeo 2011: mean |lift error| {comparison['mean_abs_lift_error']:.4f} N, "
-          f"measured RMS {comparison['measured_rms_lift']:.4f} N")
+          f"measured RMS {comparison['measured_rms_lift']:.4f} N, a constant's error "
+          f"{comparison['constant_prediction_error']:.4f} N")
     assert comparison["mean_abs_lift_error"] <= 0.03
+    trivial = min(comparison["constant_prediction_error"], comparison["zero_prediction_error"])
+    assert comparison["mean_abs_lift_error"] <= 0.5 * trivial
 
 
 def test_tap_pressures_follow_the_measurements(comparison):
-    """At the six taps with the largest signal (leading and middle rows) the RMS error is below the measured RMS."""
+    """At the six taps with the largest signal (leading and middle rows) the RMS error is at most 0.85 of the measured
+    RMS, a zero prediction's error (measured 0.22-0.77: the trailing and the outer leading taps, where the flow
+    separates on the upstroke, the largest; below the measured RMS alone, as until an audit, any prediction better
+    than zero passed)."""
     err = comparison["tap_rms_error_pa"]
     ref = comparison["tap_rms_measured_pa"]
     strongest = sorted(ref, key=ref.get)[-6:]
     for name in strongest:
-        assert err[name] < ref[name], (name, err[name], ref[name])
+        assert err[name] < 0.85 * ref[name], (name, err[name], ref[name])

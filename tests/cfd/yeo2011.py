@@ -105,6 +105,10 @@ def compare(**kwargs):
     tap_rms = {n: float(np.sqrt(np.mean((at(p[n]) - p_m[n]) ** 2))) for n in TAPS}
     return {
         "mean_abs_lift_error": float(np.mean(np.abs(lift_c - lift_m))),
+        # the errors of trivial predictions, a zero and the best constant (the median): the bound's measure (an audit
+        # found the 0.03 N above the best constant's 0.0303 N)
+        "zero_prediction_error": float(np.mean(np.abs(lift_m))),
+        "constant_prediction_error": float(np.mean(np.abs(lift_m - np.median(lift_m)))),
         "measured_rms_lift": float(np.sqrt(np.mean(lift_m**2))),
         "computed_mean_tap_lift": float(np.mean(lift_c)),
         "measured_mean_tap_lift": float(np.mean(lift_m)),
