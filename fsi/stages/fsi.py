@@ -123,7 +123,12 @@ def run(ctx: StageContext) -> dict:
         "rayleigh_beta": result.damping[1],
         "energy_per_cycle": {"aero_work_J": result.energy["external"], "frame_work_J": result.energy["frame"],
                              "damping_dissipation_J": result.energy["damping"],
-                             "imbalance": result.energy["imbalance"]},
+                             "imbalance": result.energy["imbalance"],
+                             # the balance itself [J]: beside works that vanish (a stiff wing) the relative figure is
+                             # round-off's and the last cycle's departure from periodicity (a trial: 0.61 at 1000 times
+                             # the stiffness, its works 3-7e-6 J)
+                             "imbalance_J": result.energy["external"] + result.energy["frame"]
+                             - result.energy["damping"]},
         "rigid": {"mean": aero["mean"], "lift": aero["lift"], "thrust": aero["thrust"]},
     }
 
@@ -300,7 +305,7 @@ STAGE = Stage(
     # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic);
     # energy_per_cycle; as aero 8; 14: as aero 9 (and the apparent mass of the strong scheme: cfd.apparent_mass);
     # 15: the lattice's sharpest crease (max_crease_deg); 16: Rayleigh damping at structure.damping_modes, a repeated
-    # pair warned of; 17: as aero 10
+    # pair warned of; 17: as aero 10, energy_per_cycle imbalance_J
     version="17",
     func=run,
     applies=lambda case: case.structure.model == "beam",

@@ -50,6 +50,10 @@ VTK_MODES = 6
 """Mode shapes written as ParaView files and drawn in modes.png."""
 
 
+RESONANCE_RATIO = 1.25
+"""A mode whose frequency in the flapping frame lies within this factor of the flapping frequency is warned of."""
+
+
 def run(ctx: StageContext) -> dict:
     case = ctx.case
     skeleton = load_skeleton(ctx.inputs["geometry"].path("skeleton.npz"))
@@ -88,6 +92,14 @@ def run(ctx: StageContext) -> dict:
                  "the modes computed: raise structure.modes)")
     if np.any(flapping.eigenvalues < 0):
         ctx.warn("a mode loses its stiffness to the centrifugal softening at the RMS flapping rate (negative frequency in frequencies_flapping_hz)")
+    f_flap = float(case.kinematics.frequency_hz)
+    near = [(i + 1, float(f)) for i, f in enumerate(flapping_hz)
+            if f > 0.0 and abs(math.log(f / f_flap)) < math.log(RESONANCE_RATIO)]
+    for mode, f in near:  # a trial's wing at 1.06 times failed its coupled run without a word of it
+        ctx.warn(f"mode {mode} lies at {f:.4g} Hz in the flapping frame, {f / f_flap:.3g} times the flapping frequency "
+                 f"(kinematics.frequency_hz = {f_flap:g}): the flapping drives it near resonance, where its response "
+                 "is set by the damping alone (structure.damping) and the coupled run may not converge; move the mode "
+                 "(the rods' sections, the skin's mass) or the frequency")
 
     # Base excitation through the clamped root: the modal force of a rigid acceleration R of every node is
     # Phi^T (M_ff R_f + M_fc R_c), the full mass matrix's with the clamped rows of the shapes zero, and the
@@ -264,14 +276,14 @@ STAGE = Stage(
     # the skeleton alone: a change of the geometry stage's other inputs ([vehicle] mass, the tail) leaves the modes as
     # they are (a contract audit: a new vehicle mass recomputed them)
     uses={"geometry": ("skeleton.npz",)},
-    version="7",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
+    version="8",  # 2: [structure] lumped masses at their own positions (structure.model.attached_masses); 3: the skin
     # moved with the lattice (structure.skin_mass = "interpolated", fsi.builders.skin_masses), skin_mass in the summary;
     # the sections' rotary inertia in the flapping frame (frequencies_flapping_hz); 4: participation over every DOF
     # (base excitation through the root), effective_mass_fraction_z of the whole mass; the skin's mapped masses
     # through the RBF measured in the skeleton's span (coupling.rbf); 5: damping_ratios, the Rayleigh damping's ratio
     # at every mode; 6: frequencies_flapping_hz paired with the modes by MAC (not sorted apart, flapping_pair_mac),
     # degenerate_modes given in the basis the spin splits; 7: Rayleigh damping at structure.damping_modes (a repeated
-    # pair warned of), the drawings scaled by the rotations too
+    # pair warned of), the drawings scaled by the rotations too; 8: a mode near the flapping frequency warned of
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

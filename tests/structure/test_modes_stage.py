@@ -1,6 +1,7 @@
 """The `modes` stage on small cases: files, and the physics of a one-rod skeleton."""
 
 import copy
+import json
 import math
 import tomllib
 
@@ -249,3 +250,21 @@ def test_damping_modes_beyond_the_skeletons_are_refused_naming_the_key(tmp_path)
     assert len({sections_hash(c, FLEXIBLE_SECTIONS) for c in undamped}) == 1
     damped = [_spar_case(damping=0.02, damping_modes=pair) for pair in ([1, 2], [1, 3])]
     assert len({sections_hash(c, FLEXIBLE_SECTIONS) for c in damped}) == 2
+
+
+def test_a_mode_near_the_flapping_frequency_is_warned_of(tmp_path):
+    """A designer's trial: a soft wing's first mode at 1.06 times its flapping frequency failed its coupled run (the
+    skeleton turning by 342 degrees) with no word of the resonance. The modes stage now warns of a mode within 1.25
+    times the flapping frequency (in the flapping frame); the bundled case at its own frequency has none."""
+    data = tomllib.loads((CASES / "flexible-wing-modes.toml").read_text())
+    run_pipeline(parse_case(data, CASES / "flexible-wing-modes.toml"), tmp_path / "own", stages=["modes"], quiet=True)
+    name = data["case"]["name"]
+    summary = json.loads((tmp_path / "own" / name / "modes" / "summary.json").read_text())
+    assert not any("near resonance" in w for w in summary.get("warnings", []))
+    f1 = summary["frequencies_flapping_hz"][0]
+    data["kinematics"]["frequency_hz"] = f1 / 1.05  # the frame's rate moves f1 a little: recomputed below
+    run_pipeline(parse_case(data, CASES / "flexible-wing-modes.toml"), tmp_path / "near", stages=["modes"], quiet=True)
+    near = json.loads((tmp_path / "near" / name / "modes" / "summary.json").read_text())
+    ratio = near["frequencies_flapping_hz"][0] / data["kinematics"]["frequency_hz"]
+    assert 0.8 < ratio < 1.25
+    assert any(w.startswith("mode 1 lies at") and "near resonance" in w for w in near["warnings"])
