@@ -54,6 +54,24 @@ def _steady_section(wing, alpha):
     return _strip_force(res, wing[0, 1, 1] - wing[0, 0, 1])
 
 
+def _two_dimensional_wing():
+    """(lattice, mid-span strip width, steady lift slope a_s [1/rad] of that strip at 1 degree) of the AR-100 wing
+    of 8 x 8 panels whose mid-span strip is the 2-D section of the harmonic tests."""
+    wing = build_wing_lattice("rectangle", 100.0 * CHORD / 2.0, CHORD, 8, 8)
+    alpha_ref = np.radians(1.0)
+    a_s = (_steady_section(wing, alpha_ref) @ np.array([np.sin(alpha_ref), 0.0, -np.cos(alpha_ref)])
+           / (0.5 * RHO * SPEED**2 * CHORD * alpha_ref))
+    return wing, wing[0, 1, 1] - wing[0, 0, 1], a_s
+
+
+def _first_harmonic(t, values, omega) -> complex:
+    """The complex amplitude A + i B of a cycle's samples ``values`` = c + A sin(w t) + B cos(w t) (least squares):
+    relative to a motion sin(w t), d/dt is i w."""
+    basis = np.column_stack([np.ones(len(t)), np.sin(omega * t), np.cos(omega * t)])
+    coef = np.linalg.lstsq(basis, np.asarray(values), rcond=None)[0]
+    return coef[1] + 1j * coef[2]
+
+
 @pytest.mark.parametrize("nc, panels_per_step", [(4, 1.0), (8, 0.5)])  # measured 1.4 % and 3.5 %
 def test_wagner_impulsive_start(nc, panels_per_step):
     """Jones's approximation of Wagner's function, s in [2, 20] chords of travel, within 5 %. At one panel of travel
@@ -87,12 +105,8 @@ def test_wagner_impulsive_start(nc, panels_per_step):
 @pytest.mark.slow
 @pytest.mark.parametrize("k", [0.1, 0.3, 0.5])
 def test_theodorsen_plunge_lift_and_garrick_thrust(k):
-    nc, ns, aspect_ratio = 8, 8, 100.0
-    wing = build_wing_lattice("rectangle", aspect_ratio * CHORD / 2.0, CHORD, nc, ns)
-    width = wing[0, 1, 1] - wing[0, 0, 1]
-    alpha_ref = np.radians(1.0)
-    a_s = (_steady_section(wing, alpha_ref) @ np.array([np.sin(alpha_ref), 0.0, -np.cos(alpha_ref)])
-           / (0.5 * RHO * SPEED**2 * CHORD * alpha_ref))
+    wing, width, a_s = _two_dimensional_wing()
+    nc, ns = wing.shape[0] - 1, wing.shape[1] - 1
     omega = 2.0 * k * SPEED / CHORD
     period = 2.0 * np.pi / omega
     h0 = 0.01 * CHORD  # small amplitude: linear theory
@@ -109,10 +123,7 @@ def test_theodorsen_plunge_lift_and_garrick_thrust(k):
         t_hist.append(t)
         lift.append(-f[2])
         thrust.append(f[0])
-    t = np.array(t_hist[-steps:])
-    basis = np.column_stack([np.ones(steps), np.sin(omega * t), np.cos(omega * t)])
-    coef = np.linalg.lstsq(basis, np.array(lift[-steps:]), rcond=None)[0]
-    measured = coef[1] + 1j * coef[2]  # complex amplitude relative to h = h0 sin(w t)
+    measured = _first_harmonic(np.array(t_hist[-steps:]), lift[-steps:], omega)  # relative to h = h0 sin(w t)
     b = CHORD / 2.0
     c_k = theodorsen(k)
     expected = (np.pi * RHO * b**2 * (-omega**2) + RHO * SPEED * b * a_s * c_k * 1j * omega) * h0
@@ -135,12 +146,9 @@ def test_theodorsen_pitch_lift(axis_chords, a):
     the circulatory slope 2 pi replaced by the section's own a_s as in the plunge test. Tolerances of issue 3
     (amplitude 5 %, phase 5 deg); measured in the audit with its own Theodorsen: 1.0040 and +0.66 deg on both axes
     (at k = 1, not asserted: 1.059 and 1.063, the lattice's 8 chordwise panels, docs/verification.md)."""
-    nc, ns, aspect_ratio, k = 8, 8, 100.0, 0.3
-    wing = build_wing_lattice("rectangle", aspect_ratio * CHORD / 2.0, CHORD, nc, ns)
-    width = wing[0, 1, 1] - wing[0, 0, 1]
-    alpha_ref = np.radians(1.0)
-    a_s = (_steady_section(wing, alpha_ref) @ np.array([np.sin(alpha_ref), 0.0, -np.cos(alpha_ref)])
-           / (0.5 * RHO * SPEED**2 * CHORD * alpha_ref))
+    k = 0.3
+    wing, width, a_s = _two_dimensional_wing()
+    nc, ns = wing.shape[0] - 1, wing.shape[1] - 1
     omega = 2.0 * k * SPEED / CHORD
     steps, cycles = 40, 3
     dt = 2.0 * np.pi / omega / steps
@@ -160,9 +168,7 @@ def test_theodorsen_pitch_lift(axis_chords, a):
         v[..., 2] = -arm * np.cos(theta) * rate
         lift.append(-_strip_force(solver.step([x], [v], dt), width)[2])
     t = np.arange((cycles - 1) * steps, cycles * steps) * dt
-    basis = np.column_stack([np.ones(steps), np.sin(omega * t), np.cos(omega * t)])
-    coef = np.linalg.lstsq(basis, np.array(lift[-steps:]), rcond=None)[0]
-    measured = coef[1] + 1j * coef[2]  # complex amplitude relative to theta = theta0 sin(w t)
+    measured = _first_harmonic(t, lift[-steps:], omega)  # relative to theta = theta0 sin(w t)
     b, c_k, iw = CHORD / 2.0, theodorsen(k), 1j * omega
     expected = (np.pi * RHO * b**2 * (SPEED * iw + b * a * omega**2)
                 + RHO * SPEED * b * a_s * c_k * (SPEED + b * (0.5 - a) * iw)) * theta0
