@@ -34,9 +34,9 @@ quasi-steady: q S_t a_t delta_i) takes it up with the moment -M0' (U / U0)^2, wh
     Mu'' = Mu' - 2 M0' / U0,
 
 the moved Mu without the speed derivative of the moment that is no longer there (Zu ~ 2 Z0 / U0 carries that of the
-whole lift into dx Zu). Mw, Mq and the forces are unchanged to first order in the shift: the trim load's slope is
-its surface's whatever its incidence, and the lift it adds comes off the wing by a change of attitude that scales
-with the dynamic pressure too. Checked against a quasi-steady wing and tail retrimmed at each CG
+whole lift into dx Zu). Mw, Mq and the forces' derivatives are held as moved: the trim load's slope is its
+surface's whatever its incidence, and the lift it adds comes off the wing by a change of attitude that scales with
+the dynamic pressure too, so Zu and Zw keep their share of it. Checked against a quasi-steady wing and tail retrimmed at each CG
 (tests/stability/test_sweep.py: Mu within 1 % of the term it adds, for a shift along x and along z). What this
 holds that a retrim moves: the forces' derivatives and Mw through the retrim's change of attitude (in that test's
 model a tenth-chord shift near the neutral point moved Xu by 11 %, Xw by 4.6 % and Mw by 3.4 %; Zu and Zw by under
