@@ -125,7 +125,7 @@ class CaseRuns(Executor, PipelineObserver):
 
     def __init__(self, shared: Executor, progress: BatchProgress, name: str):
         self.shared_executor, self.progress, self.name = shared, progress, name
-        self.workers = shared.workers
+        self.workers, self.local_cores = shared.workers, shared.local_cores
         self.stage = ""
 
     def outcomes(self, func, items):

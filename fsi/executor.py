@@ -115,6 +115,7 @@ class Executor:
     workers: int = 1
     remote: bool = False  # the jobs run in other processes
     elastic: bool = False  # workers may join after it started (a Dask cluster): ``workers`` is the count at start
+    local_cores: bool = True  # the workers share this machine's cores (a scheduler's elsewhere have their own)
     shared: bool = False  # set by a caller whose threads share this executor (module docstring)
     stopped: bool = False  # after stop(): no job starts any more
 
@@ -309,6 +310,7 @@ class DaskExecutor(Executor):
         self._cluster = None
         self._open_gate()
         self.worker_timeout = float(worker_timeout)
+        self.local_cores = local_workers is not None  # a LocalCluster's; a scheduler's workers run elsewhere
         if local_workers is not None:
             threads = threads_per_worker(local_workers)
             # Environment of the worker processes, read before their first kernel (cfd: OMP_WAIT_POLICY) and BLAS
@@ -476,6 +478,7 @@ class JobqueueExecutor(DaskExecutor):
         _dask()
         self._open_gate()  # DaskExecutor.__init__ is not called: its client is another's
         self.worker_timeout = float("inf")  # queue jobs may wait for hours before their workers start
+        self.local_cores = False  # the queue's nodes
         self._cluster = jobqueue_cluster(cluster, prologue)
         self.address = f"{self._cluster.scheduler_address} ([run.cluster], {cluster.kind})"
         self._cluster.adapt(minimum_jobs=0, maximum_jobs=cluster.jobs)

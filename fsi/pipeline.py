@@ -315,9 +315,7 @@ def run_pipeline(
                         print(f"[{name}] up to date", flush=True)
                     continue
                 share = max(1, executor.workers) if stage.parallel else 1  # their runs in parallel
-                # a Dask scheduler's workers (not a LocalCluster's) run on cores of their own
-                local = getattr(executor, "_cluster", None) is not None or not getattr(executor, "elastic", False)
-                estimate = stage_seconds(case, [name], share, local=local).get(name, 0.0)
+                estimate = stage_seconds(case, [name], share, local=executor.local_cores).get(name, 0.0)
                 if estimate > WARN_SECONDS and not quiet:
                     print(f"[{name}] may take about {estimate / 60:.0f} min on {share} worker(s) (an estimate "
                           "from the case, fsi.resources)", file=sys.stderr, flush=True)
