@@ -179,6 +179,35 @@ class _Cached:
                 f"(raise [trim] max_evaluations or loosen the tolerances)\n" + format_evaluations(self.log),
                 self.log)
 
+    def nearest_hint(self, s: "TrimSettings") -> str:
+        """After an exhausted budget: the run nearest the equilibrium, each solved equation's residual over its
+        tolerance, and where the forces are met but M is not, that the tail incidence's balance has reached the
+        runs' own scatter (a trial's last runs held X to 1.1e-4 N and M to 1.5e-5 N m against 1e-5, M not
+        monotonic in the incidence at that level: the cycle means of a wing with a tail scatter by 1e-3 N m)."""
+        eqs = s.equations()
+        if not self.log or "M" not in eqs:
+            return ""
+        weight = self.weight
+
+        def ratios(e) -> dict:
+            out = {"X": abs(e["X_wind"]) / s.force_tolerance, "M": abs(e["M"]) / s.moment_tolerance}
+            if "Z" in eqs and weight is not None:
+                out["Z"] = abs(e["Z_wind"] + weight) / s.force_tolerance
+            return out
+
+        best = min(self.log, key=lambda e: max(ratios(e).values()))
+        r = ratios(best)
+        point = tuple(np.radians(best[k]) if k.endswith("_deg") else best[k]
+                      for k in ("velocity", "angle_of_attack_deg", "tail_incidence_deg") if k in best)
+        parts = ", ".join(f"|{k}| {r[k] * (s.moment_tolerance if k == 'M' else s.force_tolerance):.3g} "
+                          f"({r[k]:.2g} of its tolerance)" for k in r)
+        forces_met = all(v <= 1.0 for k, v in r.items() if k != "M")
+        scatter = (f": the forces are met and M is within {r['M']:.2g} times moment_tolerance = "
+                   f"{s.moment_tolerance:g} N m, where the runs' cycle means scatter (M is not monotonic in the "
+                   "incidence at that level): loosen [trim] moment_tolerance above it, or tighten [aero] "
+                   "periodic_tolerance" if forces_met and r["M"] > 1.0 else "")
+        return f"; the nearest run, {_describe(point)}: {parts}{scatter}"
+
     def lift_hint(self) -> str:
         """With a given mass whose weight no run's lift reached: say so (a user's trial raised the budget in vain,
         the lift staying at 0.40-0.52 N against a weight of 0.785 N)."""
@@ -265,6 +294,8 @@ def trim(forces: ForceFn, velocity: float, angle_of_attack: float, settings: Tri
         return _trim(f, velocity, angle_of_attack, settings)
     except TrimError as error:  # a failure with a given mass: how far the runs' lift fell short of its weight
         hint = f.lift_hint() if "Z" in settings.equations() and not f.failed else ""  # not from a few runs
+        if not hint and "exhausted" in str(error).partition("\n")[0]:
+            hint = f.nearest_hint(settings)
         if not hint:
             raise
         head, _, table = str(error).partition("\n")

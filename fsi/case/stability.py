@@ -51,7 +51,9 @@ class Trim(Section):
         [-20.0, 20.0], min_length=2, max_length=2, description="search bounds of the tail incidence, absolute [deg]; the search starts at the [tail] "
                                          "incidence, clipped to them")
     force_tolerance: float = Field(1e-3, gt=0.0, description="tolerance on the X (and Z) residual [N]")
-    moment_tolerance: float = Field(1e-5, gt=0.0, description="tolerance on the M residual [N m] (met exactly with the tail)")
+    moment_tolerance: float = Field(1e-5, gt=0.0, description=(
+        "tolerance on the M residual [N m] (met exactly by the tunable tail; by a [tail] incidence only to the runs' "
+        "scatter: a trial's bird wing with a tail had cycle means of M scattering by 1e-3 N m, loosen it there)"))
     max_evaluations: int = Field(20, ge=1, le=1000, description="most force evaluations (aero runs)")
     scan_points: int = Field(5, ge=2, le=200, description=(
         "values scanned across the bounds of a single unknown, or of the velocity where Newton on two starts far from "

@@ -10,6 +10,8 @@ leaves the root off by at most tol / |dX/dU| (dX/dU = -2 k U (1 + e alpha^2), ab
 and the mass is that bound with a factor 100 for the conditioning of the two-unknown case.
 """
 
+import math
+
 import numpy as np
 import pytest
 from scipy.optimize import fsolve
@@ -363,3 +365,40 @@ def test_newton_from_a_distant_start_begins_again_from_the_thrust_equals_drag_sp
     r_near = trim(near, 4.0, np.radians(10.0), s)
     assert r_near.velocity == pytest.approx(r.velocity, rel=1e-6) and len(r_near.evaluations) <= 12
     assert 30.0 not in [e["velocity"] for e in r_near.evaluations]  # no scan
+
+
+class NoisyTailModel(TailModel):
+    """The tail model with its moment scattering by 1e-4 N m from run to run, as a free wake's cycle means do (a
+    trial's wing with a tail: 1e-3 N m), a deterministic function of the point that is not monotonic in i_t."""
+
+    def __call__(self, U, a, it):
+        Xb, Zb, M = super().__call__(U, a, it)
+        return Xb, Zb, M + 1e-4 * math.sin(1e5 * it + 1e3 * U)
+
+
+def test_a_budget_spent_at_the_moments_scatter_says_so():
+    """A trial's trim by the tail incidence spent its 20 runs with its last ones at X 1.1e-4 N (tolerance 1e-3) and
+    M 1.5e-5 N m (tolerance 1e-5), the moment not monotonic in the incidence at that level, and was told only to
+    raise the budget or loosen the tolerances: the message now names the nearest run, each equation's residual over
+    its tolerance, and that the forces are met and M is at the runs' own scatter."""
+    s = TrimSettings(unknowns=("velocity", "tail_incidence"), tail=False, force_tolerance=1e-6, moment_tolerance=1e-7,
+                     velocity_bounds=(0.5, 30.0), max_evaluations=20)
+    with pytest.raises(TrimError) as error:
+        trim(NoisyTailModel(), 4.0, np.radians(4.0), s)
+    head = str(error.value).partition("\n")[0]
+    assert "evaluation budget of 20 exhausted" in head and "; the nearest run, U = " in head
+    assert "|X| " in head and "|M| " in head and "of its tolerance" in head
+    # the trial's last runs: the forces met, M 1.5 times its tolerance
+    from stability.trim import _Cached
+
+    runs = _Cached(NoisyTailModel(), None, 20)
+    for point, X, M in (((8.0, np.radians(3.6), np.radians(-0.829)), 1.1e-4, -1.9e-5),
+                        ((8.0, np.radians(3.6), np.radians(-0.8295)), 1.2e-4, 1.5e-5)):
+        Xb, Zb = stability_to_body(X, -0.6, point[1])
+        runs._store(runs.key(point), (Xb, Zb, M))
+    trial = TrimSettings(unknowns=("angle_of_attack", "tail_incidence"), tail=False, force_tolerance=1e-3,
+                         moment_tolerance=1e-5)  # the case defaults
+    hint = runs.nearest_hint(trial)
+    assert "i_t = -0.8295 deg" in hint and "|M| 1.5e-05 (1.5 of its tolerance)" in hint
+    assert "the forces are met and M is within 1.5 times moment_tolerance = 1e-05 N m" in hint
+    assert runs.nearest_hint(TrimSettings(unknowns=("velocity",))) == ""  # no moment solved: no such hint
