@@ -105,6 +105,20 @@ class AeroRun:
     frames: list = field(default_factory=list)  # last cycle (t, [(vertices, delta_p, wake points, wake gamma)] of the
     # right wing, then the tail's right half), with frames=True
     scatter: Optional[CycleScatter] = None  # of the monitored X, Z, M over the last cycles, when not periodic
+    # (n, ns) right wing, last cycle: each strip's leading-edge suction parameter (cfd.leading_edge; reported in
+    # attached flow too) and the circulation its leading edge shed [m^2/s] (0 without leading-edge shedding)
+    lesp: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    leading_edge_shed: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+    def leading_edge(self) -> dict:
+        """The last cycle's leading-edge figures of the right wing's strips (a trial read them through the API):
+        the largest |LESP| of each strip, the share of the strip-steps that shed (all strips, and each strip's)."""
+        if self.lesp.size == 0:
+            return {}
+        shedding = self.leading_edge_shed != 0.0
+        return {"lesp_max_per_strip": np.abs(self.lesp).max(axis=0).tolist(),
+                "shedding_share": float(shedding.mean()),
+                "shedding_share_per_strip": shedding.mean(axis=0).tolist()}
 
     def unperiodic_message(self, aero) -> str:
         """The warning of a run that ended without being periodic (``aero``: the case's [aero]): the last change and
@@ -315,6 +329,10 @@ class AeroSetup:
         its core already there; half a panel made its run complete)."""
         core = self.options.core_radius
         panel = mean_chord(self.lattice) / (self.lattice.shape[0] - 1)
+        travel = self.velocity * self.dt  # a step's flight
+        if self.options.lesp_critical is not None and core < 0.5 * travel:  # the shed sheet's own need (README)
+            return (f"increase aero.vortex_core_radius (now {core:g} m; with leading_edge = 'lesp' about a step's "
+                    f"travel, {travel:.2g} m here)")
         if core < 0.25 * panel:
             return (f"increase aero.vortex_core_radius (now {core:g} m; a quarter of a chordwise panel is "
                     f"{0.25 * panel:.2g} m) or aero.steps_per_cycle")
@@ -368,6 +386,7 @@ class Recorder:
         self.setup = setup
         self.keep_frames = frames
         self.t, self.forces, self.moments, self.parasite, self.delta_p, self.flap = [], [], [], [], [], []
+        self.lesp, self.shed = [], []  # the right wing's strips: LESP, circulation shed at the leading edge
         self.frames: list = []
         self._cycle_frames: list = []
 
@@ -380,6 +399,8 @@ class Recorder:
         self.moments.append(moment)
         self.parasite.append(par_f)
         self.delta_p.append(result.delta_p[0])
+        self.lesp.append(result.lesp[0])
+        self.shed.append(result.leading_edge_shed[0])
         self.flap.append(float(self.setup.kinematics.flap.evaluate(t)[0]))
         if self.keep_frames:
             wp, wg = solver.wake(0)
@@ -414,7 +435,8 @@ class Recorder:
             # from the step index: t / T mod 1 read 0.9999999999999996 for a cycle's first step at t = 0.3 s (a
             # user's trial: the plots then drew that cycle from 0.025 to 1)
             phase=np.mod(np.rint(t_last / s.dt).astype(int), n_step) / n_step, forces=forces, moments=moments,
-            delta_p=np.array(self.delta_p)[sl], flap_angle=np.array(self.flap)[sl], velocity=s.velocity,
+            delta_p=np.array(self.delta_p)[sl], lesp=np.array(self.lesp)[sl], leading_edge_shed=np.array(self.shed)[sl],
+            flap_angle=np.array(self.flap)[sl], velocity=s.velocity,
             angle_of_attack=s.angle_of_attack, cg=[float(c) for c in s.cg], pitch_rate=s.pitch_rate,
             parasite_mean={"X": float(par[0]), "Z": float(par[2])}, all_t=np.array(self.t),
             all_forces=np.array(self.forces), all_moments=np.array(self.moments), frames=self.frames,

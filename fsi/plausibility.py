@@ -29,6 +29,8 @@ CORE_CHORDS_ATTACHED = 0.15
 """In attached flow the share of the root chord above which the core is noted: a fifth of the chord gives +8 % lift
 amplitude (README), and a trial's default 1 mm core on a 5 mm chord (a fifth) moved the thrust by 6 % against 0.1 mm;
 with leading_edge = 'lesp' the model asks for a core of about a step's travel, so CORE_CHORDS holds there."""
+LESP_CORE_TRAVEL = 0.5
+"""With leading_edge = 'lesp' a core below this share of a step's travel at the flight speed is noted."""
 TIP_MACH = 0.3
 """A wing tip faster than this Mach number is noted: the UVLM is incompressible (Prandtl-Glauert's 1 / sqrt(1 - M^2)
 is 1.05 at 0.3, 1.25 at 0.6); 1000 Hz typed for 100 Hz put a trial's tip at Mach 1.45, its run giving 777 N of mean
@@ -117,6 +119,11 @@ def _aero_notes(case) -> list[str]:
                      f"root chord ({chord:g} m): the cores smear the wake over the wing (the cases take a few mm; "
                      "a fifth of the chord gives +8 % lift amplitude; with leading_edge = 'lesp' about a step's "
                      "travel)")
+    travel = case.flight.velocity / (kinematics.frequency_hz * aero.steps_per_cycle)  # a step's flight [m]
+    if aero.leading_edge == "lesp" and aero.vortex_core_radius < LESP_CORE_TRAVEL * travel:
+        notes.append(f"aero.vortex_core_radius = {aero.vortex_core_radius:g} m with leading_edge = 'lesp': the shed "
+                     f"sheet asks for a core of about a step's travel, {travel:.2g} m here (README; a trial's 2 mm "
+                     "core on the bird wing at 4 m/s diverged at step 27, docs/fidelity.md)")
     rate = wing_kinematics(case).flap.rate_bound()  # [rad/s]: the amplitude's, or the Fourier terms'
     tip = math.hypot(case.flight.velocity, rate * case.wing.semi_span)  # a bound, exact for one harmonic
     if tip > TIP_MACH * SPEED_OF_SOUND:

@@ -49,9 +49,12 @@ def run(ctx: StageContext) -> dict:
     write_h5(ctx.dir / "history.h5", {
         "time": result.t, "phase": result.phase, "flap_angle": result.flap_angle,
         "forces": result.forces, "moments": result.moments, "delta_p": result.delta_p,
+        "lesp": result.lesp, "leading_edge_shed": result.leading_edge_shed,
         "all_steps": {"time": result.all_t, "forces": result.all_forces, "moments": result.all_moments},
     }, attrs={"frame": "body axes, moments about the CG", "units": "s, N, N m, Pa; flap_angle rad (tip up)",
-              "delta_p": "right wing (the left is its mirror image), lower minus upper along the panel normal"})
+              "delta_p": "right wing (the left is its mirror image), lower minus upper along the panel normal",
+              "lesp": "right wing's strips, root to tip: leading-edge suction parameter [-] (cfd.leading_edge)",
+              "leading_edge_shed": "right wing's strips: circulation shed at the leading edge in the step [m^2/s]"})
     _plot(ctx, result)
     if case.aero.vtk:
         _write_vtk(ctx, result)
@@ -63,6 +66,7 @@ def run(ctx: StageContext) -> dict:
         "parasite_mean": result.parasite_mean,
         # wind axes, like "lift" (body -Z differs from the lift by the tilt alpha)
         "peak_lift": float(np.max(result.forces @ wind_axes(result.angle_of_attack)[1])),
+        "leading_edge": result.leading_edge(),
     }
 
 
@@ -119,7 +123,8 @@ STAGE = Stage(
     # compared with its surface's median strip's (cfd.leading_edge, cfd.uvlm)
     # 8: a group's cycle mean is the periodicity test's scale where it exceeds the swing (coupling.periodic)
     # 9: each panel's unsteady term takes its own potential jump (cfd.panel_loads.panel_jump_rate)
-    # 10: the moment's periodicity scale not below a tenth of the mean force at the mean chord (coupling.periodic)
+    # 10: the moment's periodicity scale not below a tenth of the mean force at the mean chord (coupling.periodic);
+    # the strips' LESP and leading-edge shedding in history.h5 and the summary (leading_edge)
     version="10",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
     func=run,
 )

@@ -64,6 +64,17 @@ def test_leading_edge_shedding_lowers_the_flapping_thrust():
     shedding = run_aero(_rectangular_bird(leading_edge="lesp"))
     assert np.all(np.isfinite(shedding.all_forces))
     assert attached.thrust > 0.0 and shedding.thrust < 0.5 * attached.thrust
+    # the strips' leading-edge figures of the last cycle (a trial read them through the API): the shedding run's
+    # held at the critical value where they shed, the attached run's reported and shedding nothing
+    ns = shedding.lesp.shape[1]
+    figures = shedding.leading_edge()
+    assert shedding.lesp.shape == (shedding.steps_per_cycle, ns) == shedding.leading_edge_shed.shape
+    assert 0.0 < figures["shedding_share"] <= 1.0 and len(figures["shedding_share_per_strip"]) == ns
+    assert figures["shedding_share"] == pytest.approx(np.mean(shedding.leading_edge_shed != 0.0))
+    held = shedding.leading_edge_shed != 0.0
+    critical = _rectangular_bird(leading_edge="lesp").aero.critical_lesp
+    assert np.abs(shedding.lesp[held]) == pytest.approx(critical, rel=1e-6)
+    assert attached.leading_edge()["shedding_share"] == 0.0 and max(attached.leading_edge()["lesp_max_per_strip"]) > 0
 
 
 def test_lesp_critical_goes_with_its_model_and_has_its_default():

@@ -156,6 +156,9 @@ def test_check_prints_the_notes_and_passes(tmp_path, capsys):
     (lambda d: d["kinematics"].update(frequency_hz=1000.0), "the wing tip reaches 493.5 m/s, Mach 1.4"),
     (lambda d: d["aero"].update(wake_length_cycles=0.1), "aero.wake_length_cycles = 0.1: the wake shed in the last"),
     (lambda d: d["aero"].update(vortex_core_radius=0.015), "aero.vortex_core_radius = 0.015 m is more than 0.15 of"),
+    # lesp with the cases' own small core: a trial's diverged at step 27 (5 m/s / (10 Hz x 24 steps) = 0.021 m)
+    (lambda d: d["aero"].update(leading_edge="lesp", vortex_core_radius=2e-3),
+     "a core of about a step's travel, 0.021 m here"),
 ])
 def test_implausible_aero_and_kinematics_values_are_noted(edit, expected):
     notes = case_notes(_case("rigid-flapping-wing.toml", edit))

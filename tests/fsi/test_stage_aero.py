@@ -136,3 +136,7 @@ def test_a_divergence_says_what_core_to_try(core, expected):
     data = tomllib.loads((CASES / "rigid-flapping-wing.toml").read_text())
     data["aero"]["vortex_core_radius"] = core
     assert expected in AeroSetup.from_case(parse_case(data, CASES / "rigid-flapping-wing.toml")).core_advice()
+    if core == 1e-3:  # with leading-edge shedding: a step's travel, as the model asks (5 m/s x 1/240 s)
+        data["aero"].update(leading_edge="lesp", wake="free")
+        advice = AeroSetup.from_case(parse_case(data, CASES / "rigid-flapping-wing.toml")).core_advice()
+        assert "with leading_edge = 'lesp' about a step's travel, 0.021 m here" in advice
