@@ -68,6 +68,7 @@ from cfd.vectors import cross
 from coupling.periodic import LOAD_GROUPS, CycleScatter, PeriodicityTest, run_cycles
 
 from .builders import tail_lattice, wing_kinematics, wing_lattice
+from .plausibility import LESP_CORE_TRAVEL
 from .errors import StageError
 
 MIRROR = np.array([1.0, -1.0, 1.0])
@@ -111,8 +112,9 @@ class AeroRun:
     leading_edge_shed: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     def leading_edge(self) -> dict:
-        """The last cycle's leading-edge figures of the right wing's strips (a trial read them through the API):
-        the largest |LESP| of each strip, the share of the strip-steps that shed (all strips, and each strip's)."""
+        """The last cycle's leading-edge figures of the right wing's strips (a trial read them through the API; a
+        tail's strips are not reported): the largest |LESP| of each strip, the share of the strip-steps that shed
+        (all strips, and each strip's)."""
         if self.lesp.size == 0:
             return {}
         shedding = self.leading_edge_shed != 0.0
@@ -330,7 +332,7 @@ class AeroSetup:
         core = self.options.core_radius
         panel = mean_chord(self.lattice) / (self.lattice.shape[0] - 1)
         travel = self.velocity * self.dt  # a step's flight
-        if self.options.lesp_critical is not None and core < 0.5 * travel:  # the shed sheet's own need (README)
+        if self.options.lesp_critical is not None and core < LESP_CORE_TRAVEL * travel:  # the sheet's need (README)
             return (f"increase aero.vortex_core_radius (now {core:g} m; with leading_edge = 'lesp' about a step's "
                     f"travel, {travel:.2g} m here)")
         if core < 0.25 * panel:

@@ -150,6 +150,11 @@ class TrimResult:
     failed_scan: list[dict] = field(default_factory=list)  # scan points left out, their runs failed: point, message
 
 
+NEAR_TOLERANCE = 10.0
+"""An exhausted trim whose forces are met and whose M lies within this many moment tolerances is told of the runs'
+scatter (:meth:`_Cached.nearest_hint`); beyond it, of the budget."""
+
+
 class _Cached:
     """Caches flight points (U, alpha) — or (U, alpha, i_t) when the tail incidence is an unknown — to their
     (X, Z, M) and enforces the evaluation budget."""
@@ -181,18 +186,22 @@ class _Cached:
 
     def nearest_hint(self, s: "TrimSettings") -> str:
         """After an exhausted budget: the run nearest the equilibrium, each solved equation's residual over its
-        tolerance, and where the forces are met but M is not, that the tail incidence's balance has reached the
-        runs' own scatter (a trial's last runs held X to 1.1e-4 N and M to 1.5e-5 N m against 1e-5, M not
-        monotonic in the incidence at that level: the cycle means of a wing with a tail scatter by 1e-3 N m)."""
+        tolerance, and where the forces are met and M is within NEAR_TOLERANCE times its tolerance, that the tail
+        incidence's balance may have reached the runs' own scatter (a trial's last runs held X to 1.1e-4 N and M to
+        1.5e-5 N m against 1e-5, their secant slope three times the tail's: a wing with a tail at 8 m/s had cycle
+        means of M scattering by 1e-3 N m)."""
         eqs = s.equations()
         if not self.log or "M" not in eqs:
             return ""
         weight = self.weight
 
-        def ratios(e) -> dict:
-            out = {"X": abs(e["X_wind"]) / s.force_tolerance, "M": abs(e["M"]) / s.moment_tolerance}
+        def ratios(e) -> dict:  # the equations the trim solves, each residual over its tolerance
+            out = {}
+            if "X" in eqs:
+                out["X"] = abs(e["X_wind"]) / s.force_tolerance
             if "Z" in eqs and weight is not None:
                 out["Z"] = abs(e["Z_wind"] + weight) / s.force_tolerance
+            out["M"] = abs(e["M"]) / s.moment_tolerance
             return out
 
         best = min(self.log, key=lambda e: max(ratios(e).values()))
@@ -202,10 +211,14 @@ class _Cached:
         parts = ", ".join(f"|{k}| {r[k] * (s.moment_tolerance if k == 'M' else s.force_tolerance):.3g} "
                           f"({r[k]:.2g} of its tolerance)" for k in r)
         forces_met = all(v <= 1.0 for k, v in r.items() if k != "M")
-        scatter = (f": the forces are met and M is within {r['M']:.2g} times moment_tolerance = "
-                   f"{s.moment_tolerance:g} N m, where the runs' cycle means scatter (M is not monotonic in the "
-                   "incidence at that level): loosen [trim] moment_tolerance above it, or tighten [aero] "
-                   "periodic_tolerance" if forces_met and r["M"] > 1.0 else "")
+        scatter = ""
+        if forces_met and 1.0 < r["M"] <= NEAR_TOLERANCE:  # at the level a free wake's cycle means scatter
+            scatter = (f": the forces are met and M is within {r['M']:.2g} times moment_tolerance = "
+                       f"{s.moment_tolerance:g} N m, where the runs' own scatter can hold the balance (a free wake's "
+                       "cycle means scatter whatever the periodicity tolerance): loosen [trim] moment_tolerance "
+                       "above it, or raise [trim] max_evaluations")
+        elif forces_met and r["M"] > NEAR_TOLERANCE:
+            scatter = ": the forces are met, M not yet: raise [trim] max_evaluations"
         return f"; the nearest run, {_describe(point)}: {parts}{scatter}"
 
     def lift_hint(self) -> str:

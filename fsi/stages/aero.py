@@ -124,7 +124,7 @@ STAGE = Stage(
     # 8: a group's cycle mean is the periodicity test's scale where it exceeds the swing (coupling.periodic)
     # 9: each panel's unsteady term takes its own potential jump (cfd.panel_loads.panel_jump_rate)
     # 10: the moment's periodicity scale not below a tenth of the mean force at the mean chord (coupling.periodic);
-    # the strips' LESP and leading-edge shedding in history.h5 and the summary (leading_edge)
-    version="10",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
+    # 11: the right wing's strips' LESP and leading-edge shedding in history.h5 and the summary (leading_edge)
+    version="11",  # 6: wake_clearance keeps symmetry-plane vertices on y = 0; a quiet step repeats the sheet's ring
     func=run,
 )

@@ -45,6 +45,9 @@ FILM_LINKS = ("; with [coupling] links = \"nodal\" the skin's loads and inertia 
               "wing with three 1 mm battens: its first mode 28.4 Hz nodal, 39.6 Hz projected, about 41 Hz by hand, its "
               "coupled lift 0.296 N against 0.565 N; docs/verification.md)")
 """The remedy a rod's large torsion under nodal links adds to the fsi stage's warning."""
+FILM_TORSION_DEG = 5.0
+"""Within the small-rotation range, a rotation mostly about a rod's own axis above this under nodal links is warned
+of with FILM_LINKS."""
 
 
 def run(ctx: StageContext) -> dict:
@@ -86,6 +89,7 @@ def run(ctx: StageContext) -> dict:
     if case.aero.vtk:
         _write_vtk(ctx, result)
     rotation, node, torsion = largest_rotation(result.nodal_displacement, result.nodes, result.elements)
+    film_torsion = torsion > 0.5 * rotation and case.coupling.links == "nodal" and len(case.structure.rods) > 1
     crease, _ = largest_crease(lattice, result.lattice_deflection)
     if rotation > SMALL_ROTATION_DEG:
         x, y = result.nodes[node, 0], result.nodes[node, 1]
@@ -98,8 +102,10 @@ def run(ctx: StageContext) -> dict:
                  f"turn up to {crease:.3g} deg apart{': it has folded over' if crease > 90.0 else ''}); stiffen that "
                  f"rod in {stiffness} "
                  "([structure] rods: its section) or read the coupled results as qualitative"
-                 + (FILM_LINKS if torsion > 0.5 * rotation and case.coupling.links == "nodal"
-                    and len(case.structure.rods) > 1 else ""))
+                 + (FILM_LINKS if film_torsion else ""))
+    elif film_torsion and rotation > FILM_TORSION_DEG:  # within the linear range, yet the skin twisting its rods
+        ctx.warn(f"the skeleton's largest rotation over the last cycle, {rotation:.3g} deg at node {node}, is mostly "
+                 f"torsion about the rod's own axis ({torsion:.3g} deg)" + FILM_LINKS)
     ctx.log(f"lift {result.lift:.4g} N, net thrust (thrust - drag) {result.thrust:.4g} N after {result.cycles} cycles, "
             f"{result.coupling_iterations} coupling iterations, tip deflection +-{result.tip_deflection_amplitude:.3g} m")
     aero = ctx.inputs["aero"].summary
@@ -305,8 +311,9 @@ STAGE = Stage(
     # 13: the periodic scheme flies each deformation history with its time derivative (coupling.periodic);
     # energy_per_cycle; as aero 8; 14: as aero 9 (and the apparent mass of the strong scheme: cfd.apparent_mass);
     # 15: the lattice's sharpest crease (max_crease_deg); 16: Rayleigh damping at structure.damping_modes, a repeated
-    # pair warned of; 17: as aero 10, energy_per_cycle imbalance_J
-    version="17",
+    # pair warned of; 17: as aero 10, energy_per_cycle imbalance_J; 18: as aero 11, a rod's torsion under nodal links
+    # warned of with links = "projected"
+    version="18",
     func=run,
     applies=lambda case: case.structure.model == "beam",
     requirement='[structure] model = "beam"',

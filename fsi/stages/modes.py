@@ -51,7 +51,8 @@ VTK_MODES = 6
 
 
 RESONANCE_RATIO = 1.25
-"""A mode whose frequency in the flapping frame lies within this factor of the flapping frequency is warned of."""
+"""A mode whose frequency in the flapping frame lies within this factor of the flapping frequency, or of twice it, is
+warned of."""
 
 
 def run(ctx: StageContext) -> dict:
@@ -93,13 +94,16 @@ def run(ctx: StageContext) -> dict:
     if np.any(flapping.eigenvalues < 0):
         ctx.warn("a mode loses its stiffness to the centrifugal softening at the RMS flapping rate (negative frequency in frequencies_flapping_hz)")
     f_flap = float(case.kinematics.frequency_hz)
-    near = [(i + 1, float(f)) for i, f in enumerate(flapping_hz)
-            if f > 0.0 and abs(math.log(f / f_flap)) < math.log(RESONANCE_RATIO)]
-    for mode, f in near:  # a trial's wing at 1.06 times failed its coupled run without a word of it
-        ctx.warn(f"mode {mode} lies at {f:.4g} Hz in the flapping frame, {f / f_flap:.3g} times the flapping frequency "
-                 f"(kinematics.frequency_hz = {f_flap:g}): the flapping drives it near resonance, where its response "
-                 "is set by the damping alone (structure.damping) and the coupled run may not converge; move the mode "
-                 "(the rods' sections, the skin's mass) or the frequency")
+    seen = set()  # two modes paired with one spinning mode share its frequency: one warning
+    for i, f in enumerate(flapping_hz):
+        for harmonic in (1, 2):  # the flapping's loads: the lift at f, the inertia and the thrust at 2 f too
+            if f > 0.0 and abs(math.log(f / (harmonic * f_flap))) < math.log(RESONANCE_RATIO) and f not in seen:
+                seen.add(f)  # a trial's wing at 1.06 times f failed its coupled run without a word of it
+                drive = "the flapping frequency" if harmonic == 1 else "twice the flapping frequency"
+                ctx.warn(f"mode {i + 1} lies at {f:.4g} Hz in the flapping frame, {f / (harmonic * f_flap):.3g} times "
+                         f"{drive} (kinematics.frequency_hz = {f_flap:g}): the flapping drives it near resonance, "
+                         "where its response is set by the damping alone (structure.damping) and the coupled run may "
+                         "not converge; move the mode (the rods' sections, the skin's mass) or the frequency")
 
     # Base excitation through the clamped root: the modal force of a rigid acceleration R of every node is
     # Phi^T (M_ff R_f + M_fc R_c), the full mass matrix's with the clamped rows of the shapes zero, and the

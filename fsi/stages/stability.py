@@ -205,13 +205,14 @@ def _plot(ctx: StageContext, res) -> None:
 
 STAGE = Stage(
     name="stability",
-    reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz"),
+    reads=("stability.include_pitch_rate_derivatives", "kinematics.frequency_hz", "tail"),
     needs=("derivatives",),
-    version="11",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
+    version="12",  # 2: eigenvector_si (SI components) added; 3: eigenvector in SI (DESIGN.md), eigenvector_nondim; 4: a
     # double real root is two real modes (stability.longitudinal._classify); 5: a mode's neutral flag (NEUTRAL_TOL);
     # 6: the neutral point, the static margin, the modes against the flapping (averaging); 7: the modes' classic names;
     # 8: an oscillation's cycles to half or double amplitude; 9: a trim state out of equilibrium warned of; 10:
-    # eigen.npz complex whatever the roots, phases in (-180, 180]; 11: verdict_sensitivity
+    # eigen.npz complex whatever the roots, phases in (-180, 180]; 11: verdict_sensitivity; 12: a [tail]'s
+    # pitch damping left out warned of
     func=run,
     applies=lambda case: case.derivatives is not None and case.trim is not None,
     requirement="[trim] and [derivatives] sections",

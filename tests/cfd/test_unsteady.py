@@ -144,7 +144,7 @@ def test_theodorsen_pitch_lift(axis_chords, a):
     (Bisplinghoff, Ashley & Halfman eq. 5-308 with h = 0, b = c/2):
         L = pi rho b^2 (U theta' - b a theta'') + rho U b a_s C(k) (U theta + b (1/2 - a) theta'),
     the circulatory slope 2 pi replaced by the section's own a_s as in the plunge test. Tolerances of issue 3
-    (amplitude 5 %, phase 5 deg); measured in the audit with its own Theodorsen: 1.0040 and +0.66 deg on both axes
+    (amplitude 5 %, phase 5 deg); measured in the audit with its own Theodorsen: 1.0040 and 1.0039, +0.66 deg
     (at k = 1, not asserted: 1.059 and 1.063, the lattice's 8 chordwise panels, docs/verification.md)."""
     k = 0.3
     wing, width, a_s = _two_dimensional_wing()

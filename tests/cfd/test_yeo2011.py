@@ -28,17 +28,17 @@ def test_mean_absolute_lift_error(comparison):
           f"measured RMS {comparison['measured_rms_lift']:.4f} N, a constant's error "
           f"{comparison['constant_prediction_error']:.4f} N")
     assert comparison["mean_abs_lift_error"] <= 0.03
-    trivial = min(comparison["constant_prediction_error"], comparison["zero_prediction_error"])
-    assert comparison["mean_abs_lift_error"] <= 0.5 * trivial
+    assert comparison["mean_abs_lift_error"] <= 0.5 * comparison["constant_prediction_error"]
 
 
 def test_tap_pressures_follow_the_measurements(comparison):
-    """At the six taps with the largest signal (leading and middle rows) the RMS error is at most 0.85 of the measured
-    RMS, a zero prediction's error (measured 0.22-0.77: the trailing and the outer leading taps, where the flow
-    separates on the upstroke, the largest; below the measured RMS alone, as until an audit, any prediction better
-    than zero passed)."""
+    """At the six taps with the largest signal (leading and middle rows) the RMS error is below the best constant's,
+    the measured pressure's standard deviation (measured 0.22-0.93 of it: the outer leading and the trailing taps,
+    where the flow separates on the upstroke, the largest; below the measured RMS, as until an audit, a constant at
+    each tap's mean passed at two of them)."""
     err = comparison["tap_rms_error_pa"]
     ref = comparison["tap_rms_measured_pa"]
+    constant = comparison["tap_std_measured_pa"]
     strongest = sorted(ref, key=ref.get)[-6:]
     for name in strongest:
-        assert err[name] < 0.85 * ref[name], (name, err[name], ref[name])
+        assert err[name] < constant[name], (name, err[name], constant[name])

@@ -105,9 +105,8 @@ def compare(**kwargs):
     tap_rms = {n: float(np.sqrt(np.mean((at(p[n]) - p_m[n]) ** 2))) for n in TAPS}
     return {
         "mean_abs_lift_error": float(np.mean(np.abs(lift_c - lift_m))),
-        # the errors of trivial predictions, a zero and the best constant (the median): the bound's measure (an audit
-        # found the 0.03 N above the best constant's 0.0303 N)
-        "zero_prediction_error": float(np.mean(np.abs(lift_m))),
+        # the error of the best trivial prediction, a constant at the median (it minimises the mean absolute error; a
+        # zero's is never smaller): the bound's measure (an audit found the 0.03 N above its 0.0303 N)
         "constant_prediction_error": float(np.mean(np.abs(lift_m - np.median(lift_m)))),
         "measured_rms_lift": float(np.sqrt(np.mean(lift_m**2))),
         "computed_mean_tap_lift": float(np.mean(lift_c)),
@@ -115,4 +114,6 @@ def compare(**kwargs):
         "computed_mean_wing_lift": float(np.mean(wing_lift)),
         "tap_rms_error_pa": tap_rms,
         "tap_rms_measured_pa": {n: float(np.sqrt(np.mean(p_m[n] ** 2))) for n in TAPS},
+        # a constant's error at each tap (its mean: the RMS deviation, the best constant's)
+        "tap_std_measured_pa": {n: float(np.std(p_m[n])) for n in TAPS},
     }

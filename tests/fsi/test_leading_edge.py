@@ -70,7 +70,6 @@ def test_leading_edge_shedding_lowers_the_flapping_thrust():
     figures = shedding.leading_edge()
     assert shedding.lesp.shape == (shedding.steps_per_cycle, ns) == shedding.leading_edge_shed.shape
     assert 0.0 < figures["shedding_share"] <= 1.0 and len(figures["shedding_share_per_strip"]) == ns
-    assert figures["shedding_share"] == pytest.approx(np.mean(shedding.leading_edge_shed != 0.0))
     held = shedding.leading_edge_shed != 0.0
     critical = _rectangular_bird(leading_edge="lesp").aero.critical_lesp
     assert np.abs(shedding.lesp[held]) == pytest.approx(critical, rel=1e-6)

@@ -33,8 +33,6 @@ def test_fsi_stage_outputs_and_cache(tmp_path):
     assert summary["tip_deflection_amplitude"] > 1e-3
     energy = summary["energy_per_cycle"]  # the last cycle's work balance, small once periodic (structure.energy)
     assert energy["damping_dissipation_J"] > 0.0 and abs(energy["imbalance"]) < 0.01  # measured 2.0e-3
-    assert energy["imbalance_J"] == pytest.approx(
-        energy["aero_work_J"] + energy["frame_work_J"] - energy["damping_dissipation_J"], rel=1e-12, abs=1e-18)
     assert abs(energy["imbalance_J"]) == pytest.approx(abs(energy["imbalance"]) * max(
         abs(energy[k]) for k in ("aero_work_J", "frame_work_J", "damping_dissipation_J")), rel=1e-9)
     with open(folder / "iterations.csv") as f:

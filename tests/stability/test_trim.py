@@ -392,8 +392,9 @@ def test_a_budget_spent_at_the_moments_scatter_says_so():
     from stability.trim import _Cached
 
     runs = _Cached(NoisyTailModel(), None, 20)
-    for point, X, M in (((8.0, np.radians(3.6), np.radians(-0.829)), 1.1e-4, -1.9e-5),
-                        ((8.0, np.radians(3.6), np.radians(-0.8295)), 1.2e-4, 1.5e-5)):
+    for point, X, M in (((8.0, np.radians(3.6), np.radians(-0.8289)), 1.1e-4, -1.9e-5),
+                        ((8.0, np.radians(3.6), np.radians(-0.8295)), 1.2e-4, 1.5e-5),
+                        ((8.0, np.radians(3.6), np.radians(-0.8308)), 1.1e-4, 4.1e-5)):  # the trial's last runs
         Xb, Zb = stability_to_body(X, -0.6, point[1])
         runs._store(runs.key(point), (Xb, Zb, M))
     trial = TrimSettings(unknowns=("angle_of_attack", "tail_incidence"), tail=False, force_tolerance=1e-3,
@@ -401,4 +402,16 @@ def test_a_budget_spent_at_the_moments_scatter_says_so():
     hint = runs.nearest_hint(trial)
     assert "i_t = -0.8295 deg" in hint and "|M| 1.5e-05 (1.5 of its tolerance)" in hint
     assert "the forces are met and M is within 1.5 times moment_tolerance = 1e-05 N m" in hint
+    assert "where the runs' own scatter can hold the balance" in hint
     assert runs.nearest_hint(TrimSettings(unknowns=("velocity",))) == ""  # no moment solved: no such hint
+    # a given mass, the angle of attack and the incidence: X is not solved, nor reported (a review)
+    given = TrimSettings(unknowns=("angle_of_attack", "tail_incidence"), tail=False, mass=0.6 / G,
+                         force_tolerance=1e-3, moment_tolerance=1e-5)
+    runs.weight = 0.6
+    assert "|X|" not in runs.nearest_hint(given) and "|Z| " in runs.nearest_hint(given)
+    # M far beyond its tolerance: not the scatter, more runs
+    far = _Cached(NoisyTailModel(), None, 20)
+    for i_deg, M in ((-0.80, 4e-4), (-0.82, 2e-4)):
+        point = (8.0, np.radians(3.6), np.radians(i_deg))
+        far._store(far.key(point), (*stability_to_body(1e-4, -0.6, point[1]), M))
+    assert far.nearest_hint(trial).endswith("the forces are met, M not yet: raise [trim] max_evaluations")
