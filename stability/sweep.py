@@ -177,10 +177,18 @@ class CGModel:
     def matrix_at(self, axis: str, value: float) -> np.ndarray:
         return system_matrix(*self._at(axis, value), include_pitch_rate=self.include_pitch_rate)
 
-    def _at(self, axis: str, value: float):
+    def _shift(self, axis: str, value: float):
+        """(body-axis, stability-axis) shift (dx, dz) [m] of the CG at ``value`` along body ``axis``."""
         x0, z0 = self.cg_ref
         shift_body = (value - x0, 0.0) if axis == "x" else (0.0, value - z0)
-        shift = shift_in_stability_axes(shift_body, self.alpha0)
+        return shift_body, shift_in_stability_axes(shift_body, self.alpha0)
+
+    def untrimmed_moment_at(self, axis: str, value: float) -> float:
+        """M0' [N m] the shift to ``value`` along body ``axis`` leaves (:func:`untrimmed_moment`)."""
+        return float(untrimmed_moment(self.condition, self._shift(axis, value)[1]))
+
+    def _at(self, axis: str, value: float):
+        shift_body, shift = self._shift(axis, value)
         c = self.condition
         d = retrimmed(transfer_derivatives(self.derivatives, shift, pitch_rate=self.include_pitch_rate), c, shift,
                       self.retrim)

@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from stability.longitudinal import stable_beyond_round_off
-from stability.sweep import CGModel, neutral_point_shift, shift_in_stability_axes, sweep_cg, untrimmed_moment
+from stability.sweep import CGModel, neutral_point_shift, sweep_cg
 
 from ..errors import UserError
 from ..store import pyplot, save_figure, write_npz
@@ -75,6 +75,7 @@ def run(ctx: StageContext) -> dict:
             parameter, unit = "cg_chord_fraction_behind_leading_edge", "mean aerodynamic chord"
     else:
         res = sweep_cg(model, sw.axis, sw.start, sw.stop, sw.count)
+        order = slice(None)
         values, eig, critical, direction = res.values, res.eigenvalues, res.critical, res.critical_direction
         parameter = f"cg_{sw.axis}"
     max_real = eig[:, 0].real
@@ -110,9 +111,7 @@ def run(ctx: StageContext) -> dict:
         "retrim": model.retrim,
         # the mean pitching moment [N m] the shift leaves at the range's ends (taken up by the retrim where it is not
         # "none"), in the order of values
-        "untrimmed_moment": [float(untrimmed_moment(model.condition, shift_in_stability_axes(
-            (x - float(cg[0]), 0.0) if sw.axis == "x" else (0.0, x - float(cg[2])), model.alpha0)))
-            for x in _coordinates(sw, chord, (values[0], values[-1]))],
+        "untrimmed_moment": [model.untrimmed_moment_at(sw.axis, float(x)) for x in res.values[order][[0, -1]]],
     }
 
 
@@ -130,12 +129,6 @@ def retrim_mode(case, velocity: float | None = None) -> str:
     t = case.trim
     tail = t is not None and not t.given and "tail_incidence" in t.unknowns
     return "dynamic-pressure" if tail and not hover else "none"
-
-
-def _coordinates(sw, chord: float, values) -> list[float]:
-    """The body-axis CG coordinates [m] of sweep values in the sweep's measure."""
-    scale = {"coordinate": None, "distance-behind-leading-edge": 1.0}.get(sw.measure, chord)
-    return [float(v) if scale is None else -float(v) * scale for v in values]
 
 
 PARAMETER_LABELS = {"cg_distance_behind_leading_edge": "CG distance behind the wing-root leading edge [m]",
