@@ -144,6 +144,27 @@ def build_wing_lattice(
     return vertices
 
 
+def mean_camber(vertices: np.ndarray) -> float:
+    """The lattice's mean camber over its chord [-]: on each spanwise vertex column the interior vertices' mean offset
+    along z from the straight line joining its leading- and trailing-edge vertices, over the column's chord, averaged
+    with the columns' chords as weights; positive toward +z, down in the wing frame (z down), so a wing cambered as
+    birds' and ornithopters' wings are (its mid-chord above the chord line) has a negative one. 0 for a flat lattice
+    or one of a single chordwise panel; ``vertices`` (nc + 1, ns + 1, 3) [m]."""
+    v = np.asarray(vertices, dtype=float)
+    if v.shape[0] < 3:
+        return 0.0
+    le, te = v[0], v[-1]
+    chord_line = te - le
+    chord2 = np.einsum("jk,jk->j", chord_line[:, :2], chord_line[:, :2])
+    s = np.einsum("ijk,jk->ij", v[1:-1, :, :2] - le[None, :, :2], chord_line[:, :2]) / np.where(
+        chord2 > 0.0, chord2, 1.0)[None, :]
+    offset = v[1:-1, :, 2] - (le[None, :, 2] + s * chord_line[None, :, 2])
+    chord = np.sqrt(chord2)
+    if not np.any(chord > 0.0):
+        return 0.0
+    return float(np.sum(offset.mean(axis=0)) / np.sum(chord))
+
+
 def build_tail_lattice(semi_span: float, root_chord: float, tip_chord: float, sweep: float, chordwise_panels: int,
                        spanwise_panels: int, spacing: str = "uniform") -> np.ndarray:
     """Vertices (nc + 1, ns + 1, 3) of the right half of a flat trapezoidal surface (a horizontal tail) in its own

@@ -47,6 +47,12 @@ FEW_STEPS = 20
 """Fewer steps per cycle than this are noted: on the bird wing 20 steps moved the lift by 36 % from 40 (and the
 run was not periodic in 10 cycles; a user's trial), 40 to 80 by 0.4 %."""
 
+DOWNWARD_CAMBER = 0.005
+"""A mesh surface whose lattice's mean camber (cfd.geometry.mean_camber) bulges toward +z, down in the wing frame, by
+more than this share of its chord is noted: a cambered wing drawn with z up (as CAD tools and most airfoil files draw
+it) lies upside down in the wing frame (z down), and its camber then lifts downward; no bird's or ornithopter's wing
+is cambered so (0.005: a circular arc of about 0.75 % of the chord)."""
+
 LOOSE_COUPLING_TOLERANCE = 0.01
 """coupling.tolerance beyond which it is noted (a relative interface residual)."""
 
@@ -72,7 +78,7 @@ def case_notes(case, out=None) -> list[str]:
 
     chosen = out is not None and os.path.abspath(os.path.expanduser(str(out))) != os.path.abspath(
         os.path.expanduser(case.run.output_directory))
-    notes = (_aero_notes(case) + _rod_notes(case) + _vehicle_notes(case) + _ignored(case)
+    notes = (_mesh_notes(case) + _aero_notes(case) + _rod_notes(case) + _vehicle_notes(case) + _ignored(case)
              + ([] if chosen else _output_notes(case)))
     return [f"{where}: {note}" for note in notes]
 
@@ -98,6 +104,26 @@ def _output_notes(case) -> list[str]:
         return []
     return [f"run.output_directory = {text!r} lies outside the working folder: this case file chooses where its "
             "results are written (unless --out is given)"]
+
+
+def _mesh_notes(case) -> list[str]:
+    """A [wing] mesh surface cambered downward in the wing frame (DOWNWARD_CAMBER; a surface drawn with z up)."""
+    if case.wing.planform != "mesh":
+        return []
+    from cfd.geometry import mean_camber
+
+    from .builders import wing_lattice
+    from .errors import UserError
+
+    try:
+        camber = mean_camber(wing_lattice(case))
+    except UserError:  # a surface the lattice cannot be projected on is the case check's to refuse
+        return []
+    if camber <= DOWNWARD_CAMBER:
+        return []
+    return [f"wing.mesh_file = {case.wing.mesh_file!r}: the surface is cambered toward +z, down in the wing frame "
+            f"(x forward, y to the tip, z down), by a mean {100.0 * camber:.2g} % of the chord: a wing drawn with z "
+            "up lies upside down here and its camber lifts downward; if so, give the surface with its z negated"]
 
 
 def _aero_notes(case) -> list[str]:

@@ -274,3 +274,38 @@ def test_the_notes_of_every_case_of_a_sweep_are_printed(tmp_path, capsys):
     assert not any("(case " in line and "vortex_core_radius" in line for line in lines)
     cases = {name: parse_case(raw, source) for name, raw, source in swept}
     assert batch_notes(cases) == [line[len("fsi: note: "):] for line in lines]
+
+
+@pytest.mark.parametrize("sign, noted", [(1.0, True), (-1.0, False)])
+def test_a_mesh_surface_cambered_downward_is_noted(tmp_path, sign, noted):
+    """A cambered wing drawn with z up (a parabolic camber line of 4 % of the local chord at +z, down in the wing
+    frame) is noted, naming the key and the flip; the same surface with its z negated (cambered up, as wings are) is
+    not."""
+    import numpy as np
+    import trimesh
+
+    from cfd.geometry import build_wing_lattice, mean_camber
+
+    data = tomllib.loads((CASES / "bird-wing.toml").read_text())
+    chord, span = data["wing"]["root_chord"], data["wing"]["semi_span"]
+    x, y = np.meshgrid(np.linspace(0.01, -chord - 0.01, 81), np.linspace(-0.01, span + 0.01, 61), indexing="ij")
+    local = chord * np.sqrt(np.clip(1.0 - (y / span) ** 2, 1e-6, 1.0))  # the quarter ellipse's chord
+    s = np.clip(-x / local, 0.0, 1.0)
+    z = sign * 0.04 * local * 4.0 * s * (1.0 - s)
+    points = np.stack([x, y, z], axis=-1).reshape(-1, 3)
+    n = y.shape[1]
+    quads = [(i * n + j, (i + 1) * n + j, (i + 1) * n + j + 1, i * n + j + 1)
+             for i in range(x.shape[0] - 1) for j in range(n - 1)]
+    faces = [f for a, b, c, d in quads for f in ((a, b, c), (a, c, d))]
+    trimesh.Trimesh(points, faces).export(tmp_path / "wing.stl")
+    data["wing"].update(planform="mesh", mesh_file=str(tmp_path / "wing.stl"))
+    case = parse_case(data, tmp_path / "case.toml")
+    lattice = build_wing_lattice("mesh", span, chord, 6, 12, "cosine", "uniform", str(tmp_path / "wing.stl"))
+    # the parabola's mean over the 5 interior vertices of 6 uniform chordwise panels: 4 (5 + 8 + 9 + 8 + 5) / 180 of
+    # its height (measured 3.6 % below it: the triangulated surface's chords under the parabola on the tip's short
+    # chords)
+    assert mean_camber(lattice) == pytest.approx(sign * 0.04 * 140.0 / 180.0, rel=0.05)
+    notes = case_notes(case)
+    assert (len(notes) == 1) == noted
+    if noted:
+        assert "wing.mesh_file" in notes[0] and "cambered toward +z" in notes[0] and "by a mean 3 % of the chord" in notes[0]
