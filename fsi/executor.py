@@ -93,10 +93,25 @@ def thread_settings(_item=None) -> dict:
             "blas": {info["filepath"]: info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas"}}
 
 
+def _end_worker(signum, frame) -> None:
+    """SIGTERM in a worker (LocalExecutor._abandon terminates them; a batch system's end of the job too): the
+    process's finalizers, then its end. Python's default ends it at once, and the semaphores made in it (numba's
+    thread-launch lock, tqdm's write lock) stayed registered with the resource tracker, which reported them as leaked
+    after every interrupted fsi batch (a user's trial: 'There appear to be 4 leaked semaphore objects'). A SystemExit
+    cannot do this: the pool's worker loop catches it inside a job and goes on."""
+    import multiprocessing.util
+
+    try:
+        multiprocessing.util._exit_function()  # what a worker's normal end runs: the finalizers with an exit priority
+    finally:
+        os._exit(128 + signum)
+
+
 def _init_worker(threads: int) -> None:
     # Ctrl-C reaches the whole process group: the pipeline's process stops its workers (LocalExecutor._abandon); a
     # worker of its own would print a KeyboardInterrupt traceback, idle or not
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _end_worker)
     single_blas_thread()  # as in the pipeline (fsi.pipeline)
     if "numba" not in sys.modules:
         os.environ["NUMBA_NUM_THREADS"] = str(threads)  # read when numba is imported: its thread pool's size

@@ -172,7 +172,9 @@ def test_an_interruption_stops_a_pooled_batch_and_its_workers(tmp_path, signum, 
     process group (a terminal's Ctrl-C) exits 130, SIGTERM to the fsi process alone (kill, timeout, a batch system
     ending a job) 143; either way the one line, no traceback, no torn file, no stage result, and no process of the
     group left behind: the pool is stopped and no case thread starts another job (SIGTERM, at Python's default, ended
-    the process at once and left the fork server and its workers running, re-parented: a user's trial)."""
+    the process at once and left the fork server and its workers running, re-parented: a user's trial), and no
+    semaphore of a terminated worker reported as leaked (another trial: 'There appear to be 4 leaked semaphore
+    objects', numba's and tqdm's locks, left registered by workers ended without their finalizers)."""
     paths = []
     for name in ("c1", "c2"):
         path = tmp_path / f"{name}.toml"
@@ -190,6 +192,8 @@ def test_an_interruption_stops_a_pooled_batch_and_its_workers(tmp_path, signum, 
     status, err = finished(proc, 60)
     assert status == expected, err
     assert "fsi: interrupted" in err and "Traceback" not in err and "internal error" not in err, err
+    # stderr read to its end: the resource tracker's too, which reports leaks as it ends, after fsi
+    assert "leaked" not in err, err
     deadline = time.time() + 10
     while time.time() < deadline:
         try:
