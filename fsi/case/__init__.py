@@ -149,6 +149,17 @@ def _section_model(annotation) -> type | None:
     return None
 
 
+def _sections_with_key(name: str, model=None, path: str = "") -> list[str]:
+    """The sections (dotted paths: 'kinematics', 'stability.cg_sweep') whose model takes the key ``name``."""
+    model = Case if model is None else model
+    found = [path] if path and name in model.model_fields else []
+    for key, field in model.model_fields.items():
+        inner = _section_model(field.annotation)
+        if inner is not None:
+            found += _sections_with_key(name, inner, f"{path}.{key}" if path else key)
+    return found
+
+
 SHOWN_CHARACTERS = 120
 """The most characters of a refused value a message repeats."""
 
@@ -195,8 +206,12 @@ def format_validation_error(error: ValidationError) -> list[str]:
             same = [k for k in keys if k.lower() == loc[-1].lower()]  # XU for Xu: no near match by difflib's ratio
             near = same or difflib.get_close_matches(loc[-1], keys, n=1, cutoff=0.6)
             head, dot, tail = loc[-1].partition(".")
+            section = ".".join(p for p in loc[:-1] if isinstance(p, str))
+            elsewhere = [f"[{p}]" for p in _sections_with_key(loc[-1]) if p != section]
             if near:
                 message += f"; did you mean {near[0]!r}?"
+            elif 0 < len(elsewhere) <= 3:  # a trial put [kinematics] pitch_axis_chord_fraction under [wing]
+                message += f"; it is a key of {' and '.join(elsewhere)}: write it there"
             elif len(loc) == 1 and dot and head in keys:  # a quoted "flight.velocity" = 3 at the top level
                 message += (f"; a quoted key is one name: write {tail} = ... under [{head}], or {head}.{tail} = ... "
                             "without the quotes")

@@ -37,6 +37,7 @@ from stability.multibody import (
     initial_state,
     mirrored_pair,
     hinge_history,
+    invariants,
     momentum_matched_state,
     simulate,
 )
@@ -216,7 +217,9 @@ def run(ctx: StageContext) -> dict:
             raise StageError(f"dynamics: the {name} model: {error}") from None
         stats[name] = {"nfev": int(runs[name].nfev), "wall_time_s": time.perf_counter() - start}
 
-    arrays = {"t": t_eval, "flap_angle": np.array([model.wings[0].motion.flap.evaluate(t)[0] for t in t_eval])}
+    motion = model.wings[0].motion  # the right wing's; the left wing's mirrors it
+    arrays = {"t": t_eval, **{f"{name}_angle": np.array([law.evaluate(t)[0] for t in t_eval]) for name, law in
+                              (("flap", motion.flap), ("sweep", motion.sweep), ("feathering", motion.pitch))}}
     for i, (name, tr) in enumerate(runs.items()):
         block = {"position": tr.position, "euler": tr.euler, "quaternion": tr.quaternion,
                  "velocity": tr.velocity, "rates": tr.omega}
@@ -224,6 +227,15 @@ def run(ctx: StageContext) -> dict:
             arrays[f"{name}_{key}"] = value
             if i == 0:
                 arrays[key] = value
+    if "multibody" in runs:
+        # the whole system's momenta, CG and energy (stability.multibody.invariants), to check a run's balances by
+        # (a verification trial had to rebuild the wings' kinematics outside the tool for them)
+        tr = runs["multibody"]
+        system = [invariants(model, t, tr.state(k)) for k, t in enumerate(tr.t)]
+        arrays.update(multibody_system_cg=np.array([s.cg for s in system]),
+                      multibody_momentum=np.array([s.momentum for s in system]),
+                      multibody_angular_momentum=np.array([s.angular_momentum for s in system]),
+                      multibody_kinetic_energy=np.array([s.kinetic_energy for s in system]))
     hinge = None
     if "multibody" in runs and model.wings:
         Fh, Mh, power = hinge_history(model, runs["multibody"], loads)
@@ -253,7 +265,15 @@ def run(ctx: StageContext) -> dict:
     last = (t_eval >= start - 1e-12) & (t_eval < start + period - 1e-9 * period)
     means = {}
     if hinge is not None and d.duration >= period:
-        hinge["mean_power_last_cycle"] = float(arrays["multibody_hinge_power"][last].mean())
+        if d.loads != "table":  # the quasi-steady loads' on each wing, or none (a vacuum)
+            hinge["mean_power_last_cycle"] = float(arrays["multibody_hinge_power"][last].mean())
+        else:
+            # a table's loads act on the body: the hinges then carry no aerodynamic work, and their power's mean is
+            # the work of the body's own acceleration on the wings (a trial read -0.24 W on the bundled table case,
+            # +2.5 W with its quasi-steady loads), no actuator power
+            hinge["mean_power_last_cycle"] = None
+            hinge["mean_power_note"] = ("none: the load table acts on the body, so the hinges carry the wings' "
+                                        "inertia and weight alone; give loads = 'quasi-steady' for an actuator power")
     if d.duration < period:  # a user's trial found cycle_means {} without a word
         ctx.warn(f"dynamics.duration = {d.duration:g} s is shorter than a flap cycle ({period:g} s at "
                  f"{f:g} Hz): no cycle means (cycle_means is empty)")
@@ -303,9 +323,10 @@ STAGE = Stage(
     needs=(),
     # 2: sweep_deg > 0 now takes the tips aft, as documented (it took them forward); 3: attitude; 4: a swept wing
     # feathering about an axis behind its leading edge turns about its hinge (build_model), Euler differences wrapped
-    version="7",  # 5: a table's loads integrated between its spline knots (stability.multibody.simulate); the hinge
+    version="8",  # 5: a table's loads integrated between its spline knots (stability.multibody.simulate); the hinge
     # moment about the case's hinge, not the model's wing origin; 6: the strips' exact mean chords and quarter chords;
-    # 7: a flight shorter than a flap cycle warned of
+    # 7: a flight shorter than a flap cycle warned of; 8: the system's CG, momenta and energy, the sweep and
+    # feathering angles in trajectory.npz, and no mean hinge power from a table's loads
     func=run,
     applies=lambda case: case.dynamics is not None,
     requirement="a [dynamics] section",

@@ -74,6 +74,10 @@ def test_the_resolved_case_names_its_data_files_from_any_folder(tmp_path):
         # a misspelt key names the section's nearest one (a user's trial: no suggestion)
         (lambda d: d["kinematics"].update(flap_amplitude=25.0), "kinematics.flap_amplitude",
          "did you mean 'flap_amplitude_deg'?"),
+        # a key of another section names it (a trial put [kinematics] pitch_axis_chord_fraction under [wing])
+        (lambda d: d["wing"].update(pitch_axis_chord_fraction=0.25), "wing.pitch_axis_chord_fraction",
+         "it is a key of [kinematics]: write it there"),
+        (lambda d: d["flight"].update(cg_sweep={}), "flight.cg_sweep", "it is a key of [stability]: write it there"),
         (lambda d: d["vehicle"].update(mass="heavy"), "vehicle.mass", "valid number"),
         (lambda d: d["vehicle"].pop("mass"), "vehicle.mass", "missing"),
         (lambda d: d.pop("flight"), "flight", "missing"),
