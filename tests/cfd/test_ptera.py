@@ -1,0 +1,65 @@
+"""Against an independent engine: Ptera Software 5.1.0 (camUrban/PteraSoftware, a validated Python UVLM for flapping
+wings), run on the same wing by a cross-checking session (tests/data/ptera_flapping_rectangle.csv names the setup;
+docs/verification.md gives the whole comparison).
+
+Steady flow: both solve the same discrete problem (vortex rings on the quarter-chord lines, no penetration at the
+three-quarter-chord points, the Kutta condition through the trailing-edge ring), so Ptera's steady ring solver and
+this lattice, marched to its steady state, agree to the march's convergence (measured CL 0.25193 against 0.25192,
+CDi 0.005207 against 0.005205): 0.1 %. Flapping: the engines differ in their time discretisation (Ptera takes the
+surface's velocity by a backward difference over the step, half a step late, and a first-order dGamma/dt) and in
+Ptera's vortex core on the bound rings, which moved the comparison by 2-7 % on 80 steps per cycle and on a 12 x 24
+lattice (docs/verification.md); on this case the cycle means and the lift's first harmonic agree within 0.6 %
+(measured: mean lift -0.48 %, thrust -0.58 %, lift amplitude -0.13 %), asserted within 2 %."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cfd.geometry import build_wing_lattice
+from cfd.kinematics import WingKinematics, freestream, wind_axes
+from cfd.uvlm import UVLMOptions, UVLMSolver
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "ptera_flapping_rectangle.csv"
+U, ALPHA, RHO, SEMI, CHORD = 5.0, np.radians(4.0), 1.225, 0.15, 0.08
+AREA = 2.0 * SEMI * CHORD
+
+
+def _solver(nc, ns):
+    options = UVLMOptions(freestream=freestream(U, ALPHA), density=RHO, core_radius=1e-3, wake="prescribed",
+                          symmetry=True, shed_fraction=0.25, far_field_theta=0.0)
+    return UVLMSolver([(nc, ns)], options), build_wing_lattice("rectangle", SEMI, CHORD, nc, ns)
+
+
+def _wind(force):
+    thrust_dir, lift_dir = wind_axes(ALPHA)
+    return float(force @ lift_dir), float(force @ thrust_dir)
+
+
+def test_steady_coefficients_agree_with_pteras_steady_ring_solver():
+    solver, wing = _solver(6, 12)
+    dt = CHORD / (6 * U)  # a panel's travel per step: the wake's rows on the lattice's own spacing
+    for _ in range(400):
+        result = solver.step([wing], [np.zeros_like(wing)], dt)
+    lift, thrust = _wind(result.force)
+    q = 0.5 * RHO * U ** 2 * AREA
+    assert lift / q == pytest.approx(0.25192, rel=1e-3)
+    assert -thrust / q == pytest.approx(0.005205, rel=1e-3)
+
+
+def test_flapping_cycle_agrees_with_ptera():
+    reference = np.loadtxt(DATA, delimiter=",", skiprows=9)
+    solver, wing = _solver(6, 12)
+    motion = WingKinematics.sinusoid(10.0, np.radians(30.0))
+    dt = motion.period / 40
+    history = []
+    for k in range(120):
+        x, v = motion.right_wing_state(wing, k * dt)
+        history.append(_wind(solver.step([x], [v], dt).force))
+    lift, thrust = np.array(history[-40:]).T
+    ptera_lift, ptera_thrust = reference[:, 1], reference[:, 2]
+    assert np.array_equal(reference[:, 0], np.arange(80, 120))
+    assert lift.mean() == pytest.approx(ptera_lift.mean(), rel=0.02)
+    assert thrust.mean() == pytest.approx(ptera_thrust.mean(), rel=0.02)
+    first = np.abs(np.fft.rfft(lift)[1])
+    assert first == pytest.approx(np.abs(np.fft.rfft(ptera_lift)[1]), rel=0.02)
