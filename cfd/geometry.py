@@ -145,24 +145,31 @@ def build_wing_lattice(
 
 
 def mean_camber(vertices: np.ndarray) -> float:
-    """The lattice's mean camber over its chord [-]: on each spanwise vertex column the interior vertices' mean offset
-    along z from the straight line joining its leading- and trailing-edge vertices, over the column's chord, averaged
-    with the columns' chords as weights; positive toward +z, down in the wing frame (z down), so a wing cambered as
-    birds' and ornithopters' wings are (its mid-chord above the chord line) has a negative one. 0 for a flat lattice
-    or one of a single chordwise panel; ``vertices`` (nc + 1, ns + 1, 3) [m]."""
+    """The lattice's mean camber [-]: on each spanwise vertex column the offset along z of its vertices from the
+    straight line joining its leading- and trailing-edge vertices, integrated over the chord by the trapezoid rule
+    (m_j [m], the offset's mean over the chord), and over the span as sum_s w_s (m_j + m_j+1) / sum_s w_s (c_j +
+    c_j+1) over the strips s between columns j and j + 1 (width w_s, chords c_j): a camber line of height h in
+    proportion to every chord gives its mean, 2 h / 3 for a parabola, on any planform and spacing (the rule's error
+    apart). Positive toward +z, down in the wing frame (z down), so a wing cambered as birds' and ornithopters' wings
+    are (its mid-chord above the chord line) has a negative one; 0 for a flat lattice or one of a single chordwise
+    panel. A surface, not a solid: a closed, thick mesh projects the lattice onto its lowest face.
+    ``vertices`` (nc + 1, ns + 1, 3) [m]."""
     v = np.asarray(vertices, dtype=float)
-    if v.shape[0] < 3:
+    if v.shape[0] < 3 or v.shape[1] < 2:
         return 0.0
     le, te = v[0], v[-1]
     chord_line = te - le
     chord2 = np.einsum("jk,jk->j", chord_line[:, :2], chord_line[:, :2])
-    s = np.einsum("ijk,jk->ij", v[1:-1, :, :2] - le[None, :, :2], chord_line[:, :2]) / np.where(
+    s = np.einsum("ijk,jk->ij", v[:, :, :2] - le[None, :, :2], chord_line[:, :2]) / np.where(
         chord2 > 0.0, chord2, 1.0)[None, :]
-    offset = v[1:-1, :, 2] - (le[None, :, 2] + s * chord_line[None, :, 2])
+    offset = v[:, :, 2] - (le[None, :, 2] + s * chord_line[None, :, 2])
+    mean_offset = np.sum(0.5 * (offset[1:] + offset[:-1]) * np.diff(s, axis=0), axis=0)  # m_j [m]
     chord = np.sqrt(chord2)
-    if not np.any(chord > 0.0):
+    width = np.abs(np.diff(0.5 * (le[:, 1] + te[:, 1])))
+    area = np.sum(width * (chord[1:] + chord[:-1]))
+    if area <= 0.0:
         return 0.0
-    return float(np.sum(offset.mean(axis=0)) / np.sum(chord))
+    return float(np.sum(width * (mean_offset[1:] + mean_offset[:-1])) / area)
 
 
 def build_tail_lattice(semi_span: float, root_chord: float, tip_chord: float, sweep: float, chordwise_panels: int,

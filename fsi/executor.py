@@ -93,18 +93,30 @@ def thread_settings(_item=None) -> dict:
             "blas": {info["filepath"]: info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas"}}
 
 
+TERMINATE_WAIT_S = 5.0
+"""How long [s] terminated workers are given to run their finalizers (_end_worker) before they are killed: the 5 s the
+stop waited for them before; a worker killed then leaves the resource tracker's leak warning (a loaded machine's
+compilation, say), never a process behind."""
+
+
 def _end_worker(signum, frame) -> None:
     """SIGTERM in a worker (LocalExecutor._abandon terminates them; a batch system's end of the job too): the
     process's finalizers, then its end. Python's default ends it at once, and the semaphores made in it (numba's
     thread-launch lock, tqdm's write lock) stayed registered with the resource tracker, which reported them as leaked
     after every interrupted fsi batch (a user's trial: 'There appear to be 4 leaked semaphore objects'). A SystemExit
-    cannot do this: the pool's worker loop catches it inside a job and goes on."""
-    import multiprocessing.util
+    cannot do this: the pool's worker loop catches it inside a job and goes on. Python runs the handler between
+    bytecodes, so a worker inside a compiled kernel or a LAPACK call ends when that call returns (the solvers' calls
+    take milliseconds); LocalExecutor._abandon kills one that has not ended within TERMINATE_WAIT_S. Before Python
+    3.11.7 the resource tracker's lock could not be taken again by a handler that interrupted its holder (CPython
+    gh-109629): there the worker ends at once, as by default."""
+    if sys.version_info >= (3, 11, 7):
+        import multiprocessing.util
 
-    try:
-        multiprocessing.util._exit_function()  # what a worker's normal end runs: the finalizers with an exit priority
-    finally:
-        os._exit(128 + signum)
+        try:
+            multiprocessing.util._exit_function()  # a worker's normal end: the finalizers with an exit priority
+        finally:
+            os._exit(128 + signum)
+    os._exit(128 + signum)
 
 
 def _init_worker(threads: int) -> None:
@@ -282,8 +294,13 @@ class LocalExecutor(Executor):
             for process in processes:
                 if process.is_alive():
                     process.terminate()
+            deadline = time.monotonic() + TERMINATE_WAIT_S
             for process in processes:
-                process.join(5)
+                process.join(max(0.0, deadline - time.monotonic()))
+            for process in processes:  # still in a long compiled call (_end_worker): at once, leaving the warning
+                if process.is_alive():
+                    process.kill()
+                    process.join(5)
 
     def close(self) -> None:
         if self._pool is not None:

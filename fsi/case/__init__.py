@@ -14,7 +14,7 @@ import math
 import re
 import tomllib
 from pathlib import Path
-from typing import Any, Optional, get_args
+from typing import Any, Optional, get_args, get_origin
 
 import tomli_w
 from pydantic import Field, PrivateAttr, ValidationError, model_validator
@@ -149,14 +149,16 @@ def _section_model(annotation) -> type | None:
     return None
 
 
-def _sections_with_key(name: str, model=None, path: str = "") -> list[str]:
-    """The sections (dotted paths: 'kinematics', 'stability.cg_sweep') whose model takes the key ``name``."""
+def _sections_with_key(name: str, model=None, path: str = "", table: bool = False) -> list[str]:
+    """The sections whose model takes the key ``name``, as a case file heads them ('[kinematics]',
+    '[stability.cg_sweep]', '[[structure.rods]]' for a list of tables)."""
     model = Case if model is None else model
-    found = [path] if path and name in model.model_fields else []
+    found = [f"[[{path}]]" if table else f"[{path}]"] if path and name in model.model_fields else []
     for key, field in model.model_fields.items():
         inner = _section_model(field.annotation)
         if inner is not None:
-            found += _sections_with_key(name, inner, f"{path}.{key}" if path else key)
+            listed = any(get_origin(a) is list for a in (field.annotation, *get_args(field.annotation)))
+            found += _sections_with_key(name, inner, f"{path}.{key}" if path else key, listed)
     return found
 
 
@@ -204,14 +206,17 @@ def format_validation_error(error: ValidationError) -> list[str]:
         if e["type"] == "extra_forbidden" and loc and isinstance(loc[-1], str):
             keys = _section_keys(loc)
             same = [k for k in keys if k.lower() == loc[-1].lower()]  # XU for Xu: no near match by difflib's ratio
-            near = same or difflib.get_close_matches(loc[-1], keys, n=1, cutoff=0.6)
+            near = difflib.get_close_matches(loc[-1], keys, n=1, cutoff=0.6)
             head, dot, tail = loc[-1].partition(".")
-            section = ".".join(p for p in loc[:-1] if isinstance(p, str))
-            elsewhere = [f"[{p}]" for p in _sections_with_key(loc[-1]) if p != section]
-            if near:
+            # a key of one other section, by its exact name (a trial put [kinematics] pitch_axis_chord_fraction under
+            # [wing]); one that several sections take (a mass, a name) means something else in each
+            elsewhere = _sections_with_key(loc[-1])
+            if same:
+                message += f"; did you mean {same[0]!r}?"
+            elif len(elsewhere) == 1:
+                message += f"; it is a key of {elsewhere[0]}: write it there"
+            elif near:
                 message += f"; did you mean {near[0]!r}?"
-            elif 0 < len(elsewhere) <= 3:  # a trial put [kinematics] pitch_axis_chord_fraction under [wing]
-                message += f"; it is a key of {' and '.join(elsewhere)}: write it there"
             elif len(loc) == 1 and dot and head in keys:  # a quoted "flight.velocity" = 3 at the top level
                 message += (f"; a quoted key is one name: write {tail} = ... under [{head}], or {head}.{tail} = ... "
                             "without the quotes")

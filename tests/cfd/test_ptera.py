@@ -9,7 +9,9 @@ CDi 0.005207 against 0.005205): 0.1 %. Flapping: the engines differ in their tim
 surface's velocity by a backward difference over the step, half a step late, and a first-order dGamma/dt) and in
 Ptera's vortex core on the bound rings, which moved the comparison by 2-7 % on 80 steps per cycle and on a 12 x 24
 lattice (docs/verification.md); on this case the cycle means and the lift's first harmonic agree within 0.6 %
-(measured: mean lift -0.48 %, thrust -0.58 %, lift amplitude -0.13 %), asserted within 2 %."""
+(measured: mean lift -0.48 %, thrust -0.58 %, lift amplitude -0.13 %; partly the cancelling of those differences),
+asserted within 2 %. The lift's first harmonic here peaks 8.7 degrees (a step is 9) before Ptera's, whose surface
+velocities lag by half a step: asserted within 1.5 steps, which a motion a quarter cycle off (90 degrees) fails."""
 
 from pathlib import Path
 
@@ -48,7 +50,9 @@ def test_steady_coefficients_agree_with_pteras_steady_ring_solver():
 
 
 def test_flapping_cycle_agrees_with_ptera():
-    reference = np.loadtxt(DATA, delimiter=",", skiprows=9)
+    rows = [line for line in DATA.read_text().splitlines() if line and not line.startswith("#")]
+    assert rows[0] == "step,lift_N,thrust_N"
+    reference = np.loadtxt(rows[1:], delimiter=",")
     solver, wing = _solver(6, 12)
     motion = WingKinematics.sinusoid(10.0, np.radians(30.0))
     dt = motion.period / 40
@@ -61,5 +65,7 @@ def test_flapping_cycle_agrees_with_ptera():
     assert np.array_equal(reference[:, 0], np.arange(80, 120))
     assert lift.mean() == pytest.approx(ptera_lift.mean(), rel=0.02)
     assert thrust.mean() == pytest.approx(ptera_thrust.mean(), rel=0.02)
-    first = np.abs(np.fft.rfft(lift)[1])
-    assert first == pytest.approx(np.abs(np.fft.rfft(ptera_lift)[1]), rel=0.02)
+    first, ptera_first = np.fft.rfft(lift)[1], np.fft.rfft(ptera_lift)[1]
+    assert abs(first) == pytest.approx(abs(ptera_first), rel=0.02)
+    lead = np.degrees(np.angle(first / ptera_first))
+    assert abs(lead) < 1.5 * 360.0 / 40, lead

@@ -61,3 +61,21 @@ def compiled_sum(n: int) -> tuple[float, int]:
         return s
 
     return total(n), numba.get_num_threads()
+
+
+@numba.njit(cache=True)
+def _recurrence(n: int) -> float:
+    x = 0.0
+    for _ in range(n):  # each step needs the last: no closed form for the compiler to take instead
+        x = x * 0.999999999 + 1e-9
+    return x
+
+
+def long_compiled_call(args: tuple[str, int]) -> float:
+    """Logs its start to ``args[0]`` (once its kernel is compiled), then runs a compiled loop of ``args[1]`` steps
+    (about a nanosecond each): a worker that no signal handler reaches until the call returns."""
+    log, steps = args
+    _recurrence(10)
+    with open(log, "a") as f:
+        f.write(f"{os.getpid()}\n")
+    return _recurrence(steps)

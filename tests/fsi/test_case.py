@@ -78,6 +78,11 @@ def test_the_resolved_case_names_its_data_files_from_any_folder(tmp_path):
         (lambda d: d["wing"].update(pitch_axis_chord_fraction=0.25), "wing.pitch_axis_chord_fraction",
          "it is a key of [kinematics]: write it there"),
         (lambda d: d["flight"].update(cg_sweep={}), "flight.cg_sweep", "it is a key of [stability]: write it there"),
+        # an exact key elsewhere before a near one here (a review: 'skin_areal_density' was suggested), a list of
+        # tables as the case file heads it, and no section named for a key that several take (a mass, a name)
+        (lambda d: d.setdefault("structure", {}).update(air_density=1.2), "structure.air_density",
+         "it is a key of [flight]: write it there"),
+        (lambda d: d["wing"].update(elements=4), "wing.elements", "it is a key of [[structure.rods]]: write it there"),
         (lambda d: d["vehicle"].update(mass="heavy"), "vehicle.mass", "valid number"),
         (lambda d: d["vehicle"].pop("mass"), "vehicle.mass", "missing"),
         (lambda d: d.pop("flight"), "flight", "missing"),
@@ -150,6 +155,16 @@ def test_bad_input_exits_2_naming_the_key_and_writes_nothing(tmp_path, capsys, m
         assert f"{key_path}:" in err and expected in err and str(path) in err
         assert "Traceback" not in err
         assert not out.exists()
+
+
+def test_a_key_that_several_sections_take_names_none_of_them(minimal_case):
+    """[wing] mass: [vehicle], [trim] and [[structure.lumped_masses]] each take a mass of their own meaning, so the
+    message names none of them (a review: it said 'write it there' of all three)."""
+    minimal_case["wing"]["mass"] = 0.01
+    with pytest.raises(CaseError) as info:
+        parse_case(minimal_case, "x.toml")
+    (problem,) = info.value.problems
+    assert problem.startswith("wing.mass: unknown key") and "key of" not in problem, problem
 
 
 def test_a_sections_own_checks_name_the_key_they_are_about(minimal_case):

@@ -149,3 +149,35 @@ def test_a_caller_waiting_on_runs_that_stop_ends_is_told_so(tmp_path):
         assert "stopped" in str(outcome["error"])
     finally:
         executor.close()
+
+
+def test_stopped_workers_inside_a_long_compiled_call_are_killed(tmp_path):
+    """A terminated worker runs its finalizers (fsi.executor._end_worker: no semaphore left for the resource tracker
+    to report as leaked) only between bytecodes: one inside a compiled call that runs on would keep its process
+    alive past stop() (a review measured 5.6 s for a 6 s kernel, and the parent's exit waiting on it). stop() kills
+    what has not ended within TERMINATE_WAIT_S."""
+    import threading
+    import time
+
+    from fsi.executor import TERMINATE_WAIT_S
+    from jobsamples import long_compiled_call
+
+    log = tmp_path / "started.log"
+    executor = make_executor(2)
+    executor.shared = True
+    runner = threading.Thread(target=lambda: list(executor.outcomes(long_compiled_call, [(str(log), 10**11)])),
+                              daemon=True)
+    try:
+        runner.start()
+        deadline = time.monotonic() + 60.0
+        while not log.exists():
+            assert time.monotonic() < deadline, "the job did not start"
+            time.sleep(0.05)
+        processes = list(executor._pool._processes.values())
+        start = time.monotonic()
+        executor.stop()
+        took = time.monotonic() - start
+        assert not any(p.is_alive() for p in processes), "a worker outlived stop()"
+        assert took < TERMINATE_WAIT_S + 5.0, took
+    finally:
+        executor.close()

@@ -301,11 +301,11 @@ def test_a_mesh_surface_cambered_downward_is_noted(tmp_path, sign, noted):
     data["wing"].update(planform="mesh", mesh_file=str(tmp_path / "wing.stl"))
     case = parse_case(data, tmp_path / "case.toml")
     lattice = build_wing_lattice("mesh", span, chord, 6, 12, "cosine", "uniform", str(tmp_path / "wing.stl"))
-    # the parabola's mean over the 5 interior vertices of 6 uniform chordwise panels: 4 (5 + 8 + 9 + 8 + 5) / 180 of
-    # its height (measured 3.6 % below it: the triangulated surface's chords under the parabola on the tip's short
-    # chords)
-    assert mean_camber(lattice) == pytest.approx(sign * 0.04 * 140.0 / 180.0, rel=0.05)
+    # the trapezoid rule's mean of the parabola on 6 uniform chordwise panels: 4 (5 + 8 + 9 + 8 + 5) / 216 of its
+    # height (2/3 exactly); measured 2.4 % below it (the triangulated surface's chords under the parabola)
+    assert mean_camber(lattice) == pytest.approx(sign * 0.04 * 140.0 / 216.0, rel=0.04)
     notes = case_notes(case)
     assert (len(notes) == 1) == noted
     if noted:
-        assert "wing.mesh_file" in notes[0] and "cambered toward +z" in notes[0] and "by a mean 3 % of the chord" in notes[0]
+        assert "wing.mesh_file" in notes[0] and "cambered toward +z" in notes[0]
+        assert "by a mean 2.5 % of the chord" in notes[0]

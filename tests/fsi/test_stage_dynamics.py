@@ -74,13 +74,18 @@ def test_stage_writes_trajectories_plots_and_summary(tmp_path):
 
 def test_trajectory_has_the_system_balances_and_a_tables_hinge_power_is_no_actuator_power(tmp_path):
     """trajectory.npz carries what a run's balances are checked by (a verification trial rebuilt the wings'
-    kinematics outside the tool for them): in a vacuum, with gravity alone and the wings flapping, swept and
-    feathering, the system's linear momentum grows by m g t and its CG falls by g t^2 / 2 (free fall, whatever the
-    wings do), the angular momentum about the CG stays put (each measured within 1.2e-12 of it), and the kinetic
-    energy follows the hinges' power and gravity's work (measured 1.4e-4 J over its 0.59 J swing: the trapezoid rule's
-    error on 50 samples per cycle; the trial measured 1.35e-7 J of 0.041 J on 2000). With the bundled table's loads the summary gives no mean hinge power
-    (the table acts on the body: the trial read -0.24 W, the quasi-steady loads' +2.5 W)."""
-    case = _short_case(tmp_path, loads="none", rtol=1e-10, atol=1e-12, sweep_deg=20.0)
+    kinematics outside the tool for them): in a vacuum, with gravity alone, the wings flapping, swept and feathering
+    and the body rolling and yawing, the system's linear momentum grows by m g t and its CG falls by g t^2 / 2 (free
+    fall, whatever the wings do), the angular momentum about the CG stays put in inertial axes while the body turns
+    (measured within 2e-13, 1.3e-13 m and 5e-11 of their scales), and the kinetic energy follows the hinges' work and
+    gravity's (Simpson's rule on 200 samples per cycle: measured within 3e-7 of the hinges' work's 0.028 J swing; the
+    hinge power scaled by 0.99 is 1e-2 off). With the bundled
+    table's loads the summary gives no mean hinge power (the table acts on the body: the trial read -0.24 W, the
+    quasi-steady loads' +2.5 W)."""
+    from scipy.integrate import cumulative_simpson
+
+    case = _short_case(tmp_path, loads="none", rtol=1e-11, atol=1e-13, sweep_deg=20.0, samples_per_cycle=200,
+                       initial_rates_deg=[40.0, 0.0, 30.0])
     case.kinematics.pitch_amplitude_deg = 20.0
     case.kinematics.pitch_axis_chord_fraction = 0.25
     (outcome,) = run_pipeline(case, tmp_path / "out", stages=["dynamics"], quiet=True, force=True)
@@ -88,16 +93,17 @@ def test_trajectory_has_the_system_balances_and_a_tables_hinge_power_is_no_actua
     t, g, m = tr["t"], case.flight.gravity, case.vehicle.mass
     np.testing.assert_allclose(tr["sweep_angle"], np.radians(20.0))
     assert np.ptp(tr["feathering_angle"]) == pytest.approx(np.radians(40.0), rel=1e-3)
+    assert np.ptp(np.unwrap(tr["multibody_euler"][:, 0])) > np.radians(5.0)  # the body turns: H's frame shows
     P, H, cg = tr["multibody_momentum"], tr["multibody_angular_momentum"], tr["multibody_system_cg"]
-    np.testing.assert_allclose(P - P[0], np.outer(t, [0.0, 0.0, m * g]), atol=1e-9 * np.abs(P).max() + 1e-12)
+    np.testing.assert_allclose(P - P[0], np.outer(t, [0.0, 0.0, m * g]), rtol=0.0, atol=1e-11 * np.abs(P).max())
     free_fall = cg[0] + np.outer(t, P[0] / m) + np.outer(0.5 * t ** 2, [0.0, 0.0, g])
-    np.testing.assert_allclose(cg, free_fall, atol=1e-9)
-    # the vehicle start has none; the wings' own about their hinges swings by m_w r^2 phi' ~ 1.3e-3 kg m^2/s
-    np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), rtol=0.0, atol=1e-10)
+    np.testing.assert_allclose(cg, free_fall, rtol=0.0, atol=1e-10)
+    assert np.linalg.norm(H[0]) > 1e-6
+    np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), rtol=0.0, atol=1e-9 * np.linalg.norm(H[0]))
     T, power = tr["multibody_kinetic_energy"], tr["multibody_hinge_power"]
-    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))])
+    work = cumulative_simpson(power, x=t, initial=0.0)
     gravity_work = m * g * (cg[:, 2] - cg[0, 2])
-    assert np.abs(T - T[0] - work - gravity_work).max() < 2e-3 * np.ptp(T)
+    assert np.abs(T - T[0] - gravity_work - work).max() < 1e-3 * np.ptp(work)
     assert outcome.result.summary["hinge"]["mean_power_last_cycle"] is not None  # no table: the hinges' own work
 
     table = _short_case(tmp_path)
