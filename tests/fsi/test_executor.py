@@ -165,8 +165,13 @@ def test_stopped_workers_inside_a_long_compiled_call_are_killed(tmp_path):
     log = tmp_path / "started.log"
     executor = make_executor(2)
     executor.shared = True
-    runner = threading.Thread(target=lambda: list(executor.outcomes(long_compiled_call, [(str(log), 10**11)])),
-                              daemon=True)
+    from fsi.errors import StageError
+
+    def run():
+        with pytest.raises(StageError, match="stopped"):
+            list(executor.outcomes(long_compiled_call, [(str(log), 10**11)]))
+
+    runner = threading.Thread(target=run, daemon=True)
     try:
         runner.start()
         deadline = time.monotonic() + 60.0
@@ -179,5 +184,7 @@ def test_stopped_workers_inside_a_long_compiled_call_are_killed(tmp_path):
         took = time.monotonic() - start
         assert not any(p.is_alive() for p in processes), "a worker outlived stop()"
         assert took < TERMINATE_WAIT_S + 5.0, took
+        runner.join(10.0)
+        assert not runner.is_alive()
     finally:
         executor.close()
