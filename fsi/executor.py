@@ -109,14 +109,13 @@ def _end_worker(signum, frame) -> None:
     take milliseconds); LocalExecutor._abandon kills one that has not ended within TERMINATE_WAIT_S. Before Python
     3.11.7 the resource tracker's lock could not be taken again by a handler that interrupted its holder (CPython
     gh-109629): there the worker ends at once, as by default."""
-    if sys.version_info >= (3, 11, 7):
-        import multiprocessing.util
+    try:
+        if sys.version_info >= (3, 11, 7):
+            import multiprocessing.util
 
-        try:
             multiprocessing.util._exit_function()  # a worker's normal end: the finalizers with an exit priority
-        finally:
-            os._exit(128 + signum)
-    os._exit(128 + signum)
+    finally:
+        os._exit(128 + signum)
 
 
 def _init_worker(threads: int) -> None:
