@@ -41,7 +41,8 @@ from .plausibility import batch_notes
 from .store import FolderLocked, cannot_write, file_digest, folder_lock, read_json, text_or_none, write_text
 
 COLUMNS = ("case", "velocity_m_s", "angle_of_attack_deg", "mass_kg", "tail_moment_N_m", "Xu", "Xw", "Zu", "Zw", "Mu",
-           "Mw", "eigenvalues_1_s", "stable", "critical_cg", "critical_cg_measure", "state")
+           "Mw", "eigenvalues_1_s", "stable", "critical_cg", "critical_cg_measure", "aero_lift_N", "aero_thrust_N",
+           "fsi_lift_N", "fsi_thrust_N", "state")
 MD_TITLE = "# fsi batch results"
 CASES_PER_WORKER = 2
 """Cases flown at once per worker: a case's stages come one after another and a trim's steps one run at a time, so
@@ -331,7 +332,7 @@ def table_row(name: str, folder: Path, state: str, fresh: Optional[dict] = None)
     def summary(stage: str) -> dict:
         return {} if stage in stale else _summary(folder, stage)
 
-    trim, deriv = summary("trim"), summary("derivatives")
+    trim, deriv, aero, fsi = summary("trim"), summary("derivatives"), summary("aero"), summary("fsi")
     stab, sweep = summary("stability"), summary("sweep")
     eig = stab.get("eigenvalues") or []
     row = {"case": name, "velocity_m_s": _number(trim.get("velocity")),
@@ -343,11 +344,15 @@ def table_row(name: str, folder: Path, state: str, fresh: Optional[dict] = None)
     row["critical_cg"] = " ".join(_number(float(v)) for v in sweep.get("critical", []) or [])
     # in the sweep's own measure, which the values alone do not say (a user's trial read chord fractions as metres)
     row["critical_cg_measure"] = " ".join(str(sweep[k]) for k in ("parameter", "unit") if sweep.get(k))
+    # the cycle means at the case's own flight point (a newcomer's sweep of the flapping frequency through the aero
+    # stage alone gave a table of blank columns)
+    for stage, means in (("aero", aero), ("fsi", fsi)):
+        row[f"{stage}_lift_N"], row[f"{stage}_thrust_N"] = _number(means.get("lift")), _number(means.get("thrust"))
     row["state"] = state + (f" (not up to date, left blank: {', '.join(stale)})" if stale else "")
     return row
 
 
-TABLE_STAGES = ("trim", "derivatives", "stability", "sweep")
+TABLE_STAGES = ("aero", "fsi", "trim", "derivatives", "stability", "sweep")
 """The stages whose figures the table shows."""
 
 

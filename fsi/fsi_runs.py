@@ -145,6 +145,7 @@ def rayleigh_warning(model: BeamModel, structure, omega: Optional[np.ndarray] = 
     count = min(max(pair) + 6, model.K_free.shape[0] - 1)
     if omega is None or len(omega) < count:
         omega = solve_modes(model.K_free, model.M_free, count).omega
+    omega = omega[:count]  # the modes the message names ("mode 10 of the first 8": a trial, the modes stage's 12)
     fitted = omega[[pair[0] - 1, pair[1] - 1]]
     if not rayleigh_repeated(*fitted):
         return None

@@ -288,6 +288,8 @@ def run_pipeline(
             lock, read_only = None, error.strerror or str(error)  # read-only: an up-to-date run only reads it
         try:
             resolved = case_to_toml(case)
+            if not quiet:
+                _note_another_case_file(case, folder, resolved)
             if read_only is None and text_or_none(folder / "case.toml") != resolved:
                 write_text(folder / "case.toml", resolved)
             results: dict[str, StageResult] = {}
@@ -386,8 +388,25 @@ def _write_stage_states(case: Case, folder: Path, quiet: bool) -> None:
 
 
 def stage_states(case: Case, folder: Path) -> dict:
-    """``{"case": "case.toml", "stages": {name: {"state": ..., "inputs_hash": ...}}}`` (read_stages' states)."""
-    return {"case": "case.toml", "stages": read_stages(case, folder)[2]}
+    """``{"case": "case.toml", "case_file": the case file it was written from (none for a case made in code),
+    "stages": {name: {"state": ..., "inputs_hash": ...}}}`` (read_stages' states)."""
+    return {"case": "case.toml", "case_file": None if case.source is None else str(case.source),
+            "stages": read_stages(case, folder)[2]}
+
+
+def _note_another_case_file(case: Case, folder: Path, resolved: str) -> None:
+    """A note where ``folder`` holds the results of another case file of the same [case] name, with other keys: the
+    run replaces them (a newcomer copied bird-wing.toml, edited it, and recomputed results/bird-wing/ without a
+    word but "aero computed")."""
+    try:
+        previous = read_json(folder / STAGE_STATES).get("case_file")
+    except (OSError, ValueError, AttributeError):
+        return
+    if (isinstance(previous, str) and case.source is not None and previous != str(case.source)
+            and text_or_none(folder / "case.toml") not in (None, resolved)):
+        print(f"fsi: note: {folder} holds the results of {previous}, another case file of the same [case] name "
+              f"({case.case.name}); this run replaces the stages it computes with those of {case.source} (give it "
+              "its own [case] name to keep both)", file=sys.stderr)
 
 
 def read_stages(case: Case, folder: Path) -> tuple[dict[str, StageResult], dict[str, bool], dict[str, dict]]:

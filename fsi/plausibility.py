@@ -177,21 +177,22 @@ def _aero_notes(case) -> list[str]:
 
 
 def _rod_notes(case) -> list[str]:
+    """The rods' materials and sections; with a rigid wing their sections and densities only (they give the geometry
+    stage's wing mass: a newcomer's 2 m diameter on the rigid bird wing was noted there alone, as a 2513 kg wing)."""
     notes = []
-    if case.structure.model != "beam":
-        return notes
+    beam = case.structure.model == "beam"
     for k, rod in enumerate(case.structure.rods):
         material = rod.material
         if material is None:
             continue
-        for name, unit in (("E", "Pa"), ("G", "Pa")):
+        for name, unit in (("E", "Pa"), ("G", "Pa")) if beam else ():
             value = getattr(material, name)
             if not MODULUS_RANGE[0] <= value <= MODULUS_RANGE[1]:
                 notes.append(f"structure.rods[{k}].material.{name} = {value:g} {unit} is outside the moduli of "
                              f"real rod materials ({MODULUS_RANGE[0]:g} to {MODULUS_RANGE[1]:g} Pa; carbon fibre "
                              "about 1e11): given in GPa or MPa? (SI units: Pa)")
         plausible = all(MODULUS_RANGE[0] <= getattr(material, name) <= MODULUS_RANGE[1] for name in ("E", "G"))
-        if plausible and material.G > 0.5 * material.E:  # nu = E / (2 G) - 1 < 0: E and G swapped (a user's trial)
+        if beam and plausible and material.G > 0.5 * material.E:  # nu = E / (2 G) - 1 < 0: E and G swapped (a user's trial)
             notes.append(f"structure.rods[{k}].material.G = {material.G:g} Pa exceeds E / 2 = {0.5 * material.E:g} Pa: "
                          f"an isotropic material's Poisson ratio of {material.E / (2.0 * material.G) - 1.0:.3g}, which "
                          "no rod material has (carbon fibre: G about 5e9 against E 1.2e11); E and G swapped?"

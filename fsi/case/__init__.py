@@ -309,6 +309,9 @@ def load_case(path: str | Path) -> Case:
     path = Path(path)
     try:
         # a device or a pipe is no case file (`fsi check /dev/zero` read until memory ran out, a FIFO blocked)
+        if path.is_dir():  # a trial gave fsi report a results folder
+            copy = " (a results folder keeps its case's copy as case.toml)" if (path / "case.toml").is_file() else ""
+            raise CaseError(path, [f"a folder, not a case file: give the case's .toml file{copy}"])
         if path.exists() and not path.is_file():
             raise CaseError(path, ["not a regular file"])
         if path.exists() and path.stat().st_size > CASE_MAX_BYTES:

@@ -110,7 +110,9 @@ def test_the_table_row_reads_every_stage_summary(tmp_path):
     figures = {"trim": {"velocity": 7.5, "angle_of_attack_deg": 4.0, "mass": 0.05, "tail_moment": -0.001},
                "derivatives": {"Xu": -0.1, "Xw": 0.2, "Zu": -0.3, "Zw": -1.5, "Mu": 0.01, "Mw": -0.02},
                "stability": {"eigenvalues": [[-1.0, 2.0], [-1.0, -2.0], [0.5, 0.0]], "stable": False},
-               "sweep": {"critical": [-0.021], "parameter": "cg_x", "unit": "m"}}
+               "sweep": {"critical": [-0.021], "parameter": "cg_x", "unit": "m"},
+               # the cycle means at the case's flight point: a newcomer's aero-only sweep had a table of blanks
+               "aero": {"lift": 0.241, "thrust": 0.824}, "fsi": {"lift": 0.669, "thrust": -0.0786}}
     for stage, summary in figures.items():
         (folder / stage).mkdir(parents=True)
         (folder / stage / "summary.json").write_text(json.dumps(summary))
@@ -119,6 +121,8 @@ def test_the_table_row_reads_every_stage_summary(tmp_path):
     assert (row["velocity_m_s"], row["mass_kg"], row["Zw"], row["stable"]) == ("7.5", "0.05", "-1.5", "no")
     assert row["eigenvalues_1_s"] == "-1.0+2.0j -1.0-2.0j 0.5+0.0j" and row["critical_cg"] == "-0.021"
     assert row["critical_cg_measure"] == "cg_x m"
+    assert (row["aero_lift_N"], row["aero_thrust_N"], row["fsi_lift_N"], row["fsi_thrust_N"]) == (
+        "0.241", "0.824", "0.669", "-0.0786")
     # batch.csv keeps every digit of the summaries (read back exactly: a user's trial lost them to 6 digits, and the
     # eigenvalues to 4), batch.md shows 6
     (folder / "stability" / "summary.json").write_text(json.dumps({"eigenvalues": [[-0.123456789012345, 1 / 3]]}))

@@ -378,6 +378,17 @@ def test_a_device_a_pipe_or_a_byte_order_mark(tmp_path, minimal_case):
     assert load_case(marked).case.name == minimal_case["case"]["name"]
 
 
+def test_a_results_folder_given_as_the_case_says_to_give_the_case_file(tmp_path):
+    """A newcomer's `fsi report results/<case>` read "not a regular file": a folder is named as one, and a results
+    folder's copy of its case pointed to."""
+    (tmp_path / "results").mkdir()
+    with pytest.raises(CaseError, match=r"a folder, not a case file: give the case's .toml file$"):
+        load_case(tmp_path / "results")
+    (tmp_path / "results" / "case.toml").write_text("")
+    with pytest.raises(CaseError, match=r"keeps its case's copy as case.toml"):
+        load_case(tmp_path / "results")
+
+
 @pytest.mark.parametrize("section, key, value", [("flight", "velocity", 1e-300),
                                                  ("flight", "kinematic_viscosity", 5e-324),
                                                  ("derivatives", "reference_chord", 1e-300)])

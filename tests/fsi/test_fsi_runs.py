@@ -402,3 +402,23 @@ def test_a_pitch_rate_run_flies_the_skeleton_in_the_steady_pull_up():
         pull_up = R @ ((E - E0) @ x_cg + c - c0)  # the CG's added acceleration, body axes
         np.testing.assert_allclose(pull_up, q * 10.0 * np.array([np.sin(alpha), 0.0, -np.cos(alpha)]), rtol=0,
                                    atol=1e-9)
+
+
+def test_the_rayleigh_warning_names_a_mode_among_those_it_counts():
+    """Rayleigh damping fitted at a round spar's two bending planes (one frequency) damps the higher modes far more:
+    the warning names the worst of the first max(pair) + 6 modes, also when its caller (the modes stage) solved for
+    more (a trial read "mode 10 of the first 8"; on the spar alone 12 of 8 before)."""
+    import tomllib
+
+    from casedata import CASES
+    from fsi.fsi_runs import rayleigh_warning
+    from structure.modal import solve_modes
+
+    data = tomllib.loads((CASES / "flexible-bird-wing.toml").read_text())
+    data["structure"]["rods"] = data["structure"]["rods"][:1]  # the leading-edge spar alone: a round rod
+    data["structure"]["skin_areal_density"] = 0.0
+    case = parse_case(data, CASES / "flexible-bird-wing.toml")
+    model = build_beam_model(case, case_skeleton(case, wing_lattice(case)))
+    for omega in (None, solve_modes(model.K_free, model.M_free, 12).omega):
+        warning = rayleigh_warning(model, case.structure, omega)
+        assert "share a frequency" in warning and "(mode 8 of the first 8: 0.342)" in warning, warning

@@ -276,6 +276,25 @@ def test_stages_json_says_which_results_belong_to_the_case_in_case_toml(tmp_path
     assert states() == {"geometry": "up to date", "aero": "stale", "modes": "not applicable"}
 
 
+def test_a_results_folder_of_another_case_file_of_the_same_name_is_noted(tmp_path, capsys):
+    """A newcomer copied a case file, edited it and ran it under the same [case] name: the results of the original
+    were replaced with "aero computed" alone. stages.json names the case file its results came from, and a run of
+    another file of that name with other keys notes whose results it replaces; a rerun of the same file, or of
+    another file with the same keys (a case file moved), says nothing."""
+    first, second = tmp_path / "a.toml", tmp_path / "b.toml"
+    faster = json.loads(json.dumps(GEOMETRY_CASE))
+    faster["flight"]["velocity"] = 6.0
+    run_pipeline(parse_case(GEOMETRY_CASE, first), tmp_path, stages=["geometry"])
+    assert json.loads((tmp_path / "cache" / "stages.json").read_text())["case_file"] == str(first.resolve())
+    capsys.readouterr()
+    run_pipeline(parse_case(faster, second), tmp_path, stages=["geometry"])
+    err = capsys.readouterr().err
+    assert f"holds the results of {first.resolve()}, another case file of the same [case] name" in err, err
+    for data, path in ((faster, second), (faster, tmp_path / "moved.toml")):
+        run_pipeline(parse_case(data, path), tmp_path, stages=["geometry"])
+        assert "holds the results of" not in capsys.readouterr().err
+
+
 def test_a_full_disk_at_stages_json_leaves_the_runs_own_outcome(tmp_path, monkeypatch, capsys):
     """stages.json that cannot be written (ENOSPC) is a warning: the run's stages are computed and it returns, where
     store.write_json's UserError had replaced its outcome (a review)."""

@@ -48,6 +48,18 @@ def test_a_rod_section_in_the_wrong_unit_is_noted():
     assert len(notes) == 1 and "structure.rods[0].section.diameter = 2 m is more than 0.25" in notes[0]
 
 
+def test_a_rigid_wings_rod_section_in_the_wrong_unit_is_noted_and_its_moduli_are_not():
+    """The rigid bird wing's rods give the geometry stage's wing mass: a 2 m spar (a newcomer's mm typed as m) is
+    noted by fsi check too (it was caught only by the geometry stage's 2513 kg wing), and a modulus that a rigid wing
+    never uses is not."""
+    def edit(data):
+        data["structure"]["rods"][0]["section"].update(diameter=2.0)
+        data["structure"]["rods"][1]["material"]["E"] = 120.0
+
+    notes = case_notes(_case("bird-wing.toml", edit))
+    assert len(notes) == 1 and "structure.rods[0].section.diameter = 2 m" in notes[0], notes
+
+
 def test_a_cg_far_from_the_wing_is_noted():
     notes = case_notes(_case("dove-rigid.toml", lambda data: data["vehicle"].update(cg=[-5.0, 0.0, 0.01])))
     assert len(notes) == 1 and "vehicle.cg = [-5.0, 0.0, 0.01]" in notes[0]
