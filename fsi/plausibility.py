@@ -192,7 +192,8 @@ def _rod_notes(case) -> list[str]:
                              f"real rod materials ({MODULUS_RANGE[0]:g} to {MODULUS_RANGE[1]:g} Pa; carbon fibre "
                              "about 1e11): given in GPa or MPa? (SI units: Pa)")
         plausible = all(MODULUS_RANGE[0] <= getattr(material, name) <= MODULUS_RANGE[1] for name in ("E", "G"))
-        if beam and plausible and material.G > 0.5 * material.E:  # nu = E / (2 G) - 1 < 0: E and G swapped (a user's trial)
+        # nu = E / (2 G) - 1 < 0: E and G swapped (a user's trial)
+        if beam and plausible and material.G > 0.5 * material.E:
             notes.append(f"structure.rods[{k}].material.G = {material.G:g} Pa exceeds E / 2 = {0.5 * material.E:g} Pa: "
                          f"an isotropic material's Poisson ratio of {material.E / (2.0 * material.G) - 1.0:.3g}, which "
                          "no rod material has (carbon fibre: G about 5e9 against E 1.2e11); E and G swapped?"
