@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cfd.geometry import build_wing_lattice
+from cfd.geometry import build_tail_lattice, build_wing_lattice
 from cfd.kinematics import WingKinematics, freestream, wind_axes
 from cfd.uvlm import UVLMOptions, UVLMSolver
 
@@ -69,3 +69,26 @@ def test_flapping_cycle_agrees_with_ptera():
     assert abs(first) == pytest.approx(abs(ptera_first), rel=0.02)
     lead = np.degrees(np.angle(first / ptera_first))
     assert abs(lead) < 1.5 * 360.0 / 40, lead
+
+
+def test_a_wing_and_tail_in_steady_flow_agree_with_pteras_steady_ring_solver():
+    """The benchmark's wing with a rectangular tail (semi-span 0.08 m, chord 0.05 m, 4 x 4 panels) 0.25 m behind it in
+    its plane, both at 0 incidence: Ptera's steady ring solver on the same two surfaces (a cross-checking session,
+    2026-12-25; docs/verification.md) gave CL 0.2930532, the wing's lift 0.0931648 N, the tail's 0.0145323 N and the
+    moment about the wing's root leading edge -5.53498e-3 N m. Measured here: +0.02, +0.00, +0.17 and +0.12 %. The
+    tail alone agrees within 0.02 %; what stays is the two engines' wing-tail interference (the tail 12-15 mm below
+    the wing's straight wake in both), 0.1 % of the tail's lift: asserted within 0.1 % (CL, wing) and 0.5 %."""
+    tail = build_tail_lattice(0.08, 0.05, 0.05, 0.0, 4, 4) + np.array([-0.25, 0.0, 0.0])
+    options = UVLMOptions(freestream=freestream(U, ALPHA), density=RHO, core_radius=1e-3, wake="prescribed",
+                          symmetry=True, shed_fraction=0.25, far_field_theta=0.0)
+    solver = UVLMSolver([(6, 12), (4, 4)], options)
+    wing = build_wing_lattice("rectangle", SEMI, CHORD, 6, 12)
+    for _ in range(400):
+        result = solver.step([wing, tail], [np.zeros_like(wing), np.zeros_like(tail)], CHORD / (6 * U))
+    lift, _ = _wind(result.force)
+    wing_lift, _ = _wind(2.0 * result.panel_forces[0].reshape(-1, 3).sum(axis=0))  # the right halves, mirrored
+    tail_lift, _ = _wind(2.0 * result.panel_forces[1].reshape(-1, 3).sum(axis=0))
+    assert lift / (0.5 * RHO * U ** 2 * AREA) == pytest.approx(0.2930532, rel=1e-3)
+    assert wing_lift == pytest.approx(0.0931648, rel=1e-3)
+    assert tail_lift == pytest.approx(0.0145323, rel=5e-3)
+    assert result.moment[1] == pytest.approx(-5.53498e-3, rel=5e-3)
