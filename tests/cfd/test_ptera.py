@@ -27,10 +27,11 @@ U, ALPHA, RHO, SEMI, CHORD = 5.0, np.radians(4.0), 1.225, 0.15, 0.08
 AREA = 2.0 * SEMI * CHORD
 
 
-def _solver(nc, ns):
+def _solver(nc, ns, *others):
+    """The solver of the wing (nc x ns panels) and the ``others`` surfaces' (nc, ns), and the wing's lattice."""
     options = UVLMOptions(freestream=freestream(U, ALPHA), density=RHO, core_radius=1e-3, wake="prescribed",
                           symmetry=True, shed_fraction=0.25, far_field_theta=0.0)
-    return UVLMSolver([(nc, ns)], options), build_wing_lattice("rectangle", SEMI, CHORD, nc, ns)
+    return UVLMSolver([(nc, ns), *others], options), build_wing_lattice("rectangle", SEMI, CHORD, nc, ns)
 
 
 def _wind(force):
@@ -79,10 +80,7 @@ def test_a_wing_and_tail_in_steady_flow_agree_with_pteras_steady_ring_solver():
     tail alone agrees within 0.02 %; what stays is the two engines' wing-tail interference (the tail 12-15 mm below
     the wing's straight wake in both), 0.1 % of the tail's lift: asserted within 0.1 % (CL, wing) and 0.5 %."""
     tail = build_tail_lattice(0.08, 0.05, 0.05, 0.0, 4, 4) + np.array([-0.25, 0.0, 0.0])
-    options = UVLMOptions(freestream=freestream(U, ALPHA), density=RHO, core_radius=1e-3, wake="prescribed",
-                          symmetry=True, shed_fraction=0.25, far_field_theta=0.0)
-    solver = UVLMSolver([(6, 12), (4, 4)], options)
-    wing = build_wing_lattice("rectangle", SEMI, CHORD, 6, 12)
+    solver, wing = _solver(6, 12, (4, 4))
     for _ in range(400):
         result = solver.step([wing, tail], [np.zeros_like(wing), np.zeros_like(tail)], CHORD / (6 * U))
     lift, _ = _wind(result.force)
